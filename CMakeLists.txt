@@ -1,0 +1,40 @@
+cmake_minimum_required(VERSION 3.25)
+project(binpick VERSION 0.1.0 LANGUAGES CXX)
+
+# Release unless the caller asks otherwise: the tools and benchmarks are meant to be fast.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(BINPICK_BUILD_TESTS "Build the test suite" ON)
+option(BINPICK_BUILD_BENCH "Build the Google Benchmark binaries" ON)
+option(BINPICK_WERROR "Treat warnings as errors" OFF)
+
+# ccache when present: a rebuild after a branch switch costs seconds, not minutes.
+find_program(BINPICK_CCACHE ccache)
+if(BINPICK_CCACHE)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${BINPICK_CCACHE}")
+endif()
+
+include(cmake/BinpickTargets.cmake)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(Threads REQUIRED)
+
+add_subdirectory(module/spec)
+add_subdirectory(module/core)
+add_subdirectory(tools)
+
+if(BINPICK_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(BINPICK_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
