@@ -1,0 +1,31 @@
+# ctest labels: unit (one folder), integration (across folders or through the binpick binary),
+# accuracy (fixed-seed synthetic datasets against the issues' thresholds).
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# binpick_test(NAME <name> LABEL <label> SOURCES ... LIBS ...)
+function(binpick_test)
+  cmake_parse_arguments(ARG "" "NAME;LABEL" "SOURCES;LIBS" ${ARGN})
+  add_executable(${ARG_NAME} ${ARG_SOURCES})
+  target_link_libraries(${ARG_NAME} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${ARG_NAME} PRIVATE
+    BINPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    BINPICK_BINARY="$<TARGET_FILE:binpick>")
+  binpick_warnings(${ARG_NAME})
+  gtest_discover_tests(${ARG_NAME} PROPERTIES LABELS ${ARG_LABEL} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+binpick_test(NAME spec_test LABEL unit
+  SOURCES module/spec/json_test.cpp module/spec/validation_test.cpp module/spec/crs_test.cpp
+          module/spec/mapping_test.cpp module/spec/interfaces_test.cpp
+  LIBS binpick::spec)
+
+binpick_test(NAME module_core_test LABEL unit
+  SOURCES module/core/state_machine_test.cpp module/core/state_machine_doc_test.cpp
+          module/core/concurrent_state_machine_test.cpp
+  LIBS binpick::module)
+
+binpick_test(NAME cli_test LABEL integration
+  SOURCES tools/cli_test.cpp
+  LIBS binpick::spec)
+add_dependencies(cli_test binpick)

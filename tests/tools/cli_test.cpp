@@ -1,0 +1,96 @@
+// Runs the real `binpick` binary as a user would and checks exit codes and messages.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <fstream>
+#include <string>
+#include <sys/wait.h>
+
+namespace {
+
+struct CliRun {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr together.
+};
+
+CliRun Binpick(const std::string& args, const std::string& stdin_text = "") {
+  std::string command = std::string(BINPICK_BINARY) + " " + args + " 2>&1";
+  std::string input_file;
+  if (!stdin_text.empty()) {
+    input_file = ::testing::TempDir() + "/cli_stdin.json";
+    std::ofstream(input_file) << stdin_text;
+    command += " < " + input_file;
+  }
+  CliRun run;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return run;
+  std::array<char, 4096> buffer{};
+  while (fgets(buffer.data(), buffer.size(), pipe) != nullptr) run.output += buffer.data();
+  const int status = pclose(pipe);
+  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return run;
+}
+
+const std::string kExample = std::string(BINPICK_SOURCE_DIR) + "/examples/work_commands.json";
+
+TEST(Cli, ValidateExamplePrintsNormalisedJson) {
+  const CliRun run = Binpick("validate " + kExample);
+  EXPECT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_NE(run.output.find("\"work_command_id\": 101"), std::string::npos) << run.output;
+  // Normalised output is itself valid input.
+  const CliRun again = Binpick("validate -", run.output);
+  EXPECT_EQ(again.exit_code, 0) << again.output;
+  EXPECT_EQ(again.output, run.output);
+}
+
+TEST(Cli, ValidateBadInputNamesFieldAndValue) {
+  const CliRun run = Binpick("validate -", R"({"commands": [{"work_command_id": 1, "work_type_id": 2,
+      "pick_count": 0, "work_area": {"start": {"position": [0, 0, 0]},
+      "end": {"position": [1, 1, 1]}}, "discharge_candidates": {}}]})");
+  EXPECT_EQ(run.exit_code, 1);
+  EXPECT_EQ(run.output,
+            "binpick validate: standard input is not a valid work_command_list:\n"
+            "  commands[0].pick_count: must be at least 1, got 0\n");
+}
+
+TEST(Cli, ValidateOtherTypes) {
+  const CliRun ok = Binpick("validate --type intrusion_info -",
+                         R"({"category": "collaborative", "intruded": true})");
+  EXPECT_EQ(ok.exit_code, 0) << ok.output;
+  const CliRun bad = Binpick("validate --type intrusion_info -",
+                          R"({"category": "everywhere", "intruded": true})");
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.output.find("category: unknown value \"everywhere\""), std::string::npos)
+      << bad.output;
+  const CliRun unknown = Binpick("validate --type no_such_type -", "{}");
+  EXPECT_EQ(unknown.exit_code, 1);
+  EXPECT_NE(unknown.output.find("unknown spec type \"no_such_type\""), std::string::npos);
+  const CliRun types = Binpick("validate --list-types");
+  EXPECT_NE(types.output.find("work_recognition_result_list\n"), std::string::npos);
+}
+
+TEST(Cli, ValidateMissingFileAndMalformedJson) {
+  const CliRun missing = Binpick("validate /nonexistent/commands.json");
+  EXPECT_EQ(missing.exit_code, 3);
+  EXPECT_EQ(missing.output, "binpick validate: /nonexistent/commands.json: cannot open file\n");
+  const CliRun truncated = Binpick("validate -", "{\"commands\": [");
+  EXPECT_EQ(truncated.exit_code, 1);
+  EXPECT_NE(truncated.output.find("not valid JSON"), std::string::npos) << truncated.output;
+}
+
+TEST(Cli, HelpExplainsEveryCommand) {
+  const CliRun help = Binpick("--help");
+  EXPECT_EQ(help.exit_code, 0);
+  EXPECT_NE(help.output.find("validate"), std::string::npos);
+  EXPECT_NE(help.output.find("docs"), std::string::npos);
+  const CliRun none = Binpick("");
+  EXPECT_NE(none.exit_code, 0);
+  const CliRun docs = Binpick("docs state-machine");
+  EXPECT_EQ(docs.exit_code, 0);
+  EXPECT_NE(docs.output.find("stateDiagram-v2"), std::string::npos);
+  const CliRun bad_docs = Binpick("docs everything");
+  EXPECT_NE(bad_docs.exit_code, 0);
+}
+
+}  // namespace

@@ -1,0 +1,22 @@
+// binpick: the command-line front of the binpick bin-picking system.
+#include <iostream>
+
+#include "tools/commands.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "binpick: an implementation of the RRI Human-Collaborative Manipulation Function Interface "
+      "Specification v1.2 (bin picking with model-based 6D pose estimation).\n"
+      "Run `binpick <command> --help` for the options of each command."};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "binpick 0.1.0");
+  binpick::tools::AddValidateCommand(app);
+  binpick::tools::AddDocsCommand(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  // The selected subcommand ran in its callback and set the exit code there.
+  return 0;
+}
