@@ -18,7 +18,11 @@ CliRun Binpick(const std::string& args, const std::string& stdin_text = "") {
   std::string command = std::string(BINPICK_BINARY) + " " + args + " 2>&1";
   std::string input_file;
   if (!stdin_text.empty()) {
-    input_file = ::testing::TempDir() + "/cli_stdin.json";
+    // One file per test and call: ctest runs the tests of this binary in parallel.
+    static int calls = 0;
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    input_file = ::testing::TempDir() + "/cli_stdin_" + info->name() + "_" +
+                 std::to_string(++calls) + ".json";
     std::ofstream(input_file) << stdin_text;
     command += " < " + input_file;
   }
@@ -28,6 +32,7 @@ CliRun Binpick(const std::string& args, const std::string& stdin_text = "") {
   std::array<char, 4096> buffer{};
   while (fgets(buffer.data(), buffer.size(), pipe) != nullptr) run.output += buffer.data();
   const int status = pclose(pipe);
+  if (!input_file.empty()) std::remove(input_file.c_str());
   run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return run;
 }
