@@ -1,13 +1,16 @@
 #include "module/spec/crs.h"
 
+#include "module/spec/internal/fields.h"
+
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 
 #include <Eigen/SVD>
 
 namespace binpick::spec {
 namespace {
+
+using internal::Num;
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDegToRad = kPi / 180.0;
@@ -16,13 +19,6 @@ constexpr double kDegToRad = kPi / 180.0;
 constexpr double kQuaternionNormTolerance = 1e-3;
 // Rotation matrices written with 6 or more significant digits pass; a shear or scale does not.
 constexpr double kRotationTolerance = 1e-6;
-
-std::string Num(double v) {
-  std::ostringstream s;
-  s.precision(10);
-  s << v;
-  return s.str();
-}
 
 const std::vector<CrsLayout>& Registry() {
   static const std::vector<CrsLayout> registry = {
@@ -148,36 +144,31 @@ const CrsLayout* FindCrs(CrsId id) {
   return nullptr;
 }
 
-const CrsLayout& PositionLayout(std::optional<CrsId> id) {
-  const CrsId resolved = id.value_or(crs::kDefaultPosition);
+namespace {
+
+// The layout for `id` (or the default), usable for poses or for positions.
+const CrsLayout& UsableLayout(std::optional<CrsId> id, bool for_poses) {
+  const CrsId resolved = id.value_or(for_poses ? crs::kDefaultPose : crs::kDefaultPosition);
+  const char* kind = for_poses ? "poses" : "positions";
   const CrsLayout* layout = FindCrs(resolved);
   if (layout == nullptr) {
-    throw SpecError("crs_id", "unknown crsId " + std::to_string(resolved) +
-                                  " (registered for positions: " + KnownIds(false) + ")");
+    throw SpecError("crs_id", "unknown crsId " + std::to_string(resolved) + " (registered for " +
+                                  kind + ": " + KnownIds(for_poses) + ")");
   }
-  if (!layout->for_positions) {
+  if (for_poses ? !layout->for_poses : !layout->for_positions) {
     throw SpecError("crs_id", "crsId " + std::to_string(resolved) + " (" +
-                                  std::string(layout->name) +
-                                  ") is not usable for a position (usable: " + KnownIds(false) +
-                                  ")");
+                                  std::string(layout->name) + ") is not usable for a " +
+                                  (for_poses ? "pose" : "position") + " (usable: " +
+                                  KnownIds(for_poses) + ")");
   }
   return *layout;
 }
 
-const CrsLayout& PoseLayout(std::optional<CrsId> id) {
-  const CrsId resolved = id.value_or(crs::kDefaultPose);
-  const CrsLayout* layout = FindCrs(resolved);
-  if (layout == nullptr) {
-    throw SpecError("crs_id", "unknown crsId " + std::to_string(resolved) +
-                                  " (registered for poses: " + KnownIds(true) + ")");
-  }
-  if (!layout->for_poses) {
-    throw SpecError("crs_id", "crsId " + std::to_string(resolved) + " (" +
-                                  std::string(layout->name) +
-                                  ") is not usable for a pose (usable: " + KnownIds(true) + ")");
-  }
-  return *layout;
-}
+}  // namespace
+
+const CrsLayout& PositionLayout(std::optional<CrsId> id) { return UsableLayout(id, false); }
+
+const CrsLayout& PoseLayout(std::optional<CrsId> id) { return UsableLayout(id, true); }
 
 void CheckPosition(const Position& position, const std::string& path, std::vector<Issue>& issues) {
   const auto at = [&](const char* key) { return path.empty() ? std::string(key) : path + "." + key; };

@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <map>
-#include <sstream>
 
 #include "module/spec/crs.h"
 #include "module/spec/internal/fields.h"
@@ -16,47 +15,19 @@ using internal::Index;
 using internal::IsOptional;
 using internal::IsVector;
 using internal::Join;
+using internal::Num;
 using internal::Reflect;
 using Issues = std::vector<Issue>;
 
-std::string Num(double v) {
-  std::ostringstream s;
-  s.precision(10);
-  s << v;
-  return s.str();
-}
-
-// Type-specific rules, run after the fields of a value were checked. The default has none.
+// Type-specific rules, run after the fields of a value were checked. Positions and poses of
+// every frame are checked against their crsId; the types below add their own rules.
 template <class T>
-void CheckRules(const T& /*value*/, const std::string& /*path*/, Issues& /*issues*/) {}
-
-template <>
-void CheckRules(const Position& p, const std::string& path, Issues& issues) {
-  CheckPosition(p, path, issues);
-}
-template <>
-void CheckRules(const WorldPosition& p, const std::string& path, Issues& issues) {
-  CheckPosition(p, path, issues);
-}
-template <>
-void CheckRules(const SensorPosition& p, const std::string& path, Issues& issues) {
-  CheckPosition(p, path, issues);
-}
-template <>
-void CheckRules(const Pose& p, const std::string& path, Issues& issues) {
-  CheckPose(p, path, issues);
-}
-template <>
-void CheckRules(const WorldPose& p, const std::string& path, Issues& issues) {
-  CheckPose(p, path, issues);
-}
-template <>
-void CheckRules(const WorkPose& p, const std::string& path, Issues& issues) {
-  CheckPose(p, path, issues);
-}
-template <>
-void CheckRules(const SensorPose& p, const std::string& path, Issues& issues) {
-  CheckPose(p, path, issues);
+void CheckRules(const T& value, const std::string& path, Issues& issues) {
+  if constexpr (std::is_base_of_v<Position, T>) {
+    CheckPosition(value, path, issues);
+  } else if constexpr (std::is_base_of_v<Pose, T>) {
+    CheckPose(value, path, issues);
+  }
 }
 
 template <>

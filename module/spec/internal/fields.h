@@ -8,6 +8,7 @@
 /// for every attribute in spec order; `s` may be const or not.
 
 #include <optional>
+#include <sstream>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -385,6 +386,14 @@ inline std::string Join(const std::string& path, const char* key) {
 }
 inline std::string Index(const std::string& path, std::size_t i) {
   return path + "[" + std::to_string(i) + "]";
+}
+
+/// A number as error messages show it: up to 10 significant digits, "nan", "inf".
+inline std::string Num(double v) {
+  std::ostringstream s;
+  s.precision(10);
+  s << v;
+  return s.str();
 }
 
 }  // namespace binpick::spec::internal
