@@ -22,6 +22,7 @@ if(BINPICK_CCACHE)
 endif()
 
 include(cmake/BinpickTargets.cmake)
+include(cmake/BinpickPcl.cmake)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
@@ -29,6 +30,8 @@ find_package(Threads REQUIRED)
 
 add_subdirectory(module/spec)
 add_subdirectory(module/core)
+add_subdirectory(perception/geometry)
+add_subdirectory(datasets)
 add_subdirectory(tools)
 
 if(BINPICK_BUILD_TESTS)
