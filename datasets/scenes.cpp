@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <set>
 #include <random>
 #include <tuple>
 
@@ -117,7 +118,11 @@ class World {
     auto* motion = new btDefaultMotionState(ToBt(X_WO));
     btRigidBody::btRigidBodyConstructionInfo info(m, motion, shape, inertia);
     info.m_friction = 0.5f;
-    info.m_restitution = 0.1f;
+    info.m_restitution = 0.0f;
+    // Rolling and spinning resistance: without it near-cylindrical parts roll on for seconds,
+    // where real plastic parts on a bin floor stop.
+    info.m_rollingFriction = 0.005f;
+    info.m_spinningFriction = 0.005f;
     info.m_linearDamping = 0.1f;
     info.m_angularDamping = 0.3f;
     auto* body = new btRigidBody(info);
@@ -172,10 +177,17 @@ bool AtRest(const std::vector<btRigidBody*>& bodies, double linear, double angul
 }
 
 // Steps until every body has been at rest for 0.25 s or time runs out.
-void Settle(World& world, const std::vector<btRigidBody*>& bodies, double dt, double max_time,
+void Settle(World& world, std::vector<btRigidBody*> bodies, double dt, double max_time,
             double linear, double angular, PileResult& result) {
   double rest_since = -1.0;
+  bool calmed = false;
   for (double t = 0.0; t < max_time; t += dt) {
+    if (!calmed && t > 2.0) {
+      // After the drop, raise the damping: the heap's slow creep (a few mm/s from contact
+      // jitter, which static friction would stop) then dies out in a second instead of never.
+      for (btRigidBody* b : bodies) b->setDamping(0.6f, 0.9f);
+      calmed = true;
+    }
     world.Step(dt);
     ++result.steps;
     result.sim_time_s = t + dt;
@@ -227,7 +239,7 @@ constexpr Klt kKlts[] = {{"KLT 3147", 0.30, 0.20, 0.147}, {"KLT 3214", 0.30, 0.2
 }  // namespace
 
 BinSpec BinSpec::ForParts(const TriangleMesh& part, int parts) {
-  const double need = 2.5 * part.BoundingBox().volume() * std::max(parts, 1);
+  const double need = 3.0 * part.BoundingBox().volume() * std::max(parts, 1);
   BinSpec best;
   double best_volume = std::numeric_limits<double>::infinity();
   for (const auto& klt : kKlts) {
@@ -360,30 +372,52 @@ PileResult SettlePile(const TriangleMesh& part, const PartCollisionModel& model,
   bin.Validate();
   options.Validate();
   World world;
-  for (const auto& object : BinObjects(bin)) {
-    const Eigen::Vector3d size = object.mesh->BoundingBox().sizes();
-    world.AddBody(world.Box(size), 0.0, object.X_WO);
+  // The physics bin has the rendered bin's inner faces but is 5 cm thick outward and downward,
+  // so that parts dropped from half a metre cannot tunnel through a 5 mm wall in one step.
+  {
+    const Eigen::AlignedBox3d in = bin.Inner();
+    constexpr double kThick = 0.05;
+    const double height = in.max().z() + 0.3;  // Walls higher than the rim catch bounces.
+    const auto add = [&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+      world.AddBody(world.Box(hi - lo), 0.0, Eigen::Isometry3d(Eigen::Translation3d((lo + hi) / 2)));
+    };
+    const Eigen::Vector3d lo = in.min(), hi = in.max();
+    add({lo.x() - kThick, lo.y() - kThick, lo.z() - kThick}, {hi.x() + kThick, hi.y() + kThick, lo.z()});
+    add({lo.x() - kThick, lo.y() - kThick, lo.z()}, {lo.x(), hi.y() + kThick, height});
+    add({hi.x(), lo.y() - kThick, lo.z()}, {hi.x() + kThick, hi.y() + kThick, height});
+    add({lo.x(), lo.y() - kThick, lo.z()}, {hi.x(), lo.y(), height});
+    add({lo.x(), hi.y(), lo.z()}, {hi.x(), hi.y() + kThick, height});
   }
   std::mt19937_64 rng(options.seed);
   const double d = part.Diameter();
   const Eigen::AlignedBox3d inner = bin.Inner();
-  // Drop from a lattice over the bin's centre, as parts poured from a chute heap up: each layer
-  // holds what fits in the inner footprint, a part diameter apart.
-  const int nx = std::max(1, static_cast<int>((inner.sizes().x() - d) / d) + 1);
-  const int ny = std::max(1, static_cast<int>((inner.sizes().y() - d) / d) + 1);
-  const int per_layer = std::min(nx * ny, 9);
-  std::uniform_real_distribution<double> jitter(-0.1 * d, 0.1 * d);
+  // Drop in layers a part diameter apart, each part at a random place over the floor at least a
+  // diameter from the others of its layer, so the parts start apart and rain down over the
+  // whole bin as when a bin is filled from a chute moving over it.
+  const double margin = 0.5 * d;
+  std::uniform_real_distribution<double> ux(inner.min().x() + margin, inner.max().x() - margin);
+  std::uniform_real_distribution<double> uy(inner.min().y() + margin, inner.max().y() - margin);
   std::vector<btRigidBody*> bodies;
   btCompoundShape* shape = world.Part(model);
+  std::vector<Eigen::Vector2d> layer_xy;
+  int layer = 0;
   for (int i = 0; i < options.parts; ++i) {
-    const int layer = i / per_layer;
-    const int slot = i % per_layer;
-    const int gx = slot % std::min(nx, 3);
-    const int gy = slot / std::min(nx, 3);
-    const double x = (gx - (std::min(nx, 3) - 1) / 2.0) * d + jitter(rng);
-    const double y = (gy - (std::min(ny, 3) - 1) / 2.0) * d * 0.9 + jitter(rng);
+    Eigen::Vector2d xy;
+    bool placed = false;
+    for (int attempt = 0; attempt < 100 && !placed; ++attempt) {
+      xy = inner.sizes().x() > 2 * margin && inner.sizes().y() > 2 * margin
+               ? Eigen::Vector2d(ux(rng), uy(rng))
+               : Eigen::Vector2d(inner.center().x(), inner.center().y());
+      placed = std::all_of(layer_xy.begin(), layer_xy.end(),
+                           [&](const Eigen::Vector2d& q) { return (q - xy).norm() >= d; });
+    }
+    if (!placed) {  // This layer is full: start the next one.
+      ++layer;
+      layer_xy.clear();
+    }
+    layer_xy.push_back(xy);
     const double z = inner.max().z() + d * (0.6 + 1.05 * layer);
-    btRigidBody* body = world.AddBody(shape, model.mass_kg, RandomPose(rng, {x, y, z}));
+    btRigidBody* body = world.AddBody(shape, model.mass_kg, RandomPose(rng, {xy.x(), xy.y(), z}));
     body->setCcdMotionThreshold(static_cast<btScalar>(0.1 * d * kScale));
     body->setCcdSweptSphereRadius(static_cast<btScalar>(0.2 * d * kScale));
     bodies.push_back(body);
@@ -435,6 +469,24 @@ PileResult MakePallet(const TriangleMesh& part, const PartCollisionModel& model,
   }
   result.at_rest = true;
   return result;
+}
+
+double MeanLayerCount(const TriangleMesh& part, const std::vector<Eigen::Isometry3d>& X_WO,
+                      double cell_m) {
+  const geometry::PointCloud surface = geometry::SampleSurface(part, 4000, 99);
+  std::map<std::pair<long, long>, int> cover;
+  for (const auto& X : X_WO) {
+    std::set<std::pair<long, long>> cells;
+    for (const auto& p : surface.points) {
+      const Eigen::Vector3d q = X * p.cast<double>();
+      cells.emplace(std::lround(std::floor(q.x() / cell_m)), std::lround(std::floor(q.y() / cell_m)));
+    }
+    for (const auto& c : cells) ++cover[c];
+  }
+  if (cover.empty()) return 0.0;
+  double sum = 0;
+  for (const auto& [cell, count] : cover) sum += count;
+  return sum / static_cast<double>(cover.size());
 }
 
 double MaxInterpenetration(const TriangleMesh& part, const std::vector<Eigen::Isometry3d>& X_WO,

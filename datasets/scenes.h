@@ -26,7 +26,7 @@ struct BinSpec {
   void Validate() const;
 
   /// The smallest standard small load carrier (VDA KLT 3147, 3214, 4147, 4213, 4280, 6147,
-  /// 6280) whose inner volume is at least 2.5 times the parts' bounding boxes: full enough that
+  /// 6280) whose inner volume is at least 3 times the parts' bounding boxes: full enough that
   /// a pile of `parts` stacks, roomy enough that it stays below the rim.
   static BinSpec ForParts(const geometry::TriangleMesh& part, int parts);
   /// "KLT 3214" etc. for the standard sizes, else "custom".
@@ -57,9 +57,9 @@ struct PileOptions {
   std::uint64_t seed = 0;
   double max_sim_time_s = 12.0;  ///< Simulated seconds before giving up on "at rest".
   double time_step_s = 1.0 / 240.0;
-  /// At rest: every part slower than this (m/s) and this (rad/s).
-  double rest_linear_mps = 0.002;
-  double rest_angular_rps = 0.05;
+  /// At rest: every part asleep or slower than this (m/s) and this (rad/s) for 0.25 s.
+  double rest_linear_mps = 0.003;
+  double rest_angular_rps = 0.06;
   void Validate() const;
 };
 
@@ -88,6 +88,12 @@ struct PalletOptions {
 /// pose one part settles to on a plane) with position and yaw noise.
 PileResult MakePallet(const geometry::TriangleMesh& part, const PartCollisionModel& model,
                       const PalletOptions& options);
+
+/// How many layers deep the parts lie, on average over the floor area they cover: the top view
+/// is cut into `cell_m` cells and each covered cell counts the parts above it. 1 is a single
+/// layer; more means parts lie on parts.
+double MeanLayerCount(const geometry::TriangleMesh& part, const std::vector<Eigen::Isometry3d>& X_WO,
+                      double cell_m = 0.002);
 
 /// The deepest interpenetration between any two parts, m, measured on the true meshes
 /// (independently of the physics): surface samples of one part that lie inside another, each

@@ -29,3 +29,15 @@ binpick_test(NAME cli_test LABEL integration
   SOURCES tools/cli_test.cpp
   LIBS binpick::spec)
 add_dependencies(cli_test binpick)
+
+find_package(assimp REQUIRED)
+binpick_test(NAME geometry_test LABEL unit
+  SOURCES perception/geometry/geometry_test.cpp
+  LIBS binpick::geometry assimp::assimp binpick_pcl::io binpick_pcl::common)
+
+binpick_test(NAME datasets_test LABEL unit
+  SOURCES datasets/depth_sensor_test.cpp datasets/bop_test.cpp
+  LIBS binpick::datasets)
+binpick_test(NAME pile_accuracy_test LABEL accuracy
+  SOURCES datasets/pile_accuracy_test.cpp
+  LIBS binpick::datasets)

@@ -7,6 +7,8 @@ namespace binpick::tools {
 
 /// `binpick validate FILE [--type T]`.
 void AddValidateCommand(CLI::App& app);
+/// `binpick dataset generate`.
+void AddDatasetCommand(CLI::App& app);
 /// `binpick docs spec-mapping|state-machine`.
 void AddDocsCommand(CLI::App& app);
 
