@@ -2,3 +2,8 @@
 find_package(benchmark REQUIRED)
 add_executable(bench_spec bench_spec.cpp)
 target_link_libraries(bench_spec PRIVATE binpick::spec benchmark::benchmark)
+
+find_package(embree 3 REQUIRED)
+add_executable(bench_datasets bench_datasets.cpp)
+target_link_libraries(bench_datasets PRIVATE binpick::datasets embree benchmark::benchmark)
+target_compile_definitions(bench_datasets PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

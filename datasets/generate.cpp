@@ -1,7 +1,15 @@
 #include "datasets/generate.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
+#include <exception>
+#include <mutex>
+#include <thread>
+#include <cstdio>
+#include <filesystem>
+
+#include "datasets/visualize.h"
 
 #include "perception/geometry/errors.h"
 
@@ -119,8 +127,21 @@ SyntheticScene MakeScene(const geometry::TriangleMesh& part, const PartCollision
   }
   scene.objects.insert(scene.objects.end(), scenery.begin(), scenery.end());
   Camera camera = CameraPreset(options.camera);
-  const double height = options.camera_height_m > 0 ? options.camera_height_m
-                                                    : 0.5 * (camera.near_m + camera.far_m);
+  double height = options.camera_height_m;
+  if (height <= 0) {
+    // Close enough that the scene fills about 60% of the image width, but far enough that
+    // everything up to the rim (or the parts' top) is beyond the near limit.
+    Eigen::AlignedBox3d extent;
+    for (const auto& o : scenery) extent.extend(o.mesh->Transformed(o.X_WO).BoundingBox());
+    for (const auto& X : scene.pile.X_WO) extent.extend(part.Transformed(X).BoundingBox());
+    if (options.scenario == Scenario::kPallet) {
+      extent = Eigen::AlignedBox3d();
+      for (const auto& X : scene.pile.X_WO) extent.extend(part.Transformed(X).BoundingBox());
+    }
+    const double fill = extent.sizes().x() / (0.6 * camera.K.width / camera.K.fx);
+    height = std::clamp(std::max(fill, camera.near_m + extent.max().z() + 0.05), camera.near_m,
+                        camera.far_m - 0.05);
+  }
   scene.camera = CameraAbove(camera, height);
   const DepthSensor sensor(scene.objects);
   const SensorArtefacts artefacts = options.artefacts ? SensorArtefacts::Typical(seed) : SensorArtefacts{};
@@ -140,21 +161,50 @@ GenerateSummary GenerateDataset(const GenerateOptions& options) {
   GenerateSummary summary;
   if (options.scenario == Scenario::kBin) summary.bin = BinSpec::ForParts(part, options.parts_per_scene).Name();
   double visib_sum = 0;
-  for (int s = 0; s < options.scenes; ++s) {
-    SyntheticScene scene = MakeScene(part, model, options, s);
-    BopScene bop;
-    bop.scene_id = s;
-    scene.image.im_id = 0;
-    bop.images.push_back(scene.image);
-    WriteBopScene(options.out, "test", bop);
-    ++summary.scenes;
-    summary.parts += static_cast<int>(scene.image.gt.size());
-    summary.not_at_rest += scene.pile.at_rest ? 0 : 1;
-    for (const auto& info : scene.image.gt_info) visib_sum += info.visib_fract;
-    summary.max_interpenetration_m =
-        std::max(summary.max_interpenetration_m, MaxInterpenetration(part, scene.pile.X_WO, 1000));
-    if (options.progress) options.progress(s + 1, options.scenes);
-  }
+  // Scenes are independent: two at a time keep both cores busy through the physics, which is
+  // single-threaded (the renderer is not).
+  std::mutex mutex;
+  std::atomic<int> next{0};
+  std::exception_ptr failure;
+  const auto worker = [&] {
+    for (int s = next++; s < options.scenes; s = next++) {
+      try {
+        SyntheticScene scene = MakeScene(part, model, options, s);
+        BopScene bop;
+        bop.scene_id = s;
+        scene.image.im_id = 0;
+        bop.images.push_back(scene.image);
+        WriteBopScene(options.out, "test", bop);
+        if (options.previews) {
+          const std::string dir = options.out + "/preview";
+          std::filesystem::create_directories(dir);
+          char name[32];
+          std::snprintf(name, sizeof(name), "/%06d", s);
+          WriteFalseColourDepth(dir + name + "_depth.png", scene.frame.depth, 0, 0);
+          WriteLabelImage(dir + name + "_labels.png", scene.frame.labels, scene.camera.K.width,
+                          scene.camera.K.height);
+        }
+        const double penetration = MaxInterpenetration(part, scene.pile.X_WO, 1000);
+        std::lock_guard<std::mutex> lock(mutex);
+        ++summary.scenes;
+        summary.parts += static_cast<int>(scene.image.gt.size());
+        summary.not_at_rest += scene.pile.at_rest ? 0 : 1;
+        for (const auto& info : scene.image.gt_info) visib_sum += info.visib_fract;
+        summary.max_interpenetration_m = std::max(summary.max_interpenetration_m, penetration);
+        if (options.progress) options.progress(summary.scenes, options.scenes);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (!failure) failure = std::current_exception();
+        next = options.scenes;  // Stop handing out scenes.
+      }
+    }
+  };
+  std::vector<std::thread> threads;
+  const int workers = std::min(options.scenes, 2);
+  for (int t = 1; t < workers; ++t) threads.emplace_back(worker);
+  worker();
+  for (auto& t : threads) t.join();
+  if (failure) std::rethrow_exception(failure);
   summary.mean_visib_fract = summary.parts > 0 ? visib_sum / summary.parts : 0.0;
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return summary;

@@ -44,11 +44,13 @@ struct GenerateOptions {
   int scenes = 10;
   int parts_per_scene = 30;
   std::string camera = "industrial_sxga";
-  double camera_height_m = 0.0;  ///< 0: the middle of the camera's working range.
+  double camera_height_m = 0.0;  ///< 0: close enough to fill ~60% of the image width.
   bool artefacts = true;         ///< SensorArtefacts::Typical, else an ideal sensor.
   std::uint64_t seed = 0;
   std::string out;  ///< Dataset root.
   int obj_id = 1;
+  /// Also write OUT/preview/SSSSSS_depth.png (false colour) and SSSSSS_labels.png per scene.
+  bool previews = false;
   /// Called after each scene with (scenes done, total).
   std::function<void(int, int)> progress;
   void Validate() const;

@@ -11,6 +11,18 @@ namespace binpick::datasets {
 
 void WriteFalseColourDepth(const std::string& path, const geometry::DepthImage& depth,
                            double near_m, double far_m) {
+  if (near_m <= 0 && far_m <= 0) {
+    std::vector<float> valid;
+    for (float d : depth.depth) {
+      if (d > 0) valid.push_back(d);
+    }
+    if (!valid.empty()) {
+      std::sort(valid.begin(), valid.end());
+      near_m = valid[valid.size() / 100];
+      far_m = valid[valid.size() * 99 / 100];
+    }
+    if (!(far_m > near_m)) far_m = near_m + 1.0;
+  }
   cv::Mat grey(depth.height, depth.width, CV_8UC1);
   cv::Mat invalid(depth.height, depth.width, CV_8UC1);
   for (int v = 0; v < depth.height; ++v) {

@@ -10,8 +10,9 @@
 
 namespace binpick::datasets {
 
-/// Depth as a false-colour PNG (turbo colour map: near red, far blue) over [near_m, far_m];
-/// pixels without a measurement are black. Throws GeometryError when it cannot be written.
+/// Depth as a false-colour PNG (turbo colour map: near red, far blue) over [near_m, far_m]
+/// (both 0: the 1st to 99th percentile of the valid depths); pixels without a measurement are
+/// black. Throws GeometryError when it cannot be written.
 void WriteFalseColourDepth(const std::string& path, const geometry::DepthImage& depth,
                            double near_m, double far_m);
 

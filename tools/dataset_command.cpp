@@ -23,6 +23,7 @@ struct GenerateArgs {
   std::uint64_t seed = 0;
   std::string out;
   bool ideal = false;
+  bool previews = false;
   int obj_id = 1;
 };
 
@@ -64,6 +65,7 @@ int RunGenerate(const GenerateArgs& args) {
     options.seed = args.seed;
     options.out = args.out;
     options.obj_id = args.obj_id;
+    options.previews = args.previews;
     options.Validate();
   } catch (const geometry::GeometryError& e) {
     std::cerr << "binpick dataset generate: " << e.what() << "\n";
@@ -106,11 +108,13 @@ void AddDatasetCommand(CLI::App& app) {
   generate->add_option("--parts-per-scene", args->parts, "parts in each scene (default 30)");
   generate->add_option("--camera", args->camera, "camera preset: industrial_sxga (1280x1024) or vga");
   generate->add_option("--camera-height", args->camera_height,
-                       "camera height over the bin floor in m (default: middle of its range)");
+                       "camera height over the floor in m (default: the scene fills ~60% of the image)");
   generate->add_option("--seed", args->seed, "random seed; the same seed makes the same dataset");
   generate->add_option("--out", args->out, "dataset root directory to write")->required();
   generate->add_option("--obj-id", args->obj_id, "BOP object id of the part (default 1)");
   generate->add_flag("--ideal", args->ideal, "turn the sensor artefacts off (noise, dropout, shadow)");
+  generate->add_flag("--previews", args->previews,
+                     "also write false-colour depth and label PNGs to OUT/preview/");
   generate->callback([args] {
     const int code = RunGenerate(*args);
     if (code != kExitOk) throw CLI::RuntimeError(code);

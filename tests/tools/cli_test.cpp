@@ -84,11 +84,47 @@ TEST(Cli, ValidateMissingFileAndMalformedJson) {
   EXPECT_NE(truncated.output.find("not valid JSON"), std::string::npos) << truncated.output;
 }
 
+TEST(Cli, DatasetGenerateWritesABopDatasetAndSummarises) {
+  const std::string out = ::testing::TempDir() + "/cli_dataset";
+  const CliRun run = Binpick("dataset generate --part " + std::string(BINPICK_SOURCE_DIR) +
+                             "/data/parts/tless/obj_19.stl --unit mm --scenes 2 "
+                             "--parts-per-scene 4 --camera vga --seed 9 --previews --out " + out);
+  EXPECT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_NE(run.output.find("2/2 scenes"), std::string::npos) << "progress is shown";
+  EXPECT_NE(run.output.find("wrote " + out + ": 2 scenes"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("8 parts"), std::string::npos) << run.output;
+  for (const char* file : {"/camera.json", "/models/models_info.json", "/models/obj_000001.ply",
+                           "/test/000001/scene_gt.json", "/test/000001/depth/000000.png",
+                           "/preview/000001_depth.png"}) {
+    EXPECT_TRUE(std::ifstream(out + file).good()) << file;
+  }
+}
+
+TEST(Cli, DatasetGenerateRejectsBadArguments) {
+  const CliRun unit = Binpick("dataset generate --part x.stl --unit inch --out /tmp/x");
+  EXPECT_EQ(unit.exit_code, 1);
+  EXPECT_NE(unit.output.find("unknown length unit \"inch\""), std::string::npos) << unit.output;
+  const CliRun scenario = Binpick("dataset generate --part x.stl --scenario conveyor --out /tmp/x");
+  EXPECT_NE(scenario.output.find("unknown scenario \"conveyor\" (expected bin or pallet)"),
+            std::string::npos);
+  const CliRun camera = Binpick("dataset generate --part x.stl --camera kinect9 --out /tmp/x");
+  EXPECT_NE(camera.output.find("unknown camera preset"), std::string::npos);
+  const CliRun missing = Binpick("dataset generate --part /nonexistent/p.stl --out " +
+                                 ::testing::TempDir() + "/cli_missing");
+  EXPECT_EQ(missing.exit_code, 3);
+  EXPECT_NE(missing.output.find("/nonexistent/p.stl: cannot open file"), std::string::npos);
+  const CliRun zero = Binpick("dataset generate --part x.stl --scenes 0 --out /tmp/x");
+  EXPECT_NE(zero.output.find("scenes must be at least 1"), std::string::npos);
+}
+
 TEST(Cli, HelpExplainsEveryCommand) {
   const CliRun help = Binpick("--help");
   EXPECT_EQ(help.exit_code, 0);
   EXPECT_NE(help.output.find("validate"), std::string::npos);
   EXPECT_NE(help.output.find("docs"), std::string::npos);
+  EXPECT_NE(help.output.find("dataset"), std::string::npos);
+  const CliRun generate_help = Binpick("dataset generate --help");
+  EXPECT_NE(generate_help.output.find("--parts-per-scene"), std::string::npos);
   const CliRun none = Binpick("");
   EXPECT_NE(none.exit_code, 0);
   const CliRun docs = Binpick("docs state-machine");
