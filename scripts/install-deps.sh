@@ -14,6 +14,8 @@ packages=(
   libbullet-dev libbullet-extras-dev liburdfdom-dev
   nlohmann-json3-dev libcli11-dev libspdlog-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  # the BOP-format compatibility test runs on Debian's python3
+  python3-numpy python3-imageio python3-png
 )
 
 missing=()

@@ -41,3 +41,9 @@ binpick_test(NAME datasets_test LABEL unit
 binpick_test(NAME pile_accuracy_test LABEL accuracy
   SOURCES datasets/pile_accuracy_test.cpp
   LIBS binpick::datasets)
+
+# Reads a generated dataset the way the BOP toolkit's readers do (Debian's python3).
+add_test(NAME BopToolkitCompat.GeneratedDatasetLoads
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/datasets/bop_toolkit_compat.py
+          $<TARGET_FILE:binpick> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(BopToolkitCompat.GeneratedDatasetLoads PROPERTIES LABELS integration)

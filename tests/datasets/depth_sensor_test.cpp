@@ -173,3 +173,51 @@ TEST(GroundTruth, PartHalfHiddenBehindABoxHasVisibFractOneHalf) {
 
 }  // namespace
 }  // namespace binpick::datasets
+
+namespace binpick::datasets {
+namespace {
+
+TEST(Pallet, PartsStandOnThePalletOnAGridWithBoundedErrors) {
+  const auto part = geometry::LoadMesh(std::string(BINPICK_SOURCE_DIR) + "/data/parts/tless/obj_25.stl",
+                                       geometry::LengthUnit::kMillimetre);
+  PalletOptions options;
+  options.rows = 3;
+  options.cols = 4;
+  options.seed = 8;
+  const PileResult pallet = MakePallet(part, MakeCollisionModel(part), options);
+  ASSERT_EQ(pallet.X_WO.size(), 12u);
+  const Eigen::Matrix3d R0 = pallet.X_WO[0].linear();
+  for (std::size_t i = 0; i < pallet.X_WO.size(); ++i) {
+    const auto box = part.Transformed(pallet.X_WO[i]).BoundingBox();
+    EXPECT_NEAR(box.min().z(), 0.0, 1e-12) << "stands on the pallet top";
+    // Same resting face for all: the rotations differ by a yaw of at most 2 x 3 degrees.
+    const Eigen::AngleAxisd relative(R0.transpose() * pallet.X_WO[i].linear());
+    EXPECT_LT(relative.angle(), 6.01 * M_PI / 180.0);
+    if (relative.angle() > 1e-6) {  // (The first part's own axis is arbitrary.)
+      EXPECT_GT(std::abs(relative.axis().dot(R0.transpose() * Eigen::Vector3d::UnitZ())), 0.999)
+          << "about the vertical";
+    }
+  }
+  EXPECT_EQ(MaxInterpenetration(part, pallet.X_WO), 0.0) << "the clearance keeps parts apart";
+  EXPECT_THROW(MakePallet(part, MakeCollisionModel(part), PalletOptions{0, 3}), geometry::GeometryError);
+}
+
+TEST(Scenes, InterpenetrationMeasureSeesOverlaps) {
+  const auto part = geometry::LoadMesh(std::string(BINPICK_SOURCE_DIR) + "/data/parts/tless/obj_25.stl",
+                                       geometry::LengthUnit::kMillimetre);
+  const double width = part.BoundingBox().sizes().x();
+  for (double overlap : {0.0005, 0.002}) {
+    const Eigen::Isometry3d a = Eigen::Isometry3d::Identity();
+    const Eigen::Isometry3d b(Eigen::Translation3d(width - overlap, 0, 0));
+    EXPECT_NEAR(MaxInterpenetration(part, {a, b}), overlap, 0.0002) << overlap;
+  }
+  const Eigen::Isometry3d far(Eigen::Translation3d(width + 0.01, 0, 0));
+  EXPECT_EQ(MaxInterpenetration(part, {Eigen::Isometry3d::Identity(), far}), 0.0);
+  EXPECT_NEAR(MeanLayerCount(part, {Eigen::Isometry3d::Identity(), far}), 1.0, 1e-12);
+  EXPECT_NEAR(MeanLayerCount(part, {Eigen::Isometry3d::Identity(),
+                                    Eigen::Isometry3d(Eigen::Translation3d(0, 0, 0.05))}),
+              2.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace binpick::datasets
