@@ -1,6 +1,7 @@
 // The synthetic cell's costs (issue 3), each beside its baseline in the same process:
-// - BM_RenderFrame/shadow: one 1280x1024 frame of a settled bin of 30 T-LESS parts with the
-//   sensor artefacts (arg 0: without the projector shadow, 1: with it), against
+// - BM_RenderFrame/shadow/normals: one 1280x1024 frame (depth and labels) of a settled bin of
+//   30 T-LESS parts with the sensor artefacts (shadow 0: without the projector shadow, 1: with
+//   it; normals 1: also the per-pixel normal image), against
 //   BM_RenderFrame_Baseline: the same rays through bare rtcIntersect16 packets and nothing else.
 // - BM_SceneBuild: building the sensor's BVH for that scene, against bare Embree (new scene,
 //   copy the same triangles, commit).
@@ -58,14 +59,14 @@ void BM_RenderFrame(benchmark::State& state) {
   const DepthSensor sensor(Scene().objects);
   SensorArtefacts artefacts = SensorArtefacts::Typical(3);
   artefacts.projector_shadow = state.range(0) != 0;
-  std::size_t valid = 0;
+  // One frame buffer reused frame after frame, as the baseline reuses its depth buffer.
+  SensorFrame frame;
   for (auto _ : state) {
-    const SensorFrame frame = sensor.Render(Scene().camera, artefacts);
-    valid = frame.depth.CountValid();
+    sensor.Render(Scene().camera, artefacts, frame, RenderOutputs{state.range(1) != 0, true});
     benchmark::DoNotOptimize(frame.depth.depth.data());
   }
   SetRays(state);
-  state.counters["valid_px"] = static_cast<double>(valid);
+  state.counters["valid_px"] = static_cast<double>(frame.depth.CountValid());
 }
 
 void BM_RenderFrame_Baseline(benchmark::State& state) {
@@ -141,8 +142,11 @@ void BM_SettlePile_Baseline(benchmark::State& state) {
   Settle(state, hull);
 }
 
-BENCHMARK(BM_RenderFrame)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_RenderFrame_Baseline)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+// Args: {projector shadow, normals}. Depth and labels are always produced.
+BENCHMARK(BM_RenderFrame)->Args({0, 0})->Args({1, 0})->Args({0, 1})->Args({1, 1})
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RenderFrame_Baseline)->Args({0, 0})->Args({1, 0})->Args({0, 1})->Args({1, 1})
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_SceneBuild)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_SceneBuild_Baseline)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_SettlePile)->Iterations(3)->Unit(benchmark::kSecond)->UseRealTime();

@@ -83,12 +83,32 @@ std::uint64_t SplitMix(std::uint64_t x) {
   return x ^ (x >> 31);
 }
 
-double Gaussian(std::uint64_t seed, std::uint64_t pixel) {
-  const std::uint64_t a = SplitMix(seed * 0x632BE59BD9B4E019ull + pixel);
-  const std::uint64_t b = SplitMix(a);
-  const double u1 = (static_cast<double>(a >> 11) + 0.5) * (1.0 / 9007199254740992.0);
-  const double u2 = static_cast<double>(b >> 11) * (1.0 / 9007199254740992.0);
-  return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
+// The standard normal's quantiles at (i + 0.5) / 65536: a table lookup per pixel instead of
+// Box-Muller's log, sqrt and cos (which cost more than the rest of a pixel's artefacts). The
+// noise is then a 16-bit discretisation of the normal distribution, exact in its quantiles.
+const std::vector<float>& NormalQuantiles() {
+  static const std::vector<float> table = [] {
+    constexpr int kN = 1 << 16;
+    std::vector<float> t(kN);
+    for (int i = 0; i < kN; ++i) {
+      const double p = (i + 0.5) / kN;
+      double x = 0.0;
+      for (int it = 0; it < 50; ++it) {  // Newton on Phi(x) = p.
+        const double cdf = 0.5 * std::erfc(-x / std::sqrt(2.0));
+        const double pdf = std::exp(-0.5 * x * x) / std::sqrt(2.0 * M_PI);
+        const double step = (cdf - p) / pdf;
+        x -= step;
+        if (std::abs(step) < 1e-12) break;
+      }
+      t[static_cast<std::size_t>(i)] = static_cast<float>(x);
+    }
+    return t;
+  }();
+  return table;
+}
+
+float Gaussian(const float* quantiles, std::uint64_t seed, std::uint64_t pixel) {
+  return quantiles[SplitMix(seed * 0x632BE59BD9B4E019ull + pixel) >> 48];
 }
 
 // The pixel region to trace and how rows are shared between threads.
@@ -116,6 +136,11 @@ void ForEachTile(const Region& region, TileFn&& tile) {
   work(0);
   for (auto& th : pool) th.join();
 }
+
+// Calls on_tile(u, v, rayhit, valid) for every 4x4 tile of `region` after tracing its camera
+// rays through `scene`.
+template <class OnTile>
+void TraceRegion(RTCScene scene, const Camera& camera, const Region& region, OnTile&& on_tile);
 
 // Fills a packet with the camera rays of the 4x4 tile at (u, v); returns how many are valid.
 int FillPacket(const Camera& camera, const Region& region, int u, int v, RTCRayHit16& rh,
@@ -146,6 +171,19 @@ int FillPacket(const Camera& camera, const Region& region, int u, int v, RTCRayH
     rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
   }
   return count;
+}
+
+template <class OnTile>
+void TraceRegion(RTCScene scene, const Camera& camera, const Region& region, OnTile&& on_tile) {
+  ForEachTile(region, [&](int u, int v) {
+    alignas(64) RTCRayHit16 rh;
+    alignas(64) int valid[16];
+    FillPacket(camera, region, u, v, rh, valid);
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    rtcIntersect16(valid, scene, &context, &rh);
+    on_tile(u, v, rh, valid);
+  });
 }
 
 }  // namespace
@@ -193,6 +231,7 @@ using internal::BuildEmbreeScene;
 
 struct DepthSensor::Impl {
   std::vector<SceneObject> objects;
+  std::vector<std::int32_t> labels;  // objects[i].label, contiguous for the hot loop.
   RTCScene scene = nullptr;
 
   ~Impl() {
@@ -209,6 +248,7 @@ DepthSensor::DepthSensor(const std::vector<SceneObject>& scene) : impl_(std::mak
       throw GeometryError("scene object " + std::to_string(i) + " has a non-finite pose");
     }
     all.push_back(i);
+    impl_->labels.push_back(scene[i].label);
   }
   impl_->scene = BuildEmbreeScene(impl_->objects, all);
 }
@@ -218,49 +258,92 @@ DepthSensor::~DepthSensor() = default;
 std::size_t DepthSensor::size() const { return impl_->objects.size(); }
 
 SensorFrame DepthSensor::Render(const Camera& camera, const SensorArtefacts& artefacts) const {
+  SensorFrame frame;
+  Render(camera, artefacts, frame);
+  return frame;
+}
+
+void DepthSensor::Render(const Camera& camera, const SensorArtefacts& artefacts,
+                         SensorFrame& frame, const RenderOutputs& outputs) const {
   camera.Validate();
   artefacts.Validate();
   const int w = camera.K.width;
   const int h = camera.K.height;
-  SensorFrame frame;
-  frame.depth = geometry::DepthImage(w, h);
-  frame.normals_S.assign(static_cast<std::size_t>(w) * h, Eigen::Vector3f::Zero());
-  frame.labels.assign(static_cast<std::size_t>(w) * h, -1);
-  const Eigen::Matrix3d R_SW = camera.X_WS.linear().transpose();
+  const std::size_t n = static_cast<std::size_t>(w) * h;
+  frame.depth.width = w;
+  frame.depth.height = h;
+  // Every pixel is written by its tile (in parallel), so the buffers only need the size.
+  frame.depth.depth.resize(n);
+  const bool want_normals = outputs.normals;
+  const bool want_labels = outputs.labels;
+  if (want_normals) {
+    frame.normals_S.resize(n);
+  } else {
+    frame.normals_S.clear();
+  }
+  if (want_labels) {
+    frame.labels.resize(n);
+  } else {
+    frame.labels.clear();
+  }
+  const Eigen::Matrix3f R_SW = camera.X_WS.linear().transpose().cast<float>();
   const Eigen::Vector3d p_WProjector = camera.X_WS * camera.p_SProjector;
-  const double cos_max = std::cos(artefacts.max_incidence_deg * M_PI / 180.0);
+  const float cos_max = static_cast<float>(std::cos(artefacts.max_incidence_deg * M_PI / 180.0));
+  const float near = static_cast<float>(camera.near_m);
+  const float far = static_cast<float>(camera.far_m);
+  const std::int32_t* const labels = impl_->labels.data();
+  // Raw pointers for the hot loop: stores through them need no reload of the vectors.
+  float* const depth_out = frame.depth.depth.data();
+  std::int32_t* const labels_out = frame.labels.data();
+  Eigen::Vector3f* const normals_out = frame.normals_S.data();
   const bool grazing = artefacts.max_incidence_deg < 90.0;
   const bool noise = artefacts.noise_sigma_m > 0 || artefacts.noise_sigma_per_m2 > 0;
+  const float* const quantiles = NormalQuantiles().data();
   const Region region{0, 0, w, h};
-  ForEachTile(region, [&](int u, int v) {
-    alignas(64) RTCRayHit16 rh;
-    alignas(64) int valid[16];
-    FillPacket(camera, region, u, v, rh, valid);
-    RTCIntersectContext context;
-    rtcInitIntersectContext(&context);
-    rtcIntersect16(valid, impl_->scene, &context, &rh);
+  TraceRegion(impl_->scene, camera, region, [&](int u, int v, RTCRayHit16& rh, const int* valid) {
+    // Most tiles of a bin scene see nothing at all (outside the bin's footprint): write them out
+    // without the per-hit work.
+    bool any_hit = false;
+    for (int k = 0; k < 16; ++k) any_hit |= valid[k] != 0 && rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+    if (!any_hit) {
+      for (int k = 0; k < 16; ++k) {
+        if (valid[k] == 0) continue;
+        const std::size_t pixel = static_cast<std::size_t>(v + k / kTile) * w + (u + k % kTile);
+        depth_out[pixel] = 0.0f;
+        if (want_labels) labels_out[pixel] = -1;
+        if (want_normals) normals_out[pixel].setZero();
+      }
+      return;
+    }
     alignas(64) RTCRay16 shadow;
     alignas(64) int shadow_valid[16];
     float z[16];
     for (int k = 0; k < 16; ++k) {
       shadow_valid[k] = 0;
       z[k] = 0.0f;
-      if (valid[k] == 0 || rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) continue;
+      if (valid[k] == 0) continue;
       const std::size_t pixel = static_cast<std::size_t>(v + k / kTile) * w + (u + k % kTile);
-      const Eigen::Vector3d d_W(rh.ray.dir_x[k], rh.ray.dir_y[k], rh.ray.dir_z[k]);
-      Eigen::Vector3d n_W(rh.hit.Ng_x[k], rh.hit.Ng_y[k], rh.hit.Ng_z[k]);
+      depth_out[pixel] = 0.0f;
+      if (rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) {
+        if (want_labels) labels_out[pixel] = -1;
+        if (want_normals) normals_out[pixel].setZero();
+        continue;
+      }
+      // Per-hit work in float: the hit itself is a float from Embree.
+      const Eigen::Vector3f d_W(rh.ray.dir_x[k], rh.ray.dir_y[k], rh.ray.dir_z[k]);
+      Eigen::Vector3f n_W(rh.hit.Ng_x[k], rh.hit.Ng_y[k], rh.hit.Ng_z[k]);
       n_W.normalize();
       if (n_W.dot(d_W) > 0) n_W = -n_W;  // Face the camera.
-      frame.labels[pixel] = impl_->objects[rh.hit.geomID[k]].label;
-      frame.normals_S[pixel] = (R_SW * n_W).cast<float>();
-      const double t = rh.ray.tfar[k];
-      if (t < camera.near_m || t > camera.far_m) continue;
-      if (grazing && -n_W.dot(d_W) / d_W.norm() < cos_max) continue;
-      z[k] = static_cast<float>(t);
+      if (want_labels) labels_out[pixel] = labels[rh.hit.geomID[k]];
+      if (want_normals) normals_out[pixel] = R_SW * n_W;
+      const float t = rh.ray.tfar[k];
+      if (t < near || t > far) continue;
+      if (grazing && -n_W.dot(d_W) < cos_max * d_W.norm()) continue;
+      z[k] = t;
       if (artefacts.projector_shadow) {
-        const Eigen::Vector3d p_W = camera.X_WS.translation() + t * d_W;
+        const Eigen::Vector3d p_W = camera.X_WS.translation() + double(t) * d_W.cast<double>();
         const Eigen::Vector3d to_projector = p_WProjector - p_W;
-        if (n_W.dot(to_projector) <= 0) {
+        if (n_W.cast<double>().dot(to_projector) <= 0) {
           z[k] = 0.0f;  // The projector sees the back of this surface.
           continue;
         }
@@ -299,16 +382,15 @@ SensorFrame DepthSensor::Render(const Camera& camera, const SensorArtefacts& art
       double depth = z[k];
       if (noise) {
         const double sigma = artefacts.noise_sigma_m + artefacts.noise_sigma_per_m2 * depth * depth;
-        depth += sigma * Gaussian(artefacts.seed, pixel);
+        depth += sigma * Gaussian(quantiles, artefacts.seed, pixel);
       }
       if (artefacts.quantisation_m > 0) {
         depth = std::round(depth / artefacts.quantisation_m) * artefacts.quantisation_m;
       }
       if (depth < camera.near_m || depth > camera.far_m) continue;
-      frame.depth.depth[pixel] = static_cast<float>(depth);
+      depth_out[pixel] = static_cast<float>(depth);
     }
   });
-  return frame;
 }
 
 void DepthSensor::TraceBare(const Camera& camera, std::vector<float>& depth) const {
@@ -316,13 +398,7 @@ void DepthSensor::TraceBare(const Camera& camera, std::vector<float>& depth) con
   const int h = camera.K.height;
   depth.assign(static_cast<std::size_t>(w) * h, 0.0f);
   const Region region{0, 0, w, h};
-  ForEachTile(region, [&](int u, int v) {
-    alignas(64) RTCRayHit16 rh;
-    alignas(64) int valid[16];
-    FillPacket(camera, region, u, v, rh, valid);
-    RTCIntersectContext context;
-    rtcInitIntersectContext(&context);
-    rtcIntersect16(valid, impl_->scene, &context, &rh);
+  TraceRegion(impl_->scene, camera, region, [&](int u, int v, RTCRayHit16& rh, const int* valid) {
     for (int k = 0; k < 16; ++k) {
       if (valid[k] == 0 || rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) continue;
       depth[static_cast<std::size_t>(v + k / kTile) * w + (u + k % kTile)] = rh.ray.tfar[k];
@@ -364,13 +440,7 @@ std::vector<std::uint8_t> DepthSensor::RenderAlone(std::size_t index, const Came
   region.v1 = std::clamp(region.v1, 0, h);
   if (region.u0 >= region.u1 || region.v0 >= region.v1) return mask;
   RTCScene alone = BuildEmbreeScene(impl_->objects, {index});
-  ForEachTile(region, [&](int u, int v) {
-    alignas(64) RTCRayHit16 rh;
-    alignas(64) int valid[16];
-    FillPacket(camera, region, u, v, rh, valid);
-    RTCIntersectContext context;
-    rtcInitIntersectContext(&context);
-    rtcIntersect16(valid, alone, &context, &rh);
+  TraceRegion(alone, camera, region, [&](int u, int v, RTCRayHit16& rh, const int* valid) {
     for (int k = 0; k < 16; ++k) {
       if (valid[k] == 0 || rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) continue;
       mask[static_cast<std::size_t>(v + k / kTile) * w + (u + k % kTile)] = 1;

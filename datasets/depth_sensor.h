@@ -77,8 +77,15 @@ struct SensorArtefacts {
 /// facing the camera) and label of the first surface hit, regardless of artefacts.
 struct SensorFrame {
   geometry::DepthImage depth;
-  std::vector<Eigen::Vector3f> normals_S;  ///< Zero where nothing was hit.
-  std::vector<std::int32_t> labels;        ///< -1 where nothing was hit.
+  std::vector<Eigen::Vector3f> normals_S;  ///< Zero where nothing was hit (empty if not asked).
+  std::vector<std::int32_t> labels;        ///< -1 where nothing was hit (empty if not asked).
+};
+
+/// Which per-pixel outputs besides depth to produce. Each costs memory bandwidth: on the
+/// project machine the normals add about a third to an SXGA frame.
+struct RenderOutputs {
+  bool normals = true;
+  bool labels = true;
 };
 
 /// A scene built once (the BVH) and rendered from any camera. Thread-compatible: const methods
@@ -94,6 +101,12 @@ class DepthSensor {
 
   /// Renders one frame. Deterministic for the artefacts' seed.
   [[nodiscard]] SensorFrame Render(const Camera& camera, const SensorArtefacts& artefacts) const;
+  /// The same into `frame`, reusing its buffers: a sensor loop that renders frame after frame
+  /// into one SensorFrame allocates nothing after the first (fresh 26 MB buffers per SXGA frame
+  /// cost more in page faults than the ray casting).
+  /// Outputs that are off are left empty.
+  void Render(const Camera& camera, const SensorArtefacts& artefacts, SensorFrame& frame,
+              const RenderOutputs& outputs = {}) const;
 
   /// The baseline for benchmarks: the same rays through bare rtcIntersect16 packets, storing
   /// only the hit distance (0 for a miss). Nothing else.

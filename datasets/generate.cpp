@@ -145,7 +145,8 @@ SyntheticScene MakeScene(const geometry::TriangleMesh& part, const PartCollision
   scene.camera = CameraAbove(camera, height);
   const DepthSensor sensor(scene.objects);
   const SensorArtefacts artefacts = options.artefacts ? SensorArtefacts::Typical(seed) : SensorArtefacts{};
-  scene.frame = sensor.Render(scene.camera, artefacts);
+  // Normals are not part of a BOP dataset: skip them.
+  sensor.Render(scene.camera, artefacts, scene.frame, RenderOutputs{false, true});
   scene.image = GroundTruth(sensor, scene.objects, scene.camera, scene.frame, options.obj_id);
   return scene;
 }

@@ -439,6 +439,32 @@ void Append(std::string& buffer, T value) {
   buffer.append(bytes, sizeof(T));
 }
 
+// One record per point, x y z [nx ny nz] [label]: the point-major layout that PCD ascii and
+// binary and PLY share.
+void WriteAsciiRecords(std::ofstream& out, const PointCloud& cloud) {
+  out.precision(std::numeric_limits<float>::max_digits10);
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const auto& p = cloud.points[i];
+    out << p.x() << " " << p.y() << " " << p.z();
+    if (cloud.has_normals()) {
+      out << " " << cloud.normals[i].x() << " " << cloud.normals[i].y() << " "
+          << cloud.normals[i].z();
+    }
+    if (cloud.has_labels()) out << " " << cloud.labels[i];
+    out << "\n";
+  }
+}
+
+void AppendBinaryRecords(std::string& buffer, const PointCloud& cloud) {
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    for (int k = 0; k < 3; ++k) Append(buffer, cloud.points[i][k]);
+    if (cloud.has_normals()) {
+      for (int k = 0; k < 3; ++k) Append(buffer, cloud.normals[i][k]);
+    }
+    if (cloud.has_labels()) Append(buffer, cloud.labels[i]);
+  }
+}
+
 }  // namespace
 
 PointCloud ReadPcd(const std::string& path, NanPolicy nan) {
@@ -481,27 +507,11 @@ void WritePcd(const std::string& path, const PointCloud& cloud, PcdFormat format
       << "\nWIDTH " << cloud.width << "\nHEIGHT " << cloud.height
       << "\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << n << "\nDATA " << data << "\n";
   if (format == PcdFormat::kAscii) {
-    out.precision(std::numeric_limits<float>::max_digits10);
-    for (std::size_t i = 0; i < n; ++i) {
-      const auto& p = cloud.points[i];
-      out << p.x() << " " << p.y() << " " << p.z();
-      if (cloud.has_normals()) {
-        out << " " << cloud.normals[i].x() << " " << cloud.normals[i].y() << " "
-            << cloud.normals[i].z();
-      }
-      if (cloud.has_labels()) out << " " << cloud.labels[i];
-      out << "\n";
-    }
+    WriteAsciiRecords(out, cloud);
   } else {
     std::string buffer;
     if (format == PcdFormat::kBinary) {
-      for (std::size_t i = 0; i < n; ++i) {
-        for (int k = 0; k < 3; ++k) Append(buffer, cloud.points[i][k]);
-        if (cloud.has_normals()) {
-          for (int k = 0; k < 3; ++k) Append(buffer, cloud.normals[i][k]);
-        }
-        if (cloud.has_labels()) Append(buffer, cloud.labels[i]);
-      }
+      AppendBinaryRecords(buffer, cloud);
       out.write(buffer.data(), static_cast<std::streamsize>(buffer.size()));
     } else {
       for (int k = 0; k < 3; ++k) {
@@ -539,26 +549,10 @@ void WritePly(const std::string& path, const PointCloud& cloud, PlyFormat format
   if (cloud.has_labels()) out << "property int label\n";
   out << "end_header\n";
   if (format == PlyFormat::kAscii) {
-    out.precision(std::numeric_limits<float>::max_digits10);
-    for (std::size_t i = 0; i < cloud.size(); ++i) {
-      const auto& p = cloud.points[i];
-      out << p.x() << " " << p.y() << " " << p.z();
-      if (cloud.has_normals()) {
-        out << " " << cloud.normals[i].x() << " " << cloud.normals[i].y() << " "
-            << cloud.normals[i].z();
-      }
-      if (cloud.has_labels()) out << " " << cloud.labels[i];
-      out << "\n";
-    }
+    WriteAsciiRecords(out, cloud);
   } else {
     std::string buffer;
-    for (std::size_t i = 0; i < cloud.size(); ++i) {
-      for (int k = 0; k < 3; ++k) Append(buffer, cloud.points[i][k]);
-      if (cloud.has_normals()) {
-        for (int k = 0; k < 3; ++k) Append(buffer, cloud.normals[i][k]);
-      }
-      if (cloud.has_labels()) Append(buffer, cloud.labels[i]);
-    }
+    AppendBinaryRecords(buffer, cloud);
     out.write(buffer.data(), static_cast<std::streamsize>(buffer.size()));
   }
   Require(out, path);
