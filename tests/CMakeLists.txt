@@ -36,7 +36,7 @@ binpick_test(NAME geometry_test LABEL unit
   LIBS binpick::geometry assimp::assimp binpick_pcl::io binpick_pcl::common)
 
 binpick_test(NAME datasets_test LABEL unit
-  SOURCES datasets/depth_sensor_test.cpp datasets/bop_test.cpp
+  SOURCES datasets/depth_sensor_test.cpp datasets/bop_test.cpp datasets/metrics_test.cpp
   LIBS binpick::datasets)
 binpick_test(NAME pile_accuracy_test LABEL accuracy
   SOURCES datasets/pile_accuracy_test.cpp
