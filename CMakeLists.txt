@@ -31,6 +31,7 @@ find_package(Threads REQUIRED)
 add_subdirectory(module/spec)
 add_subdirectory(module/core)
 add_subdirectory(perception/geometry)
+add_subdirectory(perception)
 add_subdirectory(datasets)
 add_subdirectory(tools)
 

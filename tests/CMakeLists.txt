@@ -47,3 +47,7 @@ add_test(NAME BopToolkitCompat.GeneratedDatasetLoads
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/datasets/bop_toolkit_compat.py
           $<TARGET_FILE:binpick> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(BopToolkitCompat.GeneratedDatasetLoads PROPERTIES LABELS integration)
+
+binpick_test(NAME perception_test LABEL unit
+  SOURCES perception/pose_estimation_test.cpp
+  LIBS binpick::perception binpick::datasets)

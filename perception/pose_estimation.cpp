@@ -1,0 +1,583 @@
+#include "perception/pose_estimation.h"
+
+#include <algorithm>
+#include <array>
+#include <limits>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <mutex>
+#include <thread>
+#include <unordered_map>
+
+#include <Eigen/Cholesky>
+
+#include "perception/geometry/errors.h"
+
+namespace binpick::perception {
+
+using geometry::GeometryError;
+
+void PoseEstimationParams::Validate() const {
+  const auto bad = [](const std::string& field) {
+    throw GeometryError("pose estimation parameters: " + field);
+  };
+  if (!(sampling_ratio > 0.005 && sampling_ratio < 0.5)) bad("sampling_ratio must be in (0.005, 0.5)");
+  if (!(angle_step_deg >= 2 && angle_step_deg <= 45)) bad("angle_step_deg must be in [2, 45]");
+  if (reference_stride < 1) bad("reference_stride must be at least 1");
+  if (max_peaks_per_reference < 1) bad("max_peaks_per_reference must be at least 1");
+  if (!(cluster_translation_ratio > 0) || !(cluster_rotation_deg > 0)) bad("cluster thresholds must be positive");
+  if (clusters_to_refine < 1) bad("clusters_to_refine must be at least 1");
+  if (icp_iterations < 0) bad("icp_iterations must be >= 0");
+  if (!(inlier_ratio > 0) || !(inlier_min_m >= 0)) bad("inlier band must be positive");
+  if (!(nms_ratio > 0)) bad("nms_ratio must be positive");
+  if (model_samples < 100) bad("model_samples must be at least 100");
+}
+
+namespace {
+
+struct OrientedPoint {
+  Eigen::Vector3f p;
+  Eigen::Vector3f n;  // Unit.
+};
+
+std::int64_t CellKey(const Eigen::Vector3f& p, float cell) {
+  const auto q = [&](float v) { return static_cast<std::int64_t>(std::floor(v / cell)) & 0x1FFFFF; };
+  return (q(p.x()) << 42) | (q(p.y()) << 21) | q(p.z());
+}
+
+// Averages points and normals per voxel.
+std::vector<OrientedPoint> VoxelDownsample(const std::vector<OrientedPoint>& in, float cell) {
+  std::unordered_map<std::int64_t, std::pair<OrientedPoint, int>> cells;
+  cells.reserve(in.size() / 4 + 1);
+  for (const auto& op : in) {
+    auto& [sum, count] = cells.try_emplace(CellKey(op.p, cell), OrientedPoint{Eigen::Vector3f::Zero(), Eigen::Vector3f::Zero()}, 0).first->second;
+    sum.p += op.p;
+    sum.n += op.n;
+    ++count;
+  }
+  std::vector<OrientedPoint> out;
+  out.reserve(cells.size());
+  for (auto& [key, value] : cells) {
+    OrientedPoint op{value.first.p / static_cast<float>(value.second), value.first.n};
+    const float norm = op.n.norm();
+    if (norm < 1e-3f * value.second) continue;  // Normals cancel: an edge, unusable.
+    op.n /= norm;
+    out.push_back(op);
+  }
+  // Deterministic order regardless of the hash map's.
+  std::sort(out.begin(), out.end(), [](const OrientedPoint& a, const OrientedPoint& b) {
+    return std::tie(a.p.x(), a.p.y(), a.p.z()) < std::tie(b.p.x(), b.p.y(), b.p.z());
+  });
+  return out;
+}
+
+// Points bucketed in cubic cells for radius queries.
+class SpatialHash {
+ public:
+  SpatialHash(const std::vector<OrientedPoint>& points, float cell) : points_(points), cell_(cell) {
+    for (std::size_t i = 0; i < points.size(); ++i) buckets_[CellKey(points[i].p, cell)].push_back(static_cast<int>(i));
+  }
+  template <class Fn>
+  void ForEachWithin(const Eigen::Vector3f& p, float radius, Fn&& fn) const {
+    const int r = static_cast<int>(std::ceil(radius / cell_));
+    const float r2 = radius * radius;
+    const Eigen::Vector3f base = p / cell_;
+    const int cx = static_cast<int>(std::floor(base.x())), cy = static_cast<int>(std::floor(base.y())),
+              cz = static_cast<int>(std::floor(base.z()));
+    for (int dx = -r; dx <= r; ++dx) {
+      for (int dy = -r; dy <= r; ++dy) {
+        for (int dz = -r; dz <= r; ++dz) {
+          const Eigen::Vector3f c((cx + dx + 0.5f) * cell_, (cy + dy + 0.5f) * cell_, (cz + dz + 0.5f) * cell_);
+          const auto it = buckets_.find(CellKey(c, cell_));
+          if (it == buckets_.end()) continue;
+          for (int i : it->second) {
+            if ((points_[static_cast<std::size_t>(i)].p - p).squaredNorm() <= r2) fn(i);
+          }
+        }
+      }
+    }
+  }
+  // Nearest point within radius, or -1.
+  int Nearest(const Eigen::Vector3f& p, float radius) const {
+    int best = -1;
+    float best_d = radius * radius;
+    ForEachWithin(p, radius, [&](int i) {
+      const float d = (points_[static_cast<std::size_t>(i)].p - p).squaredNorm();
+      if (d <= best_d) {
+        best_d = d;
+        best = i;
+      }
+    });
+    return best;
+  }
+
+ private:
+  const std::vector<OrientedPoint>& points_;
+  float cell_;
+  std::unordered_map<std::int64_t, std::vector<int>> buckets_;
+};
+
+// The rigid map taking p to the origin and n onto +x.
+Eigen::Isometry3f LocalFrame(const OrientedPoint& op) {
+  const Eigen::Quaternionf q = Eigen::Quaternionf::FromTwoVectors(op.n, Eigen::Vector3f::UnitX());
+  Eigen::Isometry3f T = Eigen::Isometry3f::Identity();
+  T.linear() = q.toRotationMatrix();
+  T.translation() = -(T.linear() * op.p);
+  return T;
+}
+
+struct PairEntry {
+  std::int32_t reference;  // Model reference point.
+  float alpha;             // Angle of the other point about x in the reference's local frame.
+};
+
+}  // namespace
+
+struct PoseEstimator::Impl {
+  PoseEstimationParams params;
+  double diameter = 0;
+  float voxel = 0;         // m
+  float angle_step = 0;    // rad
+  int angle_bins = 0;      // Feature angle bins over [0, pi].
+  int alpha_bins = 0;      // Vote angle bins over [-pi, pi).
+  std::vector<OrientedPoint> model;        // Downsampled, in the model frame.
+  std::vector<OrientedPoint> dense_model;  // Surface samples for ICP and verification.
+  double sample_spacing = 0;               // m: mean distance between dense samples.
+  std::vector<Eigen::Isometry3f> model_frames;
+  // The feature table, dense: the entries of key k are entries[offsets[k] .. offsets[k + 1]).
+  std::vector<std::uint32_t> offsets;
+  std::vector<PairEntry> entries;
+
+  // Angle bin of acos(c) by table (acos per feature was most of the voting time): 4096 cells
+  // over c in [-1, 1], each holding the bin of its centre; at most 0.03 degrees off at a bin edge.
+  std::vector<std::uint8_t> angle_bin_of_cos;
+  std::uint32_t right_angle_bin = 0;
+  void BuildAngleTable() {
+    right_angle_bin = static_cast<std::uint32_t>(std::min(static_cast<int>((M_PI / 2) / angle_step), angle_bins - 1));
+    constexpr int kCells = 4096;
+    angle_bin_of_cos.resize(kCells);
+    for (int i = 0; i < kCells; ++i) {
+      const double c = -1.0 + (i + 0.5) * 2.0 / kCells;
+      angle_bin_of_cos[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(
+          std::min(static_cast<int>(std::acos(c) / angle_step), angle_bins - 1));
+    }
+  }
+  std::uint32_t AngleBin(float c) const {
+    const int i = static_cast<int>((std::clamp(c, -1.0f, 1.0f) + 1.0f) * 2048.0f);
+    return angle_bin_of_cos[static_cast<std::size_t>(std::min(i, 4095))];
+  }
+
+  std::uint32_t Key(const OrientedPoint& a, const OrientedPoint& b, bool& ok) const {
+    const Eigen::Vector3f d = b.p - a.p;
+    const float dist = d.norm();
+    ok = dist > 1e-9f && dist <= diameter * 1.05;
+    if (!ok) return 0;
+    const Eigen::Vector3f dn = d / dist;
+    const std::uint32_t f0 = static_cast<std::uint32_t>(dist / voxel);
+    const std::uint32_t f1 = AngleBin(a.n.dot(dn));
+    const std::uint32_t f2 = AngleBin(b.n.dot(dn));
+    const std::uint32_t f3 = AngleBin(a.n.dot(b.n));
+    // Coplanar pairs (parallel normals, both perpendicular to the line between the points) say
+    // nothing but "plane": bin floors and part faces are full of them, and their votes both
+    // swamp the accumulator and cost most of the voting time. Neither model nor scene uses them.
+    if (f3 == 0 && f1 == right_angle_bin && f2 == right_angle_bin) {
+      ok = false;
+      return 0;
+    }
+    const std::uint32_t A = static_cast<std::uint32_t>(angle_bins);
+    return ((f0 * A + f1) * A + f2) * A + f3;
+  }
+};
+
+PoseEstimator::PoseEstimator(const geometry::TriangleMesh& mesh, const PoseEstimationParams& params)
+    : impl_(std::make_unique<Impl>()) {
+  params.Validate();
+  if (mesh.triangles.empty()) throw GeometryError("pose estimation: the model mesh is empty");
+  Impl& m = *impl_;
+  m.params = params;
+  m.diameter = mesh.Diameter();
+  if (!(m.diameter > 0)) throw GeometryError("pose estimation: the model has no extent");
+  m.voxel = static_cast<float>(params.sampling_ratio * m.diameter);
+  m.angle_step = static_cast<float>(params.angle_step_deg * M_PI / 180.0);
+  m.angle_bins = static_cast<int>(std::ceil(M_PI / m.angle_step));
+  m.alpha_bins = static_cast<int>(std::ceil(2 * M_PI / m.angle_step));
+  m.BuildAngleTable();
+  const geometry::PointCloud samples = geometry::SampleSurface(mesh, 40000, 1);
+  std::vector<OrientedPoint> all;
+  for (std::size_t i = 0; i < samples.size(); ++i) all.push_back({samples.points[i], samples.normals[i]});
+  m.model = VoxelDownsample(all, m.voxel);
+  const geometry::PointCloud dense = geometry::SampleSurface(mesh, static_cast<std::size_t>(params.model_samples), 2);
+  for (std::size_t i = 0; i < dense.size(); ++i) m.dense_model.push_back({dense.points[i], dense.normals[i]});
+  m.sample_spacing = std::sqrt(mesh.SurfaceArea() / static_cast<double>(dense.size()));
+  for (const auto& op : m.model) m.model_frames.push_back(LocalFrame(op));
+  const std::uint32_t A = static_cast<std::uint32_t>(m.angle_bins);
+  const std::uint32_t distance_bins = static_cast<std::uint32_t>(1.05 * m.diameter / m.voxel) + 2;
+  const std::uint32_t keys = distance_bins * A * A * A;
+  std::vector<std::pair<std::uint32_t, PairEntry>> keyed;
+  for (std::size_t r = 0; r < m.model.size(); ++r) {
+    for (std::size_t i = 0; i < m.model.size(); ++i) {
+      if (i == r) continue;
+      bool ok = false;
+      const std::uint32_t key = m.Key(m.model[r], m.model[i], ok);
+      if (!ok || key >= keys) continue;
+      const Eigen::Vector3f q = m.model_frames[r] * m.model[i].p;
+      keyed.push_back({key, {static_cast<std::int32_t>(r), std::atan2(q.z(), q.y())}});
+    }
+  }
+  std::stable_sort(keyed.begin(), keyed.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  m.offsets.assign(keys + 1, 0);
+  for (const auto& [key, entry] : keyed) ++m.offsets[key + 1];
+  for (std::uint32_t k = 0; k < keys; ++k) m.offsets[k + 1] += m.offsets[k];
+  m.entries.reserve(keyed.size());
+  for (const auto& [key, entry] : keyed) m.entries.push_back(entry);
+}
+
+PoseEstimator::~PoseEstimator() = default;
+double PoseEstimator::diameter() const { return impl_->diameter; }
+std::size_t PoseEstimator::model_points() const { return impl_->model.size(); }
+std::size_t PoseEstimator::table_entries() const { return impl_->entries.size(); }
+
+namespace {
+
+struct Hypothesis {
+  Eigen::Isometry3f X_SO;
+  int votes;
+};
+
+// Normals of an organised depth image from central differences, facing the camera.
+std::vector<OrientedPoint> SceneFromDepth(const DepthFrame& frame, float max_jump) {
+  const auto& d = frame.depth;
+  const auto& K = frame.K;
+  std::vector<OrientedPoint> out;
+  const auto point = [&](int u, int v) -> Eigen::Vector3f {
+    return K.Unproject(u, v, d.at(u, v)).cast<float>();
+  };
+  for (int v = 1; v + 1 < d.height; ++v) {
+    for (int u = 1; u + 1 < d.width; ++u) {
+      // Written as !(x > 0) so that NaN and infinities count as missing too.
+      const auto usable = [](float x) { return x > 0 && std::isfinite(x); };
+      const float z = d.at(u, v);
+      if (!usable(z)) continue;
+      const float zl = d.at(u - 1, v), zr = d.at(u + 1, v), zu = d.at(u, v - 1), zd = d.at(u, v + 1);
+      if (!usable(zl) || !usable(zr) || !usable(zu) || !usable(zd)) continue;
+      if (std::abs(zl - z) > max_jump || std::abs(zr - z) > max_jump || std::abs(zu - z) > max_jump ||
+          std::abs(zd - z) > max_jump) {
+        continue;  // A depth edge: no reliable normal.
+      }
+      const Eigen::Vector3f p = point(u, v);
+      if (frame.roi_S && !frame.roi_S->contains(p.cast<double>())) continue;
+      Eigen::Vector3f n = (point(u + 1, v) - point(u - 1, v)).cross(point(u, v + 1) - point(u, v - 1));
+      const float norm = n.norm();
+      if (!(norm > 0)) continue;
+      n /= norm;
+      if (n.dot(p) > 0) n = -n;
+      out.push_back({p, n});
+    }
+  }
+  return out;
+}
+
+double RotationAngle(const Eigen::Matrix3f& a, const Eigen::Matrix3f& b) {
+  const double c = ((a.transpose() * b).trace() - 1.0) / 2.0;
+  return std::acos(std::clamp(c, -1.0, 1.0));
+}
+
+Eigen::Isometry3f Exp(const Eigen::Matrix<double, 6, 1>& x) {
+  Eigen::Isometry3f T = Eigen::Isometry3f::Identity();
+  const Eigen::Vector3d w = x.head<3>();
+  const double angle = w.norm();
+  if (angle > 1e-12) T.linear() = Eigen::AngleAxisd(angle, w / angle).toRotationMatrix().cast<float>();
+  T.translation() = x.tail<3>().cast<float>();
+  return T;
+}
+
+}  // namespace
+
+std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
+                                             const spec::StopCondition& stop,
+                                             DetectStats* stats) const {
+  const Impl& m = *impl_;
+  frame.K.Validate();
+  if (frame.depth.width != frame.K.width || frame.depth.height != frame.K.height ||
+      frame.depth.depth.size() != static_cast<std::size_t>(frame.K.width) * frame.K.height) {
+    throw GeometryError("pose estimation: depth image and intrinsics differ in size");
+  }
+  if (top_k <= 0 || m.model.empty()) return {};
+  const float diameter = static_cast<float>(m.diameter);
+  const auto t_start = std::chrono::steady_clock::now();
+  const auto ms = [&] { return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start).count(); };
+  // Scene: oriented points, fine for ICP and verification, voxelised for voting.
+  const std::vector<OrientedPoint> raw = SceneFromDepth(frame, 0.25f * m.voxel + 0.002f);
+  if (raw.size() < 10) return {};
+  const std::vector<OrientedPoint> fine = VoxelDownsample(raw, 0.35f * m.voxel);
+  const std::vector<OrientedPoint> scene = VoxelDownsample(raw, m.voxel);
+  DetectStats local_stats;
+  local_stats.scene_points = scene.size();
+  local_stats.prepare_ms = ms();
+  if (scene.size() < 3) return {};
+  const SpatialHash scene_hash(scene, diameter / 2);
+  const SpatialHash fine_hash(fine, 2.0f * m.voxel);
+
+  // ---- Voting.
+  std::vector<std::size_t> references;
+  for (std::size_t i = 0; i < scene.size(); i += static_cast<std::size_t>(m.params.reference_stride)) {
+    references.push_back(i);
+  }
+  std::vector<Hypothesis> hypotheses;
+  std::mutex mutex;
+  std::atomic<std::size_t> next{0};
+  const auto vote = [&] {
+    const std::size_t cells = m.model.size() * static_cast<std::size_t>(m.alpha_bins);
+    std::vector<std::int32_t> accumulator(cells, 0);
+    std::vector<std::size_t> touched;
+    std::vector<Hypothesis> local;
+    for (std::size_t r = next++; r < references.size(); r = next++) {
+      if (stop.ShouldStop()) break;
+      const OrientedPoint& sr = scene[references[r]];
+      const Eigen::Isometry3f Ts = LocalFrame(sr);
+      touched.clear();
+      scene_hash.ForEachWithin(sr.p, diameter, [&](int i) {
+        const OrientedPoint& si = scene[static_cast<std::size_t>(i)];
+        bool ok = false;
+        const std::uint32_t key = m.Key(sr, si, ok);
+        if (!ok || key + 1 >= m.offsets.size()) return;
+        const std::uint32_t begin = m.offsets[key], end = m.offsets[key + 1];
+        if (begin == end) return;
+        const Eigen::Vector3f q = Ts * si.p;
+        const float alpha_s = std::atan2(q.z(), q.y());
+        for (std::uint32_t k = begin; k < end; ++k) {
+          const PairEntry& e = m.entries[k];
+          float alpha = alpha_s - e.alpha;
+          if (alpha < -static_cast<float>(M_PI)) alpha += 2 * static_cast<float>(M_PI);
+          if (alpha >= static_cast<float>(M_PI)) alpha -= 2 * static_cast<float>(M_PI);
+          const float f = (alpha + static_cast<float>(M_PI)) / m.angle_step;
+          const int bin = std::min(static_cast<int>(f), m.alpha_bins - 1);
+          // Vote spreading: the neighbouring angle bin on the nearer side gets a vote too.
+          const int other = (f - bin < 0.5f) ? (bin + m.alpha_bins - 1) % m.alpha_bins : (bin + 1) % m.alpha_bins;
+          for (int b : {bin, other}) {
+            const std::size_t cell = static_cast<std::size_t>(e.reference) * m.alpha_bins + b;
+            if (accumulator[cell]++ == 0) touched.push_back(cell);
+          }
+        }
+      });
+      // The strongest peaks become pose candidates.
+      std::partial_sort(touched.begin(), touched.begin() + std::min<std::size_t>(touched.size(), m.params.max_peaks_per_reference),
+                        touched.end(), [&](std::size_t a, std::size_t b) { return accumulator[a] > accumulator[b]; });
+      for (std::size_t k = 0; k < std::min<std::size_t>(touched.size(), m.params.max_peaks_per_reference); ++k) {
+        const std::size_t cell = touched[k];
+        const int votes = accumulator[cell];
+        if (votes < 3) break;
+        const std::size_t mr = cell / static_cast<std::size_t>(m.alpha_bins);
+        const float alpha = (static_cast<float>(cell % m.alpha_bins) + 0.5f) * m.angle_step - static_cast<float>(M_PI);
+        const Eigen::Isometry3f X = Ts.inverse() * Eigen::AngleAxisf(alpha, Eigen::Vector3f::UnitX()) * m.model_frames[mr];
+        local.push_back({X, votes});
+      }
+      for (std::size_t cell : touched) accumulator[cell] = 0;
+    }
+    std::lock_guard<std::mutex> lock(mutex);
+    hypotheses.insert(hypotheses.end(), local.begin(), local.end());
+  };
+  {
+    std::thread second(vote);
+    vote();
+    second.join();
+  }
+  local_stats.references = references.size();
+  local_stats.hypotheses = hypotheses.size();
+  local_stats.vote_ms = ms() - local_stats.prepare_ms;
+  // ---- Pose clustering (greedy, strongest first).
+  std::sort(hypotheses.begin(), hypotheses.end(), [](const Hypothesis& a, const Hypothesis& b) {
+    if (a.votes != b.votes) return a.votes > b.votes;
+    return a.X_SO.translation().x() < b.X_SO.translation().x();
+  });
+  struct Cluster {
+    Eigen::Isometry3f X;
+    int votes;
+  };
+  std::vector<Cluster> clusters;
+  const float t_thr = static_cast<float>(m.params.cluster_translation_ratio * m.diameter);
+  const double r_thr = m.params.cluster_rotation_deg * M_PI / 180.0;
+  for (const auto& h : hypotheses) {
+    bool merged = false;
+    for (auto& c : clusters) {
+      if ((c.X.translation() - h.X_SO.translation()).norm() < t_thr &&
+          RotationAngle(c.X.linear(), h.X_SO.linear()) < r_thr) {
+        c.votes += h.votes;
+        merged = true;
+        break;
+      }
+    }
+    if (!merged) clusters.push_back({h.X_SO, h.votes});
+    if (clusters.size() > 2000) break;
+  }
+  std::sort(clusters.begin(), clusters.end(), [](const Cluster& a, const Cluster& b) { return a.votes > b.votes; });
+  if (clusters.size() > static_cast<std::size_t>(m.params.clusters_to_refine)) clusters.resize(static_cast<std::size_t>(m.params.clusters_to_refine));
+
+  // ---- Refinement (point-to-plane ICP) and verification, per cluster.
+  const float band = static_cast<float>(std::max(m.params.inlier_ratio * m.diameter, m.params.inlier_min_m));
+  const auto& K = frame.K;
+  std::vector<Detection> detections(clusters.size());
+  std::atomic<std::size_t> next_cluster{0};
+  const auto refine = [&] {
+    for (std::size_t c = next_cluster++; c < clusters.size(); c = next_cluster++) {
+      if (stop.ShouldStop()) break;
+      Eigen::Isometry3f X = clusters[c].X;
+      for (int it = 0; it < m.params.icp_iterations; ++it) {
+        const float radius = std::max(0.5f * m.voxel, 2.0f * m.voxel * (1.0f - static_cast<float>(it) / m.params.icp_iterations));
+        Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
+        Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
+        int pairs = 0;
+        for (std::size_t i = 0; i < m.dense_model.size(); i += 8) {
+          const Eigen::Vector3f p = X * m.dense_model[i].p;
+          const Eigen::Vector3f n_model = X.linear() * m.dense_model[i].n;
+          if (n_model.dot(p) >= 0) continue;  // Faces away from the camera.
+          const int j = fine_hash.Nearest(p, radius);
+          if (j < 0) continue;
+          const OrientedPoint& q = fine[static_cast<std::size_t>(j)];
+          if (q.n.dot(n_model) < 0.5f) continue;
+          const Eigen::Vector3d pd = p.cast<double>(), nd = q.n.cast<double>();
+          Eigen::Matrix<double, 6, 1> J;
+          J.head<3>() = pd.cross(nd);
+          J.tail<3>() = nd;
+          const double r = (pd - q.p.cast<double>()).dot(nd);
+          A += J * J.transpose();
+          b -= J * r;
+          ++pairs;
+        }
+        if (pairs < 12) break;
+        const Eigen::Matrix<double, 6, 1> x = A.ldlt().solve(b);
+        if (!x.allFinite()) break;
+        X = Exp(x) * X;
+        if (x.head<3>().norm() < 1e-5 && x.tail<3>().norm() < 1e-6) break;
+      }
+      // Verification: render the model's depth at this pose by splatting its surface samples
+      // into a z-buffer (each sample covering its share of the surface), then compare the
+      // interior of that silhouette (pixels whose four neighbours are covered too, so edges
+      // blurred by pixel rounding do not count) with the measured depth.
+      int facing = 0, unknown = 0, inliers = 0, through = 0;
+      int edge_supported = 0, edge_flush = 0;
+      {
+        int u0 = K.width, v0 = K.height, u1 = -1, v1 = -1;
+        std::vector<std::array<float, 3>> splats;  // u, v, z
+        for (const auto& mp : m.dense_model) {
+          const Eigen::Vector3f p = X * mp.p;
+          if ((X.linear() * mp.n).dot(p) >= 0 || p.z() <= 0) continue;
+          const Eigen::Vector2d uv = K.Project(p.cast<double>());
+          if (!(uv.x() > -1 && uv.y() > -1 && uv.x() < K.width && uv.y() < K.height)) continue;
+          splats.push_back({static_cast<float>(uv.x()), static_cast<float>(uv.y()), p.z()});
+        }
+        std::vector<float> zbuf;
+        int bw = 0, bh = 0;
+        if (!splats.empty()) {
+          for (const auto& sp : splats) {
+            u0 = std::min(u0, static_cast<int>(sp[0]) - 3);
+            v0 = std::min(v0, static_cast<int>(sp[1]) - 3);
+            u1 = std::max(u1, static_cast<int>(sp[0]) + 4);
+            v1 = std::max(v1, static_cast<int>(sp[1]) + 4);
+          }
+          u0 = std::max(u0, 0);
+          v0 = std::max(v0, 0);
+          u1 = std::min(u1, K.width);
+          v1 = std::min(v1, K.height);
+          bw = u1 - u0;
+          bh = v1 - v0;
+          zbuf.assign(static_cast<std::size_t>(bw) * bh, std::numeric_limits<float>::infinity());
+          for (const auto& sp : splats) {
+            // Cover the sample's share of the surface, no more: an oversized splat spills past
+            // the outline onto the background and reads as "seen through".
+            const int half = std::clamp(static_cast<int>(0.5 * K.fx * m.sample_spacing / sp[2] + 0.5), 0, 3);
+            const int cu = static_cast<int>(std::lround(sp[0])), cv = static_cast<int>(std::lround(sp[1]));
+            for (int v = std::max(cv - half, v0); v <= std::min(cv + half, v1 - 1); ++v) {
+              for (int u = std::max(cu - half, u0); u <= std::min(cu + half, u1 - 1); ++u) {
+                float& z = zbuf[static_cast<std::size_t>(v - v0) * bw + (u - u0)];
+                z = std::min(z, sp[2]);
+              }
+            }
+          }
+        }
+        const auto covered = [&](int u, int v) {
+          return u >= u0 && v >= v0 && u < u1 && v < v1 &&
+                 std::isfinite(zbuf[static_cast<std::size_t>(v - v0) * bw + (u - u0)]);
+        };
+        for (int v = v0; v < v1; ++v) {
+          for (int u = u0; u < u1; ++u) {
+            if (!covered(u, v)) continue;
+            if (!covered(u - 1, v) || !covered(u + 1, v) || !covered(u, v - 1) || !covered(u, v + 1)) {
+              // A silhouette pixel: a real part stands out of what is around it. Look two
+              // pixels outward for the measured depth beyond the edge.
+              const float z = zbuf[static_cast<std::size_t>(v - v0) * bw + (u - u0)];
+              for (const auto& [du, dv] : {std::pair{-2, 0}, std::pair{2, 0}, std::pair{0, -2}, std::pair{0, 2}}) {
+                const int ou = u + du, ov = v + dv;
+                if (ou < 0 || ov < 0 || ou >= K.width || ov >= K.height || covered(ou, ov)) continue;
+                const float d = frame.depth.at(ou, ov);
+                if (!(d > 0) || !std::isfinite(d)) continue;
+                if (d > z + band) {
+                  ++edge_supported;
+                } else if (std::abs(d - z) <= band) {
+                  ++edge_flush;
+                }
+                break;
+              }
+              continue;
+            }
+            const float z = zbuf[static_cast<std::size_t>(v - v0) * bw + (u - u0)];
+            // Only where the model's own rendering is smooth: at its inner depth steps (holes,
+            // slots, overhangs) pixel rounding alone makes model and sensor disagree.
+            const auto zat = [&](int uu, int vv) { return zbuf[static_cast<std::size_t>(vv - v0) * bw + (uu - u0)]; };
+            if (std::abs(zat(u - 1, v) - z) > band || std::abs(zat(u + 1, v) - z) > band ||
+                std::abs(zat(u, v - 1) - z) > band || std::abs(zat(u, v + 1) - z) > band) {
+              continue;
+            }
+            ++facing;
+            const float d = frame.depth.at(u, v);
+            if (!(d > 0) || !std::isfinite(d)) {
+              ++unknown;
+            } else if (std::abs(d - z) <= band) {
+              ++inliers;
+            } else if (d > z + band) {
+              ++through;
+            }
+          }
+        }
+      }
+      Detection det;
+      det.X_SO = X.cast<double>();
+      det.votes = clusters[c].votes;
+      const int counted = facing - unknown;
+      const double surface = counted > 0 ? std::clamp(static_cast<double>(inliers - through) / counted, 0.0, 1.0) : 0.0;
+      // A pose whose outline continues flush into the surrounding surface (a face of the model
+      // laid into a plane, as on an empty bin floor) is not a part standing out of the scene.
+      const int edges = edge_supported + edge_flush;
+      const double outline = edges > 0 ? static_cast<double>(edge_supported) / edges : 0.0;
+      det.confidence = surface * outline;
+      detections[c] = det;
+    }
+  };
+  {
+    std::thread second(refine);
+    refine();
+    second.join();
+  }
+  local_stats.clusters = clusters.size();
+  local_stats.refine_ms = ms() - local_stats.prepare_ms - local_stats.vote_ms;
+  if (stats != nullptr) *stats = local_stats;
+  // ---- Non-maximum suppression by instance position, best first.
+  std::sort(detections.begin(), detections.end(), [](const Detection& a, const Detection& b) {
+    if (a.confidence != b.confidence) return a.confidence > b.confidence;
+    return a.votes > b.votes;
+  });
+  std::vector<Detection> kept;
+  const double nms = m.params.nms_ratio * m.diameter;
+  for (const auto& d : detections) {
+    if (d.confidence <= 0) continue;
+    const bool duplicate = std::any_of(kept.begin(), kept.end(), [&](const Detection& k) {
+      return (k.X_SO.translation() - d.X_SO.translation()).norm() < nms;
+    });
+    if (!duplicate) kept.push_back(d);
+    if (static_cast<int>(kept.size()) >= top_k) break;
+  }
+  return kept;
+}
+
+}  // namespace binpick::perception

@@ -1,0 +1,103 @@
+#pragma once
+/// @file
+/// Model-based 6D pose estimation of many instances of one part in clutter, on depth images:
+/// point pair features (Drost et al., CVPR 2010) with improvements after Vidal et al. (2018):
+/// voxel sampling with normals from the organised depth image, vote spreading over the
+/// rotation angle, pose clustering; point-to-plane ICP refinement; verification by projecting
+/// the model into the measured depth image (penalising depth seen through the model); and
+/// non-maximum suppression by instance position.
+///
+/// Note: point pair feature matching is covered by an MVTec patent (US 8830229) in some
+/// jurisdictions.
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "module/spec/stop_condition.h"
+#include "perception/geometry/depth_image.h"
+#include "perception/geometry/mesh.h"
+
+namespace binpick::perception {
+
+/// Parameters with their units; `Validate()` names a bad field.
+struct PoseEstimationParams {
+  double sampling_ratio = 0.05;    ///< Voxel size for model and scene, x diameter.
+  double angle_step_deg = 12.0;    ///< Quantisation of the feature angles and the vote angle.
+  int reference_stride = 10;       ///< Every n-th scene point is a voting reference.
+  int max_peaks_per_reference = 3; ///< Pose candidates taken from one reference's votes.
+  double cluster_translation_ratio = 0.1;  ///< Pose clustering: translation, x diameter.
+  double cluster_rotation_deg = 30.0;      ///< Pose clustering: rotation.
+  int clusters_to_refine = 40;     ///< Best clusters refined and verified.
+  int icp_iterations = 12;
+  double inlier_ratio = 0.03;      ///< Verification inlier band (depth), x diameter...
+  double inlier_min_m = 0.002;     ///< ...but at least this, m (sensor noise).
+  double nms_ratio = 0.3;          ///< Detections closer than this x diameter are one instance.
+  int model_samples = 12000;       ///< Surface samples for verification (1 in 8 for ICP).
+  void Validate() const;
+};
+
+/// One detected instance.
+struct Detection {
+  Eigen::Isometry3d X_SO = Eigen::Isometry3d::Identity();  ///< Part in the sensor frame, m.
+  /// In [0, 1]: (surface) the fraction of the model's rendered silhouette interior (at this
+  /// pose, with depth measured) that the measured depth confirms within the inlier band, less
+  /// the fraction it contradicts (measured behind the model: seen through it), times (outline)
+  /// the fraction of the silhouette's edge where the scene beyond lies behind the model rather
+  /// than flush with it. A fully visible, well-aligned part scores near 1; a half-buried one
+  /// about 0.5; a model face laid into a plane near 0.
+  double confidence = 0.0;
+  int votes = 0;  ///< Votes of its pose cluster.
+};
+
+/// A depth frame as the estimator needs it.
+struct DepthFrame {
+  geometry::DepthImage depth;  ///< m, 0 = no measurement.
+  geometry::PinholeIntrinsics K;
+  /// Optional region of interest in the sensor frame: points outside are ignored.
+  std::optional<Eigen::AlignedBox3d> roi_S;
+};
+
+/// Where the time of one Detect call went (for reports and benchmarks).
+struct DetectStats {
+  std::size_t scene_points = 0;  ///< Oriented scene points after voxel sampling.
+  std::size_t references = 0;    ///< Voting references.
+  std::size_t hypotheses = 0;    ///< Pose candidates from the votes.
+  std::size_t clusters = 0;      ///< Clusters refined and verified.
+  double prepare_ms = 0;         ///< Normals, cropping, sampling.
+  double vote_ms = 0;
+  double refine_ms = 0;          ///< ICP and verification.
+};
+
+/// The per-model preprocessing (the point pair feature table), built once per mesh and
+/// parameters.
+class PoseEstimator {
+ public:
+  /// Builds the model. Throws geometry::GeometryError for an empty mesh or bad parameters.
+  PoseEstimator(const geometry::TriangleMesh& model, const PoseEstimationParams& params = {});
+  ~PoseEstimator();
+  PoseEstimator(const PoseEstimator&) = delete;
+  PoseEstimator& operator=(const PoseEstimator&) = delete;
+
+  /// Up to `top_k` instances, best first. Returns what it has when `stop` says so. An empty
+  /// frame or region yields no detections. Throws geometry::GeometryError for a depth image
+  /// whose size disagrees with the intrinsics.
+  [[nodiscard]] std::vector<Detection> Detect(const DepthFrame& frame, int top_k,
+                                              const spec::StopCondition& stop = {},
+                                              DetectStats* stats = nullptr) const;
+
+  [[nodiscard]] double diameter() const;
+  /// Model points and pair entries in the feature table (for reports).
+  [[nodiscard]] std::size_t model_points() const;
+  [[nodiscard]] std::size_t table_entries() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace binpick::perception

@@ -1,0 +1,102 @@
+#include "perception/pose_estimation.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "datasets/generate.h"
+#include "datasets/metrics.h"
+#include "datasets/scenes.h"
+#include "perception/geometry/errors.h"
+
+namespace binpick::perception {
+namespace {
+
+using datasets::SceneObject;
+
+const std::string kPart = std::string(BINPICK_SOURCE_DIR) + "/data/parts/tless/obj_25.stl";
+
+struct OnePartScene {
+  geometry::TriangleMesh part;
+  datasets::Camera camera;
+  DepthFrame frame;
+  Eigen::Isometry3d X_SO;
+};
+
+// One part lying on a floor, seen from 0.6 m by the VGA preset.
+OnePartScene MakeOnePart(bool artefacts, bool with_part = true) {
+  OnePartScene s;
+  s.part = geometry::LoadMesh(kPart, geometry::LengthUnit::kMillimetre);
+  const auto mesh = std::make_shared<geometry::TriangleMesh>(s.part);
+  Eigen::Isometry3d X_WO = Eigen::Translation3d(0.01, -0.02, 0.0) *
+                           Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitZ());
+  X_WO.translation().z() -= s.part.Transformed(X_WO).BoundingBox().min().z();
+  std::vector<SceneObject> scene{{std::make_shared<geometry::TriangleMesh>(datasets::BoxMesh({0.6, 0.6, 0.01})),
+                                  Eigen::Isometry3d(Eigen::Translation3d(0, 0, -0.005)), -2}};
+  if (with_part) scene.push_back({mesh, X_WO, 0});
+  s.camera = datasets::CameraAbove(datasets::CameraPreset("vga"), 0.6);
+  const datasets::DepthSensor sensor(scene);
+  s.frame.depth = sensor.Render(s.camera, artefacts ? datasets::SensorArtefacts::Typical(4)
+                                                    : datasets::SensorArtefacts{}).depth;
+  s.frame.K = s.camera.K;
+  s.X_SO = s.camera.X_WS.inverse() * X_WO;
+  return s;
+}
+
+double Error(const OnePartScene& s, const Eigen::Isometry3d& X) {
+  return datasets::Mssd(X, s.X_SO, s.part.vertices, {Eigen::Isometry3d::Identity()});
+}
+
+TEST(PoseEstimation, FindsALonePartWithinAMillimetre) {
+  for (bool artefacts : {false, true}) {
+    SCOPED_TRACE(artefacts ? "artefacts on" : "ideal sensor");
+    const OnePartScene s = MakeOnePart(artefacts);
+    const PoseEstimator estimator(s.part);
+    DetectStats stats;
+    const auto detections = estimator.Detect(s.frame, 5, {}, &stats);
+    ASSERT_FALSE(detections.empty());
+    // Ideal depth: sub-millimetre. With noise (0.35 mm sigma at 0.6 m) and 0.1 mm quantisation:
+    // within 2 mm, comfortably pick-grade (issue 4 asks for 3 mm).
+    EXPECT_LT(Error(s, detections[0].X_SO), artefacts ? 0.002 : 0.001);
+    EXPECT_GT(detections[0].confidence, 0.7);
+    EXPECT_LE(detections[0].confidence, 1.0);
+    EXPECT_GT(stats.scene_points, 100u);
+    for (std::size_t i = 1; i < detections.size(); ++i) {
+      EXPECT_LE(detections[i].confidence, detections[i - 1].confidence) << "best first";
+    }
+  }
+}
+
+TEST(PoseEstimation, NoConfidentPoseWhereThereIsNoPart) {
+  const OnePartScene s = MakeOnePart(true, /*with_part=*/false);
+  const PoseEstimator estimator(s.part);
+  for (const auto& d : estimator.Detect(s.frame, 5)) EXPECT_LT(d.confidence, 0.5);
+}
+
+TEST(PoseEstimation, BadOrEmptyInputNeverCrashes) {
+  OnePartScene s = MakeOnePart(false);
+  const PoseEstimator estimator(s.part);
+  DepthFrame empty = s.frame;
+  std::fill(empty.depth.depth.begin(), empty.depth.depth.end(), 0.0f);
+  EXPECT_TRUE(estimator.Detect(empty, 5).empty());
+  DepthFrame nan = s.frame;
+  std::fill(nan.depth.depth.begin(), nan.depth.depth.end(), std::numeric_limits<float>::quiet_NaN());
+  EXPECT_TRUE(estimator.Detect(nan, 5).empty());
+  DepthFrame outside = s.frame;
+  outside.roi_S = Eigen::AlignedBox3d(Eigen::Vector3d(5, 5, 5), Eigen::Vector3d(6, 6, 6));
+  EXPECT_TRUE(estimator.Detect(outside, 5).empty());
+  DepthFrame wrong = s.frame;
+  wrong.K.width = 320;
+  EXPECT_THROW((void)estimator.Detect(wrong, 5), geometry::GeometryError);
+  EXPECT_TRUE(estimator.Detect(s.frame, 0).empty());
+  PoseEstimationParams bad;
+  bad.sampling_ratio = 0;
+  EXPECT_THROW(PoseEstimator(s.part, bad), geometry::GeometryError);
+  EXPECT_THROW(PoseEstimator(geometry::TriangleMesh{}), geometry::GeometryError);
+  // A deadline already passed: whatever it has, quickly, and no crash.
+  (void)estimator.Detect(s.frame, 5, spec::StopCondition::AtDeadline(spec::StopCondition::Clock::now()));
+}
+
+}  // namespace
+}  // namespace binpick::perception
