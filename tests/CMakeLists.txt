@@ -49,5 +49,5 @@ add_test(NAME BopToolkitCompat.GeneratedDatasetLoads
 set_tests_properties(BopToolkitCompat.GeneratedDatasetLoads PROPERTIES LABELS integration)
 
 binpick_test(NAME perception_test LABEL unit
-  SOURCES perception/pose_estimation_test.cpp
+  SOURCES perception/pose_estimation_test.cpp perception/symmetry_test.cpp
   LIBS binpick::perception binpick::datasets)

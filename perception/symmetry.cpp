@@ -1,0 +1,153 @@
+#include "perception/symmetry.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <unordered_map>
+
+#include <Eigen/Eigenvalues>
+
+#include "perception/geometry/errors.h"
+
+namespace binpick::perception {
+namespace {
+
+// Nearest-neighbour distances to a fixed point set, through a uniform grid.
+class Grid {
+ public:
+  Grid(const std::vector<Eigen::Vector3d>& points, double cell) : points_(points), cell_(cell) {
+    for (std::size_t i = 0; i < points.size(); ++i) cells_[Key(Cell(points[i]))].push_back(i);
+  }
+  // Distance to the nearest point, or `cap` when none is within `cap`.
+  double Distance(const Eigen::Vector3d& p, double cap) const {
+    const Eigen::Vector3i c = Cell(p);
+    const int r = static_cast<int>(std::ceil(cap / cell_));
+    double best = cap * cap;
+    for (int dx = -r; dx <= r; ++dx) {
+      for (int dy = -r; dy <= r; ++dy) {
+        for (int dz = -r; dz <= r; ++dz) {
+          const auto it = cells_.find(Key(c + Eigen::Vector3i(dx, dy, dz)));
+          if (it == cells_.end()) continue;
+          for (std::size_t i : it->second) best = std::min(best, (points_[i] - p).squaredNorm());
+        }
+      }
+    }
+    return std::sqrt(best);
+  }
+
+ private:
+  Eigen::Vector3i Cell(const Eigen::Vector3d& p) const {
+    return Eigen::Vector3i(static_cast<int>(std::floor(p.x() / cell_)), static_cast<int>(std::floor(p.y() / cell_)),
+                           static_cast<int>(std::floor(p.z() / cell_)));
+  }
+  static std::int64_t Key(const Eigen::Vector3i& c) {
+    return (static_cast<std::int64_t>(c.x() & 0x1FFFFF) << 42) |
+           (static_cast<std::int64_t>(c.y() & 0x1FFFFF) << 21) | static_cast<std::int64_t>(c.z() & 0x1FFFFF);
+  }
+  const std::vector<Eigen::Vector3d>& points_;
+  double cell_;
+  std::unordered_map<std::int64_t, std::vector<std::size_t>> cells_;
+};
+
+// The 99th percentile of the distance from the samples moved by S to the original samples.
+double Mismatch(const std::vector<Eigen::Vector3d>& probe, const Grid& grid, const Eigen::Isometry3d& S,
+                double cap) {
+  std::vector<double> d;
+  d.reserve(probe.size());
+  for (const auto& p : probe) d.push_back(grid.Distance(S * p, cap));
+  const std::size_t k = d.size() * 99 / 100;
+  std::nth_element(d.begin(), d.begin() + static_cast<long>(k), d.end());
+  return d[k];
+}
+
+Eigen::Isometry3d RotationAbout(const Eigen::Vector3d& axis, const Eigen::Vector3d& through, double angle) {
+  Eigen::Isometry3d S = Eigen::Isometry3d::Identity();
+  S.linear() = Eigen::AngleAxisd(angle, axis).toRotationMatrix();
+  S.translation() = through - S.linear() * through;
+  return S;
+}
+
+bool SameTransform(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b, double scale) {
+  return (a.linear() - b.linear()).norm() < 1e-6 && (a.translation() - b.translation()).norm() < 1e-6 * scale;
+}
+
+std::string Vec(const Eigen::Vector3d& v, double scale = 1.0) {
+  char buffer[96];
+  std::snprintf(buffer, sizeof(buffer), "(%.3g, %.3g, %.3g)", v.x() * scale, v.y() * scale, v.z() * scale);
+  return buffer;
+}
+
+}  // namespace
+
+SymmetryReport DetectSymmetries(const geometry::TriangleMesh& mesh, double tolerance_m) {
+  if (mesh.triangles.empty()) throw geometry::GeometryError("symmetry detection: the mesh is empty");
+  const double diameter = mesh.Diameter();
+  if (tolerance_m <= 0) tolerance_m = std::max(0.01 * diameter, 0.002);
+  const geometry::PointCloud dense_cloud = geometry::SampleSurface(mesh, 40000, 11);
+  const geometry::PointCloud probe_cloud = geometry::SampleSurface(mesh, 3000, 12);
+  std::vector<Eigen::Vector3d> dense, probe;
+  for (const auto& p : dense_cloud.points) dense.push_back(p.cast<double>());
+  for (const auto& p : probe_cloud.points) probe.push_back(p.cast<double>());
+  // The exact area centroid of the surface (sampling would put it off by a tenth of a mm).
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  double area = 0;
+  for (const auto& t : mesh.triangles) {
+    const Eigen::Vector3d& a = mesh.vertices[t[0]];
+    const Eigen::Vector3d& b = mesh.vertices[t[1]];
+    const Eigen::Vector3d& c = mesh.vertices[t[2]];
+    const double w = 0.5 * (b - a).cross(c - a).norm();
+    centroid += w * (a + b + c) / 3.0;
+    area += w;
+  }
+  if (!(area > 0)) throw geometry::GeometryError("symmetry detection: the mesh has no area");
+  centroid /= area;
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+  for (const auto& p : dense) covariance += (p - centroid) * (p - centroid).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(covariance);
+  const Grid grid(dense, std::max(tolerance_m, 1e-6));
+  const double cap = 3 * tolerance_m;
+
+  SymmetryReport report;
+  std::vector<Eigen::Isometry3d> generators;
+  for (int a = 0; a < 3; ++a) {
+    const Eigen::Vector3d axis = eigen.eigenvectors().col(a).normalized();
+    // Continuous: every tested angle maps the surface onto itself.
+    bool continuous = true;
+    for (int k = 1; k <= 12 && continuous; ++k) {
+      continuous = Mismatch(probe, grid, RotationAbout(axis, centroid, 2 * M_PI * (k + 0.37) / 13.0), cap) < tolerance_m;
+    }
+    if (continuous) {
+      report.continuous.push_back({axis, centroid});
+      report.description.push_back("continuous about " + Vec(axis) + " through " + Vec(centroid, 1000) + " mm");
+      continue;
+    }
+    for (int n : {8, 6, 5, 4, 3, 2}) {
+      if (Mismatch(probe, grid, RotationAbout(axis, centroid, 2 * M_PI / n), cap) < tolerance_m) {
+        generators.push_back(RotationAbout(axis, centroid, 2 * M_PI / n));
+        report.description.push_back(std::to_string(n) + "-fold about " + Vec(axis) + " through " +
+                                     Vec(centroid, 1000) + " mm");
+        break;
+      }
+    }
+  }
+  // Close the discrete set under composition (a part symmetric about two axes is also about the
+  // third); the groups of rigid parts are small.
+  std::vector<Eigen::Isometry3d> group{Eigen::Isometry3d::Identity()};
+  for (bool grew = true; grew && group.size() < 64;) {
+    grew = false;
+    const std::vector<Eigen::Isometry3d> current = group;
+    for (const auto& g : current) {
+      for (const auto& s : generators) {
+        const Eigen::Isometry3d h = s * g;
+        if (std::none_of(group.begin(), group.end(), [&](const Eigen::Isometry3d& x) { return SameTransform(x, h, diameter); })) {
+          group.push_back(h);
+          grew = true;
+        }
+      }
+    }
+  }
+  report.discrete.assign(group.begin() + 1, group.end());
+  return report;
+}
+
+}  // namespace binpick::perception
