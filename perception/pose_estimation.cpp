@@ -23,6 +23,7 @@ void PoseEstimationParams::Validate() const {
     throw GeometryError("pose estimation parameters: " + field);
   };
   if (!(sampling_ratio > 0.005 && sampling_ratio < 0.5)) bad("sampling_ratio must be in (0.005, 0.5)");
+  if (!(scene_sampling_factor >= 1 && scene_sampling_factor <= 4)) bad("scene_sampling_factor must be in [1, 4]");
   if (!(angle_step_deg >= 2 && angle_step_deg <= 45)) bad("angle_step_deg must be in [2, 45]");
   if (reference_stride < 1) bad("reference_stride must be at least 1");
   if (max_peaks_per_reference < 1) bad("max_peaks_per_reference must be at least 1");
@@ -278,6 +279,40 @@ std::vector<OrientedPoint> SceneFromDepth(const DepthFrame& frame, float max_jum
   return out;
 }
 
+// Drops the points of the plane that holds more than 40% of them (RANSAC over 200 seeded
+// trials: a plane through a point along its normal, inliers within a voxel with agreeing
+// normals). Returns the input when no plane dominates.
+std::vector<OrientedPoint> WithoutDominantPlane(std::vector<OrientedPoint> points, float voxel) {
+  if (points.size() < 100) return points;
+  std::uint64_t state = 0x9E3779B97F4A7C15ull;
+  const auto next = [&] {
+    state ^= state << 13;
+    state ^= state >> 7;
+    state ^= state << 17;
+    return state;
+  };
+  std::size_t best_count = 0;
+  OrientedPoint best{Eigen::Vector3f::Zero(), Eigen::Vector3f::UnitZ()};
+  for (int trial = 0; trial < 200; ++trial) {
+    const OrientedPoint& seed = points[next() % points.size()];
+    std::size_t count = 0;
+    for (const auto& q : points) {
+      count += std::abs(seed.n.dot(q.p - seed.p)) < voxel && seed.n.dot(q.n) > 0.95f;
+    }
+    if (count > best_count) {
+      best_count = count;
+      best = seed;
+    }
+  }
+  if (best_count * 10 < points.size() * 4) return points;
+  points.erase(std::remove_if(points.begin(), points.end(),
+                              [&](const OrientedPoint& q) {
+                                return std::abs(best.n.dot(q.p - best.p)) < voxel && best.n.dot(q.n) > 0.95f;
+                              }),
+               points.end());
+  return points;
+}
+
 double RotationAngle(const Eigen::Matrix3f& a, const Eigen::Matrix3f& b) {
   const double c = ((a.transpose() * b).trace() - 1.0) / 2.0;
   return std::acos(std::clamp(c, -1.0, 1.0));
@@ -311,7 +346,16 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
   const std::vector<OrientedPoint> raw = SceneFromDepth(frame, 0.25f * m.voxel + 0.002f);
   if (raw.size() < 10) return {};
   const std::vector<OrientedPoint> fine = VoxelDownsample(raw, 0.35f * m.voxel);
-  const std::vector<OrientedPoint> scene = VoxelDownsample(raw, m.voxel);
+  // Voting runs on the scene without its dominant plane, when one plane holds most of it (a
+  // floor or table around few parts): coplanar pairs never vote, but every floor point would
+  // still be paired with its neighbours. A large remaining scene (a full bin) then votes on
+  // points sampled scene_sampling_factor coarser: the feature bins stay the model's, and a
+  // true pose still gets hundreds of votes, at less than half the pairs.
+  std::vector<OrientedPoint> scene = WithoutDominantPlane(VoxelDownsample(raw, m.voxel), m.voxel);
+  if (scene.size() > 4000) {
+    scene = WithoutDominantPlane(
+        VoxelDownsample(raw, static_cast<float>(m.params.scene_sampling_factor) * m.voxel), m.voxel);
+  }
   DetectStats local_stats;
   local_stats.scene_points = scene.size();
   local_stats.prepare_ms = ms();
@@ -321,7 +365,10 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
 
   // ---- Voting.
   std::vector<std::size_t> references;
-  for (std::size_t i = 0; i < scene.size(); i += static_cast<std::size_t>(m.params.reference_stride)) {
+  // Every n-th point votes, but at least ~300 do: a small scene needs all the votes it has.
+  const std::size_t stride = std::clamp<std::size_t>(scene.size() / 300, 1,
+                                                     static_cast<std::size_t>(m.params.reference_stride));
+  for (std::size_t i = 0; i < scene.size(); i += stride) {
     references.push_back(i);
   }
   std::vector<Hypothesis> hypotheses;
