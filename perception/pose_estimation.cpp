@@ -13,6 +13,7 @@
 #include <Eigen/Cholesky>
 
 #include "perception/geometry/errors.h"
+#include "perception/internal/spatial_hash.h"
 
 namespace binpick::perception {
 
@@ -37,15 +38,13 @@ void PoseEstimationParams::Validate() const {
 
 namespace {
 
+using internal::CellKey;
+using internal::SpatialHash;
+
 struct OrientedPoint {
   Eigen::Vector3f p;
   Eigen::Vector3f n;  // Unit.
 };
-
-std::int64_t CellKey(const Eigen::Vector3f& p, float cell) {
-  const auto q = [&](float v) { return static_cast<std::int64_t>(std::floor(v / cell)) & 0x1FFFFF; };
-  return (q(p.x()) << 42) | (q(p.y()) << 21) | q(p.z());
-}
 
 // Averages points and normals per voxel.
 std::vector<OrientedPoint> VoxelDownsample(const std::vector<OrientedPoint>& in, float cell) {
@@ -73,51 +72,12 @@ std::vector<OrientedPoint> VoxelDownsample(const std::vector<OrientedPoint>& in,
   return out;
 }
 
-// Points bucketed in cubic cells for radius queries.
-class SpatialHash {
- public:
-  SpatialHash(const std::vector<OrientedPoint>& points, float cell) : points_(points), cell_(cell) {
-    for (std::size_t i = 0; i < points.size(); ++i) buckets_[CellKey(points[i].p, cell)].push_back(static_cast<int>(i));
-  }
-  template <class Fn>
-  void ForEachWithin(const Eigen::Vector3f& p, float radius, Fn&& fn) const {
-    const int r = static_cast<int>(std::ceil(radius / cell_));
-    const float r2 = radius * radius;
-    const Eigen::Vector3f base = p / cell_;
-    const int cx = static_cast<int>(std::floor(base.x())), cy = static_cast<int>(std::floor(base.y())),
-              cz = static_cast<int>(std::floor(base.z()));
-    for (int dx = -r; dx <= r; ++dx) {
-      for (int dy = -r; dy <= r; ++dy) {
-        for (int dz = -r; dz <= r; ++dz) {
-          const Eigen::Vector3f c((cx + dx + 0.5f) * cell_, (cy + dy + 0.5f) * cell_, (cz + dz + 0.5f) * cell_);
-          const auto it = buckets_.find(CellKey(c, cell_));
-          if (it == buckets_.end()) continue;
-          for (int i : it->second) {
-            if ((points_[static_cast<std::size_t>(i)].p - p).squaredNorm() <= r2) fn(i);
-          }
-        }
-      }
-    }
-  }
-  // Nearest point within radius, or -1.
-  int Nearest(const Eigen::Vector3f& p, float radius) const {
-    int best = -1;
-    float best_d = radius * radius;
-    ForEachWithin(p, radius, [&](int i) {
-      const float d = (points_[static_cast<std::size_t>(i)].p - p).squaredNorm();
-      if (d <= best_d) {
-        best_d = d;
-        best = i;
-      }
-    });
-    return best;
-  }
-
- private:
-  const std::vector<OrientedPoint>& points_;
-  float cell_;
-  std::unordered_map<std::int64_t, std::vector<int>> buckets_;
-};
+std::vector<Eigen::Vector3f> Positions(const std::vector<OrientedPoint>& points) {
+  std::vector<Eigen::Vector3f> out;
+  out.reserve(points.size());
+  for (const auto& op : points) out.push_back(op.p);
+  return out;
+}
 
 // The rigid map taking p to the origin and n onto +x.
 Eigen::Isometry3f LocalFrame(const OrientedPoint& op) {
@@ -360,8 +320,8 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
   local_stats.scene_points = scene.size();
   local_stats.prepare_ms = ms();
   if (scene.size() < 3) return {};
-  const SpatialHash scene_hash(scene, diameter / 2);
-  const SpatialHash fine_hash(fine, 2.0f * m.voxel);
+  const SpatialHash scene_hash(Positions(scene), diameter / 2);
+  const SpatialHash fine_hash(Positions(fine), 2.0f * m.voxel);
 
   // ---- Voting.
   std::vector<std::size_t> references;

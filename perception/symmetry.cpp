@@ -3,58 +3,21 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <unordered_map>
 
 #include <Eigen/Eigenvalues>
 
 #include "perception/geometry/errors.h"
+#include "perception/internal/spatial_hash.h"
 
 namespace binpick::perception {
 namespace {
 
-// Nearest-neighbour distances to a fixed point set, through a uniform grid.
-class Grid {
- public:
-  Grid(const std::vector<Eigen::Vector3d>& points, double cell) : points_(points), cell_(cell) {
-    for (std::size_t i = 0; i < points.size(); ++i) cells_[Key(Cell(points[i]))].push_back(i);
-  }
-  // Distance to the nearest point, or `cap` when none is within `cap`.
-  double Distance(const Eigen::Vector3d& p, double cap) const {
-    const Eigen::Vector3i c = Cell(p);
-    const int r = static_cast<int>(std::ceil(cap / cell_));
-    double best = cap * cap;
-    for (int dx = -r; dx <= r; ++dx) {
-      for (int dy = -r; dy <= r; ++dy) {
-        for (int dz = -r; dz <= r; ++dz) {
-          const auto it = cells_.find(Key(c + Eigen::Vector3i(dx, dy, dz)));
-          if (it == cells_.end()) continue;
-          for (std::size_t i : it->second) best = std::min(best, (points_[i] - p).squaredNorm());
-        }
-      }
-    }
-    return std::sqrt(best);
-  }
-
- private:
-  Eigen::Vector3i Cell(const Eigen::Vector3d& p) const {
-    return Eigen::Vector3i(static_cast<int>(std::floor(p.x() / cell_)), static_cast<int>(std::floor(p.y() / cell_)),
-                           static_cast<int>(std::floor(p.z() / cell_)));
-  }
-  static std::int64_t Key(const Eigen::Vector3i& c) {
-    return (static_cast<std::int64_t>(c.x() & 0x1FFFFF) << 42) |
-           (static_cast<std::int64_t>(c.y() & 0x1FFFFF) << 21) | static_cast<std::int64_t>(c.z() & 0x1FFFFF);
-  }
-  const std::vector<Eigen::Vector3d>& points_;
-  double cell_;
-  std::unordered_map<std::int64_t, std::vector<std::size_t>> cells_;
-};
-
 // The 99th percentile of the distance from the samples moved by S to the original samples.
-double Mismatch(const std::vector<Eigen::Vector3d>& probe, const Grid& grid, const Eigen::Isometry3d& S,
-                double cap) {
+double Mismatch(const std::vector<Eigen::Vector3d>& probe, const internal::SpatialHash& grid,
+                const Eigen::Isometry3d& S, double cap) {
   std::vector<double> d;
   d.reserve(probe.size());
-  for (const auto& p : probe) d.push_back(grid.Distance(S * p, cap));
+  for (const auto& p : probe) d.push_back(grid.Distance((S * p).cast<float>(), static_cast<float>(cap)));
   const std::size_t k = d.size() * 99 / 100;
   std::nth_element(d.begin(), d.begin() + static_cast<long>(k), d.end());
   return d[k];
@@ -104,7 +67,9 @@ SymmetryReport DetectSymmetries(const geometry::TriangleMesh& mesh, double toler
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
   for (const auto& p : dense) covariance += (p - centroid) * (p - centroid).transpose();
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(covariance);
-  const Grid grid(dense, std::max(tolerance_m, 1e-6));
+  std::vector<Eigen::Vector3f> dense_f;
+  for (const auto& p : dense) dense_f.push_back(p.cast<float>());
+  const internal::SpatialHash grid(std::move(dense_f), static_cast<float>(std::max(tolerance_m, 1e-6)));
   const double cap = 3 * tolerance_m;
 
   SymmetryReport report;
