@@ -158,7 +158,10 @@ GenerateSummary GenerateDataset(const GenerateOptions& options) {
   const PartCollisionModel model = MakeCollisionModel(part);
   const Camera camera = CameraPreset(options.camera);
   WriteBopCamera(options.out, camera.K, camera.depth_scale_mm);
-  WriteBopModel(options.out, part, ModelInfoOf(part, options.obj_id));
+  BopModelInfo model_info = ModelInfoOf(part, options.obj_id);
+  model_info.symmetries_discrete = options.symmetries_discrete;
+  model_info.symmetries_continuous = options.symmetries_continuous;
+  WriteBopModel(options.out, part, model_info);
   GenerateSummary summary;
   if (options.scenario == Scenario::kBin) summary.bin = BinSpec::ForParts(part, options.parts_per_scene).Name();
   double visib_sum = 0;

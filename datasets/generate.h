@@ -49,6 +49,10 @@ struct GenerateOptions {
   std::uint64_t seed = 0;
   std::string out;  ///< Dataset root.
   int obj_id = 1;
+  /// The part's symmetries, written to models_info.json (for the pose metrics); the caller
+  /// finds them (perception::DetectSymmetries) or knows them.
+  std::vector<Eigen::Isometry3d> symmetries_discrete;
+  std::vector<BopSymmetry> symmetries_continuous;
   /// Also write OUT/preview/SSSSSS_depth.png (false colour) and SSSSSS_labels.png per scene.
   bool previews = false;
   /// Called after each scene with (scenes done, total).

@@ -9,8 +9,9 @@
 
 namespace binpick::datasets {
 
-void WriteFalseColourDepth(const std::string& path, const geometry::DepthImage& depth,
-                           double near_m, double far_m) {
+namespace {
+
+cv::Mat FalseColour(const geometry::DepthImage& depth, double near_m, double far_m) {
   if (near_m <= 0 && far_m <= 0) {
     std::vector<float> valid;
     for (float d : depth.depth) {
@@ -36,7 +37,79 @@ void WriteFalseColourDepth(const std::string& path, const geometry::DepthImage& 
   cv::Mat colour;
   cv::applyColorMap(grey, colour, cv::COLORMAP_TURBO);
   colour.setTo(cv::Scalar(0, 0, 0), invalid);
-  if (!cv::imwrite(path, colour)) throw geometry::GeometryError(path, "cannot write PNG");
+  return colour;
+}
+
+}  // namespace
+
+void WriteFalseColourDepth(const std::string& path, const geometry::DepthImage& depth,
+                           double near_m, double far_m) {
+  if (!cv::imwrite(path, FalseColour(depth, near_m, far_m))) throw geometry::GeometryError(path, "cannot write PNG");
+}
+
+void WriteDetectionOverlay(const std::string& path, const geometry::DepthImage& depth,
+                           const geometry::PinholeIntrinsics& K, const geometry::TriangleMesh& model,
+                           const std::vector<OverlayItem>& items) {
+  K.Validate();
+  if (depth.width != K.width || depth.height != K.height) {
+    throw geometry::GeometryError(path, "depth image and intrinsics differ in size");
+  }
+  // Grey depth underneath, so that the coloured outlines stand out.
+  cv::Mat image;
+  cv::cvtColor(FalseColour(depth, 0, 0), image, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(image, image, cv::COLOR_GRAY2BGR);
+  const double scale = std::max(1.0, K.width / 640.0);
+  // Drawn worst first, so that the best detection's outline ends on top.
+  for (std::size_t k = items.size(); k-- > 0;) {
+    const OverlayItem& item = items[k];
+    cv::Mat mask = cv::Mat::zeros(K.height, K.width, CV_8UC1);
+    bool any = false;
+    for (const auto& t : model.triangles) {
+      std::vector<cv::Point> polygon;
+      for (int c = 0; c < 3; ++c) {
+        const Eigen::Vector3d p = item.X_CO * model.vertices[static_cast<std::size_t>(t[c])];
+        if (!(p.z() > 1e-6)) break;
+        const Eigen::Vector2d uv = K.Project(p);
+        polygon.emplace_back(static_cast<int>(std::lround(uv.x())), static_cast<int>(std::lround(uv.y())));
+      }
+      if (polygon.size() != 3) continue;
+      cv::fillConvexPoly(mask, polygon, cv::Scalar(255));
+      any = true;
+    }
+    if (model.triangles.empty()) {
+      // A model cloud: splat its points and close the gaps between them.
+      for (const auto& x : model.vertices) {
+        const Eigen::Vector3d p = item.X_CO * x;
+        if (!(p.z() > 1e-6)) continue;
+        const Eigen::Vector2d uv = K.Project(p);
+        cv::circle(mask, cv::Point(static_cast<int>(std::lround(uv.x())), static_cast<int>(std::lround(uv.y()))),
+                   2, cv::Scalar(255), cv::FILLED);
+        any = true;
+      }
+      if (any) cv::morphologyEx(mask, mask, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
+    }
+    if (!any) continue;
+    std::vector<std::vector<cv::Point>> contours;
+    cv::findContours(mask, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+    if (contours.empty()) continue;
+    // Best green, then yellow to red down the list.
+    const double t = items.size() > 1 ? static_cast<double>(k) / static_cast<double>(items.size() - 1) : 0.0;
+    const cv::Scalar colour(0, 255 * (1.0 - 0.6 * t), 255 * std::min(1.0, 2.0 * t));
+    const int thickness = static_cast<int>(std::lround(2 * scale));
+    cv::drawContours(image, contours, -1, cv::Scalar(0, 0, 0), thickness + 2, cv::LINE_AA);
+    cv::drawContours(image, contours, -1, colour, thickness, cv::LINE_AA);
+    const cv::Moments mo = cv::moments(mask, true);
+    if (mo.m00 <= 0) continue;
+    const cv::Point centre(static_cast<int>(mo.m10 / mo.m00), static_cast<int>(mo.m01 / mo.m00));
+    int baseline = 0;
+    const double font = 0.45 * scale;
+    const cv::Size size = cv::getTextSize(item.label, cv::FONT_HERSHEY_SIMPLEX, font, thickness, &baseline);
+    const cv::Point origin(centre.x - size.width / 2, centre.y + size.height / 2);
+    cv::rectangle(image, origin + cv::Point(-2, baseline), origin + cv::Point(size.width + 2, -size.height - 2),
+                  cv::Scalar(0, 0, 0), cv::FILLED);
+    cv::putText(image, item.label, origin, cv::FONT_HERSHEY_SIMPLEX, font, colour, thickness, cv::LINE_AA);
+  }
+  if (!cv::imwrite(path, image)) throw geometry::GeometryError(path, "cannot write PNG");
 }
 
 void WriteLabelImage(const std::string& path, const std::vector<std::int32_t>& labels, int width,

@@ -6,7 +6,10 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Geometry>
+
 #include "perception/geometry/depth_image.h"
+#include "perception/geometry/mesh.h"
 
 namespace binpick::datasets {
 
@@ -15,6 +18,19 @@ namespace binpick::datasets {
 /// black. Throws GeometryError when it cannot be written.
 void WriteFalseColourDepth(const std::string& path, const geometry::DepthImage& depth,
                            double near_m, double far_m);
+
+/// One detection to draw: the model at X_CO (camera frame, m) and its label.
+struct OverlayItem {
+  Eigen::Isometry3d X_CO = Eigen::Isometry3d::Identity();
+  std::string label;  ///< e.g. "1: 0.87" (rank and confidence).
+};
+
+/// The depth image in grey with each item's model silhouette outlined and labelled at its
+/// centre; items are in rank order, the first drawn green and on top, the last red. Throws
+/// GeometryError for sizes that disagree or a PNG that cannot be written.
+void WriteDetectionOverlay(const std::string& path, const geometry::DepthImage& depth,
+                           const geometry::PinholeIntrinsics& K, const geometry::TriangleMesh& model,
+                           const std::vector<OverlayItem>& items);
 
 /// Labels as a PNG: each label >= 0 a distinct colour, scenery grey, nothing black.
 void WriteLabelImage(const std::string& path, const std::vector<std::int32_t>& labels, int width,

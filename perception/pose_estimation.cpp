@@ -6,6 +6,9 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
 #include <mutex>
 #include <thread>
 #include <unordered_map>
@@ -149,7 +152,60 @@ struct PoseEstimator::Impl {
     const std::uint32_t A = static_cast<std::uint32_t>(angle_bins);
     return ((f0 * A + f1) * A + f2) * A + f3;
   }
+
+  void Derive();  // voxel, angle bins and tables, model frames from params and diameter.
+  [[nodiscard]] std::uint32_t KeyCount() const;
+  void Build(const std::vector<OrientedPoint>& samples, std::vector<OrientedPoint> dense, double spacing);
 };
+
+void PoseEstimator::Impl::Derive() {
+  voxel = static_cast<float>(params.sampling_ratio * diameter);
+  angle_step = static_cast<float>(params.angle_step_deg * M_PI / 180.0);
+  angle_bins = static_cast<int>(std::ceil(M_PI / angle_step));
+  alpha_bins = static_cast<int>(std::ceil(2 * M_PI / angle_step));
+  BuildAngleTable();
+  model_frames.clear();
+  for (const auto& op : model) model_frames.push_back(LocalFrame(op));
+}
+
+std::uint32_t PoseEstimator::Impl::KeyCount() const {
+  const std::uint32_t A = static_cast<std::uint32_t>(angle_bins);
+  const std::uint32_t distance_bins = static_cast<std::uint32_t>(1.05 * diameter / voxel) + 2;
+  return distance_bins * A * A * A;
+}
+
+// `samples`: oriented surface samples to voxelise for the feature table; `dense`: the
+// verification and ICP samples; `spacing`: their mean distance.
+void PoseEstimator::Impl::Build(const std::vector<OrientedPoint>& samples, std::vector<OrientedPoint> dense,
+                                double spacing) {
+  Derive();
+  model = VoxelDownsample(samples, voxel);
+  dense_model = std::move(dense);
+  sample_spacing = spacing;
+  model_frames.clear();
+  for (const auto& op : model) model_frames.push_back(LocalFrame(op));
+  const std::uint32_t keys = KeyCount();
+  std::vector<std::pair<std::uint32_t, PairEntry>> keyed;
+  for (std::size_t r = 0; r < model.size(); ++r) {
+    for (std::size_t i = 0; i < model.size(); ++i) {
+      if (i == r) continue;
+      bool ok = false;
+      const std::uint32_t key = Key(model[r], model[i], ok);
+      if (!ok || key >= keys) continue;
+      const Eigen::Vector3f q = model_frames[r] * model[i].p;
+      keyed.push_back({key, {static_cast<std::int32_t>(r), std::atan2(q.z(), q.y())}});
+    }
+  }
+  std::stable_sort(keyed.begin(), keyed.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  offsets.assign(keys + 1, 0);
+  for (const auto& [key, entry] : keyed) ++offsets[key + 1];
+  for (std::uint32_t k = 0; k < keys; ++k) offsets[k + 1] += offsets[k];
+  entries.clear();
+  entries.reserve(keyed.size());
+  for (const auto& [key, entry] : keyed) entries.push_back(entry);
+}
+
+PoseEstimator::PoseEstimator() : impl_(std::make_unique<Impl>()) {}
 
 PoseEstimator::PoseEstimator(const geometry::TriangleMesh& mesh, const PoseEstimationParams& params)
     : impl_(std::make_unique<Impl>()) {
@@ -159,39 +215,188 @@ PoseEstimator::PoseEstimator(const geometry::TriangleMesh& mesh, const PoseEstim
   m.params = params;
   m.diameter = mesh.Diameter();
   if (!(m.diameter > 0)) throw GeometryError("pose estimation: the model has no extent");
-  m.voxel = static_cast<float>(params.sampling_ratio * m.diameter);
-  m.angle_step = static_cast<float>(params.angle_step_deg * M_PI / 180.0);
-  m.angle_bins = static_cast<int>(std::ceil(M_PI / m.angle_step));
-  m.alpha_bins = static_cast<int>(std::ceil(2 * M_PI / m.angle_step));
-  m.BuildAngleTable();
   const geometry::PointCloud samples = geometry::SampleSurface(mesh, 40000, 1);
   std::vector<OrientedPoint> all;
   for (std::size_t i = 0; i < samples.size(); ++i) all.push_back({samples.points[i], samples.normals[i]});
-  m.model = VoxelDownsample(all, m.voxel);
   const geometry::PointCloud dense = geometry::SampleSurface(mesh, static_cast<std::size_t>(params.model_samples), 2);
-  for (std::size_t i = 0; i < dense.size(); ++i) m.dense_model.push_back({dense.points[i], dense.normals[i]});
-  m.sample_spacing = std::sqrt(mesh.SurfaceArea() / static_cast<double>(dense.size()));
-  for (const auto& op : m.model) m.model_frames.push_back(LocalFrame(op));
-  const std::uint32_t A = static_cast<std::uint32_t>(m.angle_bins);
-  const std::uint32_t distance_bins = static_cast<std::uint32_t>(1.05 * m.diameter / m.voxel) + 2;
-  const std::uint32_t keys = distance_bins * A * A * A;
-  std::vector<std::pair<std::uint32_t, PairEntry>> keyed;
-  for (std::size_t r = 0; r < m.model.size(); ++r) {
-    for (std::size_t i = 0; i < m.model.size(); ++i) {
-      if (i == r) continue;
-      bool ok = false;
-      const std::uint32_t key = m.Key(m.model[r], m.model[i], ok);
-      if (!ok || key >= keys) continue;
-      const Eigen::Vector3f q = m.model_frames[r] * m.model[i].p;
-      keyed.push_back({key, {static_cast<std::int32_t>(r), std::atan2(q.z(), q.y())}});
-    }
+  std::vector<OrientedPoint> dense_points;
+  for (std::size_t i = 0; i < dense.size(); ++i) dense_points.push_back({dense.points[i], dense.normals[i]});
+  m.Build(all, std::move(dense_points), std::sqrt(mesh.SurfaceArea() / static_cast<double>(dense.size())));
+}
+
+PoseEstimator::PoseEstimator(const geometry::PointCloud& cloud, const PoseEstimationParams& params)
+    : impl_(std::make_unique<Impl>()) {
+  params.Validate();
+  if (cloud.size() < 10) throw GeometryError("pose estimation: the model cloud has fewer than 10 points");
+  if (!cloud.has_normals() || cloud.normals.size() != cloud.size()) {
+    throw GeometryError("pose estimation: the model cloud has no normals");
   }
-  std::stable_sort(keyed.begin(), keyed.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-  m.offsets.assign(keys + 1, 0);
-  for (const auto& [key, entry] : keyed) ++m.offsets[key + 1];
-  for (std::uint32_t k = 0; k < keys; ++k) m.offsets[k + 1] += m.offsets[k];
-  m.entries.reserve(keyed.size());
-  for (const auto& [key, entry] : keyed) m.entries.push_back(entry);
+  std::vector<OrientedPoint> all;
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const Eigen::Vector3f& p = cloud.points[i];
+    const Eigen::Vector3f& n = cloud.normals[i];
+    if (!p.allFinite()) continue;  // Missing data of an organised cloud.
+    if (!n.allFinite() || std::abs(n.norm() - 1.0f) > 1e-2f) {
+      throw GeometryError("pose estimation: model cloud point " + std::to_string(i) + " has no unit normal");
+    }
+    all.push_back({p, n});
+  }
+  if (all.size() < 10) throw GeometryError("pose estimation: the model cloud has fewer than 10 finite points");
+  Impl& m = *impl_;
+  m.params = params;
+  // Exact diameter over at most 20,000 points (every n-th beyond that).
+  const std::size_t step = std::max<std::size_t>(1, all.size() / 20000);
+  double d2 = 0;
+  for (std::size_t i = 0; i < all.size(); i += step) {
+    for (std::size_t j = i + step; j < all.size(); j += step) d2 = std::max(d2, static_cast<double>((all[i].p - all[j].p).squaredNorm()));
+  }
+  m.diameter = std::sqrt(d2);
+  if (!(m.diameter > 0)) throw GeometryError("pose estimation: the model has no extent");
+  // Dense samples: the cloud itself, thinned to about model_samples; spacing from the median
+  // nearest-neighbour distance.
+  std::vector<OrientedPoint> dense;
+  const std::size_t dense_step = std::max<std::size_t>(1, all.size() / static_cast<std::size_t>(params.model_samples));
+  for (std::size_t i = 0; i < all.size(); i += dense_step) dense.push_back(all[i]);
+  std::vector<Eigen::Vector3f> positions = Positions(dense);
+  const SpatialHash hash(positions, static_cast<float>(0.02 * m.diameter));
+  std::vector<float> nearest;
+  for (std::size_t i = 0; i < positions.size(); i += std::max<std::size_t>(1, positions.size() / 500)) {
+    float best = std::numeric_limits<float>::infinity();
+    hash.ForEachWithin(positions[i], static_cast<float>(0.02 * m.diameter), [&](int j) {
+      if (static_cast<std::size_t>(j) != i) best = std::min(best, (positions[static_cast<std::size_t>(j)] - positions[i]).norm());
+    });
+    if (std::isfinite(best)) nearest.push_back(best);
+  }
+  double spacing = 0.005 * m.diameter;
+  if (!nearest.empty()) {
+    std::nth_element(nearest.begin(), nearest.begin() + static_cast<std::ptrdiff_t>(nearest.size() / 2), nearest.end());
+    spacing = nearest[nearest.size() / 2];
+  }
+  m.Build(all, std::move(dense), spacing);
+}
+
+namespace {
+
+constexpr char kMagic[8] = {'B', 'P', 'P', 'P', 'F', 'v', '0', '1'};
+constexpr std::uint64_t kFormatVersion = 1;
+
+std::uint64_t Fnv(std::uint64_t h, const void* data, std::size_t bytes) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  for (std::size_t i = 0; i < bytes; ++i) {
+    h ^= p[i];
+    h *= 0x100000001b3ull;
+  }
+  return h;
+}
+
+template <class T>
+void Put(std::ofstream& out, const T& value) {
+  out.write(reinterpret_cast<const char*>(&value), sizeof(T));
+}
+template <class T>
+void PutVector(std::ofstream& out, const std::vector<T>& v) {
+  Put(out, static_cast<std::uint64_t>(v.size()));
+  out.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(T)));
+}
+template <class T>
+bool Get(std::ifstream& in, T& value) {
+  return static_cast<bool>(in.read(reinterpret_cast<char*>(&value), sizeof(T)));
+}
+template <class T>
+bool GetVector(std::ifstream& in, std::vector<T>& v, std::uint64_t max_size) {
+  std::uint64_t n = 0;
+  if (!Get(in, n) || n > max_size) return false;
+  v.resize(static_cast<std::size_t>(n));
+  return static_cast<bool>(in.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T))));
+}
+
+}  // namespace
+
+namespace {
+
+std::uint64_t HashParams(std::uint64_t h, const PoseEstimationParams& p) {
+  // Field by field (the struct may have padding).
+  for (double x : {p.sampling_ratio, p.angle_step_deg, p.scene_sampling_factor, p.cluster_translation_ratio,
+                   p.cluster_rotation_deg, p.inlier_ratio, p.inlier_min_m, p.nms_ratio}) {
+    h = Fnv(h, &x, sizeof x);
+  }
+  for (int x : {p.reference_stride, p.max_peaks_per_reference, p.clusters_to_refine, p.icp_iterations, p.model_samples}) {
+    h = Fnv(h, &x, sizeof x);
+  }
+  return h;
+}
+
+}  // namespace
+
+std::uint64_t PoseEstimator::CacheKey(const geometry::TriangleMesh& mesh, const PoseEstimationParams& p) {
+  std::uint64_t h = 0xcbf29ce484222325ull;
+  h = Fnv(h, &kFormatVersion, sizeof kFormatVersion);
+  for (const auto& v : mesh.vertices) h = Fnv(h, v.data(), sizeof(double) * 3);
+  for (const auto& t : mesh.triangles) h = Fnv(h, t.data(), sizeof(t[0]) * 3);
+  return HashParams(h, p);
+}
+
+std::uint64_t PoseEstimator::CacheKey(const geometry::PointCloud& cloud, const PoseEstimationParams& p) {
+  std::uint64_t h = 0xcbf29ce484222325ull ^ 0x5bd1e995ull;  // Seeded apart from meshes.
+  h = Fnv(h, &kFormatVersion, sizeof kFormatVersion);
+  for (const auto& v : cloud.points) h = Fnv(h, v.data(), sizeof(float) * 3);
+  for (const auto& n : cloud.normals) h = Fnv(h, n.data(), sizeof(float) * 3);
+  return HashParams(h, p);
+}
+
+void PoseEstimator::Save(const std::string& path, std::uint64_t key) const {
+  const Impl& m = *impl_;
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw GeometryError("cannot write the pose model file '" + tmp + "'");
+    out.write(kMagic, sizeof kMagic);
+    Put(out, key);
+    Put(out, m.params);
+    Put(out, m.diameter);
+    Put(out, m.sample_spacing);
+    PutVector(out, m.model);
+    PutVector(out, m.dense_model);
+    PutVector(out, m.offsets);
+    PutVector(out, m.entries);
+    if (!out) throw GeometryError("cannot write the pose model file '" + tmp + "'");
+  }
+  // Written whole, then renamed: a reader never sees half a file.
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw GeometryError("cannot write the pose model file '" + path + "'");
+  }
+}
+
+std::unique_ptr<PoseEstimator> PoseEstimator::Load(const std::string& path, std::uint64_t key) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return nullptr;
+  char magic[sizeof kMagic] = {};
+  std::uint64_t file_key = 0;
+  if (!in.read(magic, sizeof magic) || std::memcmp(magic, kMagic, sizeof kMagic) != 0) return nullptr;
+  if (!Get(in, file_key) || file_key != key) return nullptr;
+  std::unique_ptr<PoseEstimator> estimator(new PoseEstimator());
+  Impl& m = *estimator->impl_;
+  constexpr std::uint64_t kMax = 1ull << 31;
+  if (!Get(in, m.params) || !Get(in, m.diameter) || !Get(in, m.sample_spacing) ||
+      !GetVector(in, m.model, kMax) || !GetVector(in, m.dense_model, kMax) ||
+      !GetVector(in, m.offsets, kMax) || !GetVector(in, m.entries, kMax)) {
+    return nullptr;
+  }
+  try {
+    m.params.Validate();
+  } catch (const GeometryError&) {
+    return nullptr;
+  }
+  if (!(m.diameter > 0) || !std::isfinite(m.diameter)) return nullptr;
+  m.Derive();
+  // The table must fit the keys and model points it indexes.
+  if (m.offsets.size() != static_cast<std::size_t>(m.KeyCount()) + 1 || m.offsets.back() != m.entries.size()) return nullptr;
+  if (!std::is_sorted(m.offsets.begin(), m.offsets.end())) return nullptr;
+  for (const auto& e : m.entries) {
+    if (e.reference < 0 || static_cast<std::size_t>(e.reference) >= m.model.size()) return nullptr;
+  }
+  return estimator;
 }
 
 PoseEstimator::~PoseEstimator() = default;
@@ -227,7 +432,7 @@ std::vector<OrientedPoint> SceneFromDepth(const DepthFrame& frame, float max_jum
         continue;  // A depth edge: no reliable normal.
       }
       const Eigen::Vector3f p = point(u, v);
-      if (frame.roi_S && !frame.roi_S->contains(p.cast<double>())) continue;
+      if (frame.roi_R && !frame.roi_R->contains(frame.X_RS * p.cast<double>())) continue;
       Eigen::Vector3f n = (point(u + 1, v) - point(u - 1, v)).cross(point(u, v + 1) - point(u, v - 1));
       const float norm = n.norm();
       if (!(norm > 0)) continue;
@@ -550,6 +755,8 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
       }
       Detection det;
       det.X_SO = X.cast<double>();
+      // Float products drift off orthonormality (~1e-4): project back onto a rotation.
+      det.X_SO.linear() = Eigen::Quaterniond(det.X_SO.linear()).normalized().toRotationMatrix();
       det.votes = clusters[c].votes;
       const int counted = facing - unknown;
       const double surface = counted > 0 ? std::clamp(static_cast<double>(inliers - through) / counted, 0.0, 1.0) : 0.0;

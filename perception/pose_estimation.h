@@ -21,6 +21,7 @@
 #include "module/spec/stop_condition.h"
 #include "perception/geometry/depth_image.h"
 #include "perception/geometry/mesh.h"
+#include "perception/geometry/point_cloud.h"
 
 namespace binpick::perception {
 
@@ -59,8 +60,10 @@ struct Detection {
 struct DepthFrame {
   geometry::DepthImage depth;  ///< m, 0 = no measurement.
   geometry::PinholeIntrinsics K;
-  /// Optional region of interest in the sensor frame: points outside are ignored.
-  std::optional<Eigen::AlignedBox3d> roi_S;
+  /// Optional region of interest, a box in frame R: scene points p_S with X_RS * p_S outside
+  /// it are ignored (R is the world when the region is a work command's area).
+  std::optional<Eigen::AlignedBox3d> roi_R;
+  Eigen::Isometry3d X_RS = Eigen::Isometry3d::Identity();
 };
 
 /// Where the time of one Detect call went (for reports and benchmarks).
@@ -78,8 +81,26 @@ struct DetectStats {
 /// parameters.
 class PoseEstimator {
  public:
-  /// Builds the model. Throws geometry::GeometryError for an empty mesh or bad parameters.
+  /// Builds the model from a mesh. Throws geometry::GeometryError for an empty mesh or bad
+  /// parameters.
   PoseEstimator(const geometry::TriangleMesh& model, const PoseEstimationParams& params = {});
+  /// Builds the model from a cloud with normals (a scanned part, in its own frame). Throws
+  /// geometry::GeometryError for fewer than 10 points, missing or non-finite normals, or bad
+  /// parameters.
+  PoseEstimator(const geometry::PointCloud& model, const PoseEstimationParams& params = {});
+
+  /// What a saved model depends on: a hash of the mesh's vertices and triangles, the
+  /// parameters and the file format version.
+  static std::uint64_t CacheKey(const geometry::TriangleMesh& model, const PoseEstimationParams& params);
+  /// The same for a model cloud (points and normals).
+  static std::uint64_t CacheKey(const geometry::PointCloud& model, const PoseEstimationParams& params);
+  /// Writes the preprocessed model (binary, little-endian host layout) tagged with `key`.
+  /// Throws geometry::GeometryError when the file cannot be written.
+  void Save(const std::string& path, std::uint64_t key) const;
+  /// Reads a model written by Save. Returns null when the file is missing, is not a model
+  /// file, is truncated or carries another key (the caller rebuilds); never throws for a bad
+  /// file.
+  static std::unique_ptr<PoseEstimator> Load(const std::string& path, std::uint64_t key);
   ~PoseEstimator();
   PoseEstimator(const PoseEstimator&) = delete;
   PoseEstimator& operator=(const PoseEstimator&) = delete;
@@ -97,6 +118,7 @@ class PoseEstimator {
   [[nodiscard]] std::size_t table_entries() const;
 
  private:
+  PoseEstimator();
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

@@ -37,6 +37,7 @@ binpick_test(NAME geometry_test LABEL unit
 
 binpick_test(NAME datasets_test LABEL unit
   SOURCES datasets/depth_sensor_test.cpp datasets/bop_test.cpp datasets/metrics_test.cpp
+          datasets/evaluation_test.cpp
   LIBS binpick::datasets)
 binpick_test(NAME pile_accuracy_test LABEL accuracy
   SOURCES datasets/pile_accuracy_test.cpp
@@ -50,4 +51,9 @@ set_tests_properties(BopToolkitCompat.GeneratedDatasetLoads PROPERTIES LABELS in
 
 binpick_test(NAME perception_test LABEL unit
   SOURCES perception/pose_estimation_test.cpp perception/symmetry_test.cpp
+          perception/work_types_test.cpp perception/work_detector_test.cpp perception/normals_test.cpp
   LIBS binpick::perception binpick::datasets)
+# Real Kinect data (PCL's milk scene): a cross-folder sanity check of I/O and recognition.
+binpick_test(NAME milk_real_data_test LABEL integration
+  SOURCES perception/milk_real_data_test.cpp
+  LIBS binpick::perception)

@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", "binpick 0.1.0");
   binpick::tools::AddValidateCommand(app);
+  binpick::tools::AddDetectCommand(app);
   binpick::tools::AddDatasetCommand(app);
   binpick::tools::AddDocsCommand(app);
   try {

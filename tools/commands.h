@@ -1,6 +1,8 @@
 #pragma once
 // The subcommands of `binpick`: each registers itself on the app and runs when selected.
 
+#include <string>
+
 #include <CLI/CLI.hpp>
 
 namespace binpick::tools {
@@ -9,8 +11,18 @@ namespace binpick::tools {
 void AddValidateCommand(CLI::App& app);
 /// `binpick dataset generate`.
 void AddDatasetCommand(CLI::App& app);
+/// `binpick dataset eval` (under the `dataset` command).
+void AddDatasetEvalCommand(CLI::App& dataset);
+/// `binpick detect`.
+void AddDetectCommand(CLI::App& app);
 /// `binpick docs spec-mapping|state-machine`.
 void AddDocsCommand(CLI::App& app);
+
+/// The pose model cache options of the commands that detect (`--cache DIR`, `--no-cache`).
+inline void AddModelCacheOptions(CLI::App* cmd, std::string& cache, bool& no_cache) {
+  cmd->add_option("--cache", cache, "pose model cache directory (default " + cache + ")");
+  cmd->add_flag("--no-cache", no_cache, "build pose models without reading or writing the cache");
+}
 
 /// Exit codes shared by every subcommand.
 inline constexpr int kExitOk = 0;

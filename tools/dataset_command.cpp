@@ -3,11 +3,12 @@
 #include <cstdio>
 #include <iostream>
 #include <memory>
-#include <unistd.h>
 
 #include "datasets/generate.h"
 #include "perception/geometry/errors.h"
+#include "perception/symmetry.h"
 #include "tools/commands.h"
+#include "tools/progress.h"
 
 namespace binpick::tools {
 namespace {
@@ -25,30 +26,6 @@ struct GenerateArgs {
   bool ideal = false;
   bool previews = false;
   int obj_id = 1;
-};
-
-// A one-line progress bar on stderr, redrawn in place on a terminal, one line per step when
-// stderr is a file or a pipe (CI logs).
-class ProgressBar {
- public:
-  explicit ProgressBar(std::string what) : what_(std::move(what)), tty_(isatty(2) != 0) {}
-  void Update(int done, int total) {
-    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-    const int width = 30;
-    const int filled = total > 0 ? width * done / total : width;
-    const double eta = done > 0 ? elapsed / done * (total - done) : 0.0;
-    std::fprintf(stderr, "%s[%s%s] %d/%d %s  %.1f s elapsed, %.1f s left%s", tty_ ? "\r" : "",
-                 std::string(static_cast<std::size_t>(filled), '#').c_str(),
-                 std::string(static_cast<std::size_t>(width - filled), '.').c_str(), done, total,
-                 what_.c_str(), elapsed, eta, tty_ ? "" : "\n");
-    if (tty_ && done == total) std::fprintf(stderr, "\n");
-    std::fflush(stderr);
-  }
-
- private:
-  std::string what_;
-  bool tty_;
-  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
 };
 
 int RunGenerate(const GenerateArgs& args) {
@@ -74,6 +51,11 @@ int RunGenerate(const GenerateArgs& args) {
   ProgressBar bar("scenes");
   options.progress = [&bar](int done, int total) { bar.Update(done, total); };
   try {
+    // The part's symmetries go into models_info.json, for the pose metrics of `dataset eval`.
+    const perception::SymmetryReport symmetries = perception::DetectSymmetries(geometry::LoadMesh(args.part, options.unit));
+    options.symmetries_discrete = symmetries.discrete;
+    for (const auto& c : symmetries.continuous) options.symmetries_continuous.push_back({c.axis, c.offset_m});
+    for (const auto& line : symmetries.description) std::fprintf(stderr, "symmetry found: %s\n", line.c_str());
     const datasets::GenerateSummary s = datasets::GenerateDataset(options);
     std::printf("wrote %s: %d scenes (%s), %d parts (obj_id %d), camera %s%s\n", args.out.c_str(),
                 s.scenes, args.scenario == "bin" ? s.bin.c_str() : "pallet", s.parts, args.obj_id,
@@ -119,6 +101,7 @@ void AddDatasetCommand(CLI::App& app) {
     const int code = RunGenerate(*args);
     if (code != kExitOk) throw CLI::RuntimeError(code);
   });
+  AddDatasetEvalCommand(*dataset);
 }
 
 }  // namespace binpick::tools

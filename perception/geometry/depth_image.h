@@ -54,4 +54,21 @@ PointCloud DepthToCloud(const DepthImage& depth, const PinholeIntrinsics& K);
 /// the camera, NaN or outside the image are skipped.
 DepthImage CloudToDepth(const PointCloud& cloud, const PinholeIntrinsics& K);
 
+/// A depth image and the intrinsics it was taken with, recovered from a cloud in its sensor's
+/// optical frame (z forward).
+struct DepthView {
+  DepthImage depth;
+  PinholeIntrinsics K;
+  double rms_px = 0;  ///< Reprojection error of the fit (organised clouds), px.
+};
+
+/// For an organised cloud (a depth camera's, e.g. a Kinect PCD): the z of each point and the
+/// pinhole intrinsics fitted by least squares to u = fx x/z + cx, v = fy y/z + cy over its
+/// valid points. For an unorganised cloud: a virtual pinhole camera at the origin looking along
+/// +z whose image (at most `max_width` px wide) spans the cloud with about one point per pixel.
+/// Throws GeometryError when fewer than 10 points lie in front of the sensor, or when an
+/// organised cloud does not fit a pinhole camera (rms above 2 px: not a depth camera's cloud
+/// or not in its optical frame).
+DepthView DepthViewOfCloud(const PointCloud& cloud, int max_width = 1280);
+
 }  // namespace binpick::geometry

@@ -84,7 +84,7 @@ TEST(PoseEstimation, BadOrEmptyInputNeverCrashes) {
   std::fill(nan.depth.depth.begin(), nan.depth.depth.end(), std::numeric_limits<float>::quiet_NaN());
   EXPECT_TRUE(estimator.Detect(nan, 5).empty());
   DepthFrame outside = s.frame;
-  outside.roi_S = Eigen::AlignedBox3d(Eigen::Vector3d(5, 5, 5), Eigen::Vector3d(6, 6, 6));
+  outside.roi_R = Eigen::AlignedBox3d(Eigen::Vector3d(5, 5, 5), Eigen::Vector3d(6, 6, 6));
   EXPECT_TRUE(estimator.Detect(outside, 5).empty());
   DepthFrame wrong = s.frame;
   wrong.K.width = 320;

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <string>
 #include <sys/wait.h>
+#include <unistd.h>
 
 namespace {
 
@@ -117,12 +118,93 @@ TEST(Cli, DatasetGenerateRejectsBadArguments) {
   EXPECT_NE(zero.output.find("scenes must be at least 1"), std::string::npos);
 }
 
+// One small dataset for the detect and eval tests (made once, by the first test that needs it).
+const std::string& SmallDataset() {
+  static const std::string out = [] {
+    const std::string dir = ::testing::TempDir() + "/cli_detect_dataset_" + std::to_string(::getpid());
+    const CliRun run = Binpick("dataset generate --part " + std::string(BINPICK_SOURCE_DIR) +
+                               "/data/parts/tless/obj_19.stl --scenes 2 --parts-per-scene 6 --camera vga --seed 77 --out " + dir);
+    EXPECT_EQ(run.exit_code, 0) << run.output;
+    return dir;
+  }();
+  return out;
+}
+
+const std::string kObj19 = std::string(BINPICK_SOURCE_DIR) + "/data/parts/tless/obj_19.stl";
+
+TEST(Cli, DetectPrintsTheSpecResultListAndWritesTheOverlay) {
+  const std::string overlay = ::testing::TempDir() + "/cli_overlay_" + std::to_string(::getpid()) + ".png";
+  const std::string cache = ::testing::TempDir() + "/cli_cache_" + std::to_string(::getpid());
+  const CliRun run = Binpick("detect --model " + kObj19 + " --unit mm --bop " + SmallDataset() +
+                             " --scene 1 --image 0 --top 3 --json --cache " + cache + " --overlay " + overlay);
+  EXPECT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_EQ(run.output.rfind("{\n  \"works\": [", 0), 0u) << run.output;  // Only the JSON on stdout.
+  EXPECT_NE(run.output.find("\"work_type_id\": 1"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("\"confidence\""), std::string::npos) << run.output;
+  EXPECT_TRUE(std::ifstream(overlay).good());
+  // Second run: the pose model comes from the cache.
+  const CliRun again = Binpick("detect --model " + kObj19 + " --bop " + SmallDataset() +
+                               " --scene 1 --image 0 --top 3 --cache " + cache);
+  EXPECT_EQ(again.exit_code, 0) << again.output;
+  EXPECT_NE(again.output.find("read from the cache"), std::string::npos) << again.output;
+  EXPECT_NE(again.output.find(" 1  confidence"), std::string::npos) << again.output;
+}
+
+TEST(Cli, DetectRejectsBadArguments) {
+  const CliRun neither = Binpick("detect --cloud x.pcd");
+  EXPECT_EQ(neither.exit_code, 1);
+  EXPECT_NE(neither.output.find("give the part as --model MESH or as --cell FILE"), std::string::npos) << neither.output;
+  const CliRun both = Binpick("detect --model " + kObj19 + " --cloud a.pcd --bop b --scene 0 --image 0");
+  EXPECT_NE(both.output.find("give the input as --cloud FILE or as --bop DIR"), std::string::npos) << both.output;
+  const CliRun no_image = Binpick("detect --model " + kObj19 + " --bop b");
+  EXPECT_NE(no_image.output.find("--bop needs --scene and --image"), std::string::npos);
+  const CliRun area = Binpick("detect --model " + kObj19 + " --cloud a.pcd --area 1,2,3");
+  EXPECT_NE(area.exit_code, 0);
+  const CliRun missing = Binpick("detect --model " + kObj19 + " --no-cache --cloud /nonexistent/scene.pcd");
+  EXPECT_EQ(missing.exit_code, 3);
+  EXPECT_NE(missing.output.find("/nonexistent/scene.pcd"), std::string::npos) << missing.output;
+  const CliRun inverted = Binpick("detect --model " + kObj19 + " --no-cache --bop " + SmallDataset() +
+                                  " --scene 1 --image 0 --area 1,1,1,0,0,0");
+  EXPECT_EQ(inverted.exit_code, 1);
+  EXPECT_NE(inverted.output.find("area"), std::string::npos) << inverted.output;
+  const CliRun unknown_type = Binpick("detect --cell " + std::string(BINPICK_SOURCE_DIR) +
+                                      "/data/cells/tless_bin.json --work-type 3 --bop " + SmallDataset() +
+                                      " --scene 1 --image 0");
+  EXPECT_EQ(unknown_type.exit_code, 1);
+  EXPECT_NE(unknown_type.output.find("unknown work type id 3 (known: 4, 19, 25)"), std::string::npos) << unknown_type.output;
+}
+
+TEST(Cli, DatasetEvalScoresEveryImageAndWritesBopResults) {
+  const std::string csv = ::testing::TempDir() + "/cli_eval_" + std::to_string(::getpid()) + ".csv";
+  const CliRun run = Binpick("dataset eval --dataset " + SmallDataset() + " --part 1 --no-cache --results " + csv);
+  EXPECT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_NE(run.output.find("2/2 scenes"), std::string::npos) << "progress is shown";
+  EXPECT_NE(run.output.find("AR_MSSD"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("obj 1 "), std::string::npos) << run.output;
+  std::ifstream in(csv);
+  std::string header;
+  std::getline(in, header);
+  EXPECT_EQ(header, "scene_id,im_id,obj_id,score,R,t,time");
+  const CliRun wrong_part = Binpick("dataset eval --dataset " + SmallDataset() + " --part 9");
+  EXPECT_EQ(wrong_part.exit_code, 1);
+  EXPECT_NE(wrong_part.output.find("the dataset has no object 9"), std::string::npos) << wrong_part.output;
+  const CliRun missing = Binpick("dataset eval --dataset /nonexistent/ds");
+  EXPECT_NE(missing.exit_code, 0);
+  EXPECT_NE(missing.output.find("/nonexistent/ds"), std::string::npos) << missing.output;
+}
+
 TEST(Cli, HelpExplainsEveryCommand) {
   const CliRun help = Binpick("--help");
   EXPECT_EQ(help.exit_code, 0);
   EXPECT_NE(help.output.find("validate"), std::string::npos);
   EXPECT_NE(help.output.find("docs"), std::string::npos);
   EXPECT_NE(help.output.find("dataset"), std::string::npos);
+  EXPECT_NE(help.output.find("detect"), std::string::npos);
+  const CliRun detect_help = Binpick("detect --help");
+  EXPECT_NE(detect_help.output.find("--overlay"), std::string::npos);
+  EXPECT_NE(detect_help.output.find("--area"), std::string::npos);
+  const CliRun eval_help = Binpick("dataset eval --help");
+  EXPECT_NE(eval_help.output.find("--results"), std::string::npos);
   const CliRun generate_help = Binpick("dataset generate --help");
   EXPECT_NE(generate_help.output.find("--parts-per-scene"), std::string::npos);
   const CliRun none = Binpick("");

@@ -280,6 +280,44 @@ TEST(DepthImage, CloudRoundTripReprojectsWithinAHundredthOfAPixel) {
             std::string::npos);
 }
 
+TEST(DepthImage, IntrinsicsAreRecoveredFromAnOrganisedCloud) {
+  const PinholeIntrinsics K{640, 480, 525.0, 530.0, 319.5, 241.0};
+  DepthImage depth(640, 480);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> z(0.4f, 2.5f);
+  for (auto& d : depth.depth) d = z(rng);
+  const DepthView view = DepthViewOfCloud(DepthToCloud(depth, K));
+  EXPECT_NEAR(view.K.fx, K.fx, 1e-3);
+  EXPECT_NEAR(view.K.fy, K.fy, 1e-3);
+  EXPECT_NEAR(view.K.cx, K.cx, 1e-3);
+  EXPECT_NEAR(view.K.cy, K.cy, 1e-3);
+  EXPECT_LT(view.rms_px, 1e-3);
+  EXPECT_EQ(view.depth.depth, depth.depth);
+  // Not a camera's cloud: organised, but its points are not where a pinhole would see them.
+  PointCloud shuffled = DepthToCloud(depth, K);
+  std::shuffle(shuffled.points.begin(), shuffled.points.end(), rng);
+  EXPECT_NE(ErrorOf([&] { DepthViewOfCloud(shuffled); }).find("does not fit a pinhole camera"), std::string::npos);
+  // Nothing in front of the sensor.
+  PointCloud behind;
+  for (int i = 0; i < 20; ++i) behind.Add(Eigen::Vector3f(0.01f * i, 0, -1));
+  EXPECT_NE(ErrorOf([&] { DepthViewOfCloud(behind); }).find("fewer than 10 points in front"), std::string::npos);
+}
+
+TEST(DepthImage, UnorganisedCloudGetsAVirtualCameraThatSeesEveryPoint) {
+  PointCloud cloud;
+  for (int i = 0; i < 100; ++i) {
+    for (int j = 0; j < 100; ++j) cloud.Add(Eigen::Vector3f(-0.1f + 0.002f * i, -0.05f + 0.001f * j, 0.8f + 0.001f * i));
+  }
+  const DepthView view = DepthViewOfCloud(cloud, 1280);
+  EXPECT_LE(view.K.width, 1282);
+  // Most points land on their own pixel (about one point per pixel), every one inside the image.
+  EXPECT_GT(view.depth.CountValid(), cloud.size() / 3);
+  for (const auto& p : cloud.points) {
+    const Eigen::Vector2d uv = view.K.Project(p.cast<double>());
+    EXPECT_TRUE(uv.x() >= 0 && uv.y() >= 0 && uv.x() < view.K.width && uv.y() < view.K.height);
+  }
+}
+
 TEST(Crop, KeepsPointsInsideTheAreaInItsFrame) {
   PointCloud c;
   for (int i = 0; i < 10; ++i) c.Add(Eigen::Vector3f(0.1f * i, 0, 1));

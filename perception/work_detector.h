@@ -1,0 +1,80 @@
+#pragma once
+/// @file
+/// The work detection subsystem (spec 3.2.3.7): model-based pose estimation of the requested
+/// work type inside the command's area, on the latest frame of a depth source.
+
+#include <chrono>
+#include <memory>
+#include <string>
+
+#include <Eigen/Geometry>
+
+#include "module/spec/crs.h"
+#include "module/spec/interfaces.h"
+#include "perception/geometry/depth_image.h"
+#include "perception/work_types.h"
+
+namespace binpick::perception {
+
+/// One depth frame as a sensor delivers it.
+struct StampedDepthFrame {
+  geometry::DepthImage depth;  ///< m, 0 = no measurement.
+  geometry::PinholeIntrinsics K;
+  Eigen::Isometry3d X_WS = Eigen::Isometry3d::Identity();  ///< Sensor in the world (cell), m.
+  std::chrono::system_clock::time_point stamp;            ///< When it was measured.
+};
+
+/// Where frames come from: a real sensor's driver, the simulated cell, a file.
+class DepthSource {
+ public:
+  virtual ~DepthSource() = default;
+  /// The next frame. Throws (any std::exception) when the sensor cannot deliver one; returns
+  /// what it has when `stop` says so.
+  [[nodiscard]] virtual StampedDepthFrame Capture(const spec::StopCondition& stop) = 0;
+};
+
+/// Always the same frame (a file, a dataset image, a test).
+class FixedDepthSource final : public DepthSource {
+ public:
+  explicit FixedDepthSource(StampedDepthFrame frame) : frame_(std::move(frame)) {}
+  StampedDepthFrame Capture(const spec::StopCondition&) override { return frame_; }
+
+ private:
+  StampedDepthFrame frame_;
+};
+
+struct WorkDetectorOptions {
+  int max_results = 10;           ///< At most this many works per call.
+  double min_confidence = 0.15;   ///< Detections below are not reported (Detection::confidence).
+  spec::CrsId pose_crs = spec::crs::kDefaultPose;  ///< Layout of the reported poses.
+  void Validate() const;
+};
+
+/// Finds the parts with the database's pose models. Each result carries the work type id, the
+/// frame's measurement time (ISO 8601, UTC, ms), the pose X_SO of the part in the sensor frame
+/// in `pose_crs`, and the confidence (see Detection::confidence); best first. Grasp pose and
+/// graspability are left empty (the grasp stage fills them).
+class ModelBasedWorkDetector final : public spec::WorkDetector {
+ public:
+  /// Both must outlive the detector.
+  ModelBasedWorkDetector(const WorkTypeDatabase& types, DepthSource& source, WorkDetectorOptions options = {});
+
+  /// Throws spec::SpecError for an invalid request (spec validation) or an unknown work type
+  /// id, before it captures anything. An area with no points yields an empty list.
+  spec::WorkRecognitionResultList Recognize(const spec::WorkRecognitionRequest& request,
+                                            const spec::StopCondition& stop) override;
+
+  /// Stats of the last Recognize call.
+  [[nodiscard]] const DetectStats& last_stats() const { return stats_; }
+
+ private:
+  const WorkTypeDatabase& types_;
+  DepthSource& source_;
+  WorkDetectorOptions options_;
+  DetectStats stats_;
+};
+
+/// "2026-12-13T08:10:12.345Z".
+std::string Iso8601Utc(std::chrono::system_clock::time_point t);
+
+}  // namespace binpick::perception

@@ -1,0 +1,307 @@
+#include "perception/work_types.h"
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "module/spec/error.h"
+#include "perception/normals.h"
+
+namespace binpick::perception {
+
+namespace fs = std::filesystem;
+using spec::SpecError;
+
+WorkType MakeWorkType(spec::WorkTypeId id, const std::string& name, const std::string& mesh_path,
+                      geometry::LengthUnit unit, const PoseEstimationParams& detection) {
+  detection.Validate();
+  WorkType type;
+  type.id = id;
+  type.name = name;
+  type.mesh_path = mesh_path;
+  type.unit = unit;
+  type.mesh = geometry::LoadMesh(mesh_path, unit);
+  type.symmetries = DetectSymmetries(type.mesh);
+  type.symmetries_detected = true;
+  type.detection = detection;
+  return type;
+}
+
+WorkType MakeWorkTypeFromCloud(spec::WorkTypeId id, const std::string& name, const std::string& cloud_path,
+                               geometry::LengthUnit unit, const PoseEstimationParams& detection) {
+  detection.Validate();
+  WorkType type;
+  type.id = id;
+  type.name = name;
+  type.mesh_path = cloud_path;
+  type.unit = unit;
+  geometry::PointCloud cloud = geometry::ReadCloud(cloud_path, geometry::NanPolicy::kDrop);
+  const float scale = static_cast<float>(geometry::MetresPer(unit));
+  for (auto& p : cloud.points) p *= scale;
+  if (!cloud.has_normals()) {
+    Eigen::AlignedBox3f box;
+    for (const auto& p : cloud.points) box.extend(p);
+    EstimateNormals(cloud, 0.03 * box.diagonal().norm());
+  }
+  DropPointsWithoutNormals(cloud);
+  if (cloud.size() < 10) throw geometry::GeometryError(cloud_path, "fewer than 10 points with a normal");
+  type.model_cloud = std::move(cloud);
+  type.detection = detection;
+  return type;
+}
+
+std::string DefaultCacheDir() {
+  if (const char* dir = std::getenv("BINPICK_CACHE_DIR")) return dir;
+  if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg != nullptr && *xdg != '\0') {
+    return (fs::path(xdg) / "binpick").string();
+  }
+  if (const char* home = std::getenv("HOME"); home != nullptr && *home != '\0') {
+    return (fs::path(home) / ".cache" / "binpick").string();
+  }
+  return {};
+}
+
+WorkTypeDatabase::WorkTypeDatabase(std::string cache_dir) : cache_dir_(std::move(cache_dir)) {}
+
+void WorkTypeDatabase::Add(WorkType type) {
+  const spec::WorkTypeId id = type.id;
+  if (types_.count(id) != 0) throw SpecError("work_types", "duplicate work type id " + std::to_string(id));
+  types_.emplace(id, std::move(type));
+}
+
+std::vector<spec::WorkTypeId> WorkTypeDatabase::ids() const {
+  std::vector<spec::WorkTypeId> out;
+  for (const auto& [id, type] : types_) out.push_back(id);
+  return out;
+}
+
+const WorkType& WorkTypeDatabase::Get(spec::WorkTypeId id) const {
+  const auto it = types_.find(id);
+  if (it == types_.end()) {
+    std::string known;
+    for (const auto& [k, type] : types_) known += (known.empty() ? "" : ", ") + std::to_string(k);
+    throw SpecError("work_type_id", "unknown work type id " + std::to_string(id) + " (known: " +
+                                        (known.empty() ? "none" : known) + ")");
+  }
+  return it->second;
+}
+
+const PoseEstimator& WorkTypeDatabase::Estimator(spec::WorkTypeId id) const {
+  const WorkType& type = Get(id);
+  std::lock_guard<std::mutex> lock(*mutex_);
+  if (const auto it = estimators_.find(id); it != estimators_.end()) return *it->second;
+  const auto t0 = std::chrono::steady_clock::now();
+  const bool from_cloud = type.mesh.triangles.empty();
+  const std::uint64_t key = from_cloud ? PoseEstimator::CacheKey(type.model_cloud, type.detection)
+                                       : PoseEstimator::CacheKey(type.mesh, type.detection);
+  ModelSource source;
+  std::shared_ptr<const PoseEstimator> estimator;
+  if (!cache_dir_.empty()) {
+    char name[40];
+    std::snprintf(name, sizeof name, "ppf_%016llx.bin", static_cast<unsigned long long>(key));
+    source.path = (fs::path(cache_dir_) / name).string();
+    estimator = PoseEstimator::Load(source.path, key);
+    source.from_cache = estimator != nullptr;
+  }
+  if (!estimator) {
+    estimator = from_cloud ? std::make_shared<PoseEstimator>(type.model_cloud, type.detection)
+                           : std::make_shared<PoseEstimator>(type.mesh, type.detection);
+    if (!source.path.empty()) {
+      // A cache that cannot be written costs time, not correctness.
+      std::error_code ec;
+      fs::create_directories(cache_dir_, ec);
+      try {
+        estimator->Save(source.path, key);
+      } catch (const geometry::GeometryError&) {
+        source.path.clear();
+      }
+    }
+  }
+  source.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  sources_[id] = source;
+  return *estimators_.emplace(id, std::move(estimator)).first->second;
+}
+
+WorkTypeDatabase::ModelSource WorkTypeDatabase::model_source(spec::WorkTypeId id) const {
+  std::lock_guard<std::mutex> lock(*mutex_);
+  const auto it = sources_.find(id);
+  return it == sources_.end() ? ModelSource{} : it->second;
+}
+
+namespace {
+
+using nlohmann::json;
+
+[[noreturn]] void Fail(const std::string& file, const std::string& path, const std::string& message) {
+  throw SpecError(file + ": " + path, message);
+}
+
+void CheckKeys(const json& j, const std::string& file, const std::string& path,
+               const std::set<std::string>& allowed) {
+  if (!j.is_object()) Fail(file, path, "must be an object");
+  for (const auto& [key, value] : j.items()) {
+    if (allowed.count(key) == 0) Fail(file, path + "." + key, "unknown key");
+  }
+}
+
+double Number(const json& j, const std::string& file, const std::string& path) {
+  if (!j.is_number()) Fail(file, path, "must be a number, is " + j.dump());
+  const double x = j.get<double>();
+  if (!std::isfinite(x)) Fail(file, path, "must be finite");
+  return x;
+}
+
+std::vector<double> Numbers(const json& j, const std::string& file, const std::string& path, std::size_t n) {
+  if (!j.is_array() || j.size() != n) Fail(file, path, "must be an array of " + std::to_string(n) + " numbers");
+  std::vector<double> out;
+  for (std::size_t i = 0; i < n; ++i) out.push_back(Number(j[i], file, path + "[" + std::to_string(i) + "]"));
+  return out;
+}
+
+Eigen::Isometry3d Rigid(const json& j, const std::string& file, const std::string& path) {
+  const std::vector<double> v = Numbers(j, file, path, 12);
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) X.linear()(r, c) = v[static_cast<std::size_t>(r * 4 + c)];
+    X.translation()(r) = v[static_cast<std::size_t>(r * 4 + 3)];
+  }
+  const Eigen::Matrix3d R = X.linear();
+  if ((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-6 || R.determinant() < 0) {
+    Fail(file, path, "is not a rotation (R^T R != I or det R < 0)");
+  }
+  return X;
+}
+
+void ReadDetection(const json& j, const std::string& file, const std::string& path, PoseEstimationParams& p) {
+  CheckKeys(j, file, path, {"sampling_ratio", "angle_step_deg", "scene_sampling_factor", "reference_stride",
+                            "max_peaks_per_reference", "cluster_translation_ratio", "cluster_rotation_deg",
+                            "clusters_to_refine", "icp_iterations", "inlier_ratio", "inlier_min_m", "nms_ratio",
+                            "model_samples"});
+  const auto real = [&](const char* key, double& field) {
+    if (j.contains(key)) field = Number(j[key], file, path + "." + key);
+  };
+  const auto integer = [&](const char* key, int& field) {
+    if (!j.contains(key)) return;
+    if (!j[key].is_number_integer()) Fail(file, path + "." + key, "must be an integer, is " + j[key].dump());
+    field = j[key].get<int>();
+  };
+  real("sampling_ratio", p.sampling_ratio);
+  real("angle_step_deg", p.angle_step_deg);
+  real("scene_sampling_factor", p.scene_sampling_factor);
+  integer("reference_stride", p.reference_stride);
+  integer("max_peaks_per_reference", p.max_peaks_per_reference);
+  real("cluster_translation_ratio", p.cluster_translation_ratio);
+  real("cluster_rotation_deg", p.cluster_rotation_deg);
+  integer("clusters_to_refine", p.clusters_to_refine);
+  integer("icp_iterations", p.icp_iterations);
+  real("inlier_ratio", p.inlier_ratio);
+  real("inlier_min_m", p.inlier_min_m);
+  real("nms_ratio", p.nms_ratio);
+  integer("model_samples", p.model_samples);
+  try {
+    p.Validate();
+  } catch (const geometry::GeometryError& e) {
+    Fail(file, path, e.what());
+  }
+}
+
+}  // namespace
+
+WorkTypeDatabase WorkTypeDatabase::FromCellFile(const std::string& file, std::string cache_dir) {
+  std::ifstream in(file);
+  if (!in) throw SpecError(file, "cannot open the cell file");
+  json root;
+  try {
+    root = json::parse(in);
+  } catch (const json::parse_error& e) {
+    throw SpecError(file, std::string("not valid JSON: ") + e.what());
+  }
+  if (!root.is_object()) Fail(file, "", "the cell file must be a JSON object");
+  if (!root.contains("work_types")) Fail(file, "work_types", "missing");
+  const json& list = root["work_types"];
+  if (!list.is_array()) Fail(file, "work_types", "must be an array");
+  const fs::path base = fs::path(file).parent_path();
+  WorkTypeDatabase db(std::move(cache_dir));
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const std::string path = "work_types[" + std::to_string(i) + "]";
+    const json& j = list[i];
+    CheckKeys(j, file, path, {"id", "name", "mesh", "unit", "symmetries", "grasps", "detection"});
+    for (const char* key : {"id", "mesh", "unit"}) {
+      if (!j.contains(key)) Fail(file, path + "." + key, "missing");
+    }
+    if (!j["id"].is_number_unsigned()) Fail(file, path + ".id", "must be a non-negative integer, is " + j["id"].dump());
+    const auto id = j["id"].get<spec::WorkTypeId>();
+    if (db.Contains(id)) Fail(file, path + ".id", "duplicate work type id " + std::to_string(id));
+    if (!j["mesh"].is_string()) Fail(file, path + ".mesh", "must be a string");
+    if (!j["unit"].is_string()) Fail(file, path + ".unit", "must be a string");
+    if (j.contains("name") && !j["name"].is_string()) Fail(file, path + ".name", "must be a string");
+    geometry::LengthUnit unit{};
+    try {
+      unit = geometry::ParseLengthUnit(j["unit"].get<std::string>());
+    } catch (const geometry::GeometryError& e) {
+      Fail(file, path + ".unit", e.what());
+    }
+    PoseEstimationParams detection;
+    if (j.contains("detection")) ReadDetection(j["detection"], file, path + ".detection", detection);
+    fs::path mesh = j["mesh"].get<std::string>();
+    if (mesh.is_relative()) mesh = base / mesh;
+    if (!fs::exists(mesh)) Fail(file, path + ".mesh", "no such file: " + mesh.string());
+    WorkType type;
+    type.id = id;
+    type.name = j.value("name", "work type " + std::to_string(id));
+    type.mesh_path = mesh.string();
+    type.unit = unit;
+    type.mesh = geometry::LoadMesh(type.mesh_path, unit);
+    type.detection = detection;
+    if (j.contains("symmetries")) {
+      const json& s = j["symmetries"];
+      const std::string sp = path + ".symmetries";
+      CheckKeys(s, file, sp, {"discrete", "continuous"});
+      if (s.contains("discrete")) {
+        if (!s["discrete"].is_array()) Fail(file, sp + ".discrete", "must be an array");
+        for (std::size_t k = 0; k < s["discrete"].size(); ++k) {
+          type.symmetries.discrete.push_back(Rigid(s["discrete"][k], file, sp + ".discrete[" + std::to_string(k) + "]"));
+          type.symmetries.description.push_back("discrete (given)");
+        }
+      }
+      if (s.contains("continuous")) {
+        if (!s["continuous"].is_array()) Fail(file, sp + ".continuous", "must be an array");
+        for (std::size_t k = 0; k < s["continuous"].size(); ++k) {
+          const std::string cp = sp + ".continuous[" + std::to_string(k) + "]";
+          const json& c = s["continuous"][k];
+          CheckKeys(c, file, cp, {"axis", "offset"});
+          if (!c.contains("axis")) Fail(file, cp + ".axis", "missing");
+          const auto a = Numbers(c["axis"], file, cp + ".axis", 3);
+          ContinuousSymmetry sym;
+          sym.axis = Eigen::Vector3d(a[0], a[1], a[2]);
+          if (!(sym.axis.norm() > 1e-9)) Fail(file, cp + ".axis", "must not be zero");
+          sym.axis.normalize();
+          if (c.contains("offset")) {
+            const auto o = Numbers(c["offset"], file, cp + ".offset", 3);
+            sym.offset_m = Eigen::Vector3d(o[0], o[1], o[2]);
+          }
+          type.symmetries.continuous.push_back(sym);
+          type.symmetries.description.push_back("continuous (given)");
+        }
+      }
+    } else {
+      type.symmetries = DetectSymmetries(type.mesh);
+      type.symmetries_detected = true;
+    }
+    if (j.contains("grasps")) {
+      if (!j["grasps"].is_array()) Fail(file, path + ".grasps", "must be an array");
+      for (std::size_t k = 0; k < j["grasps"].size(); ++k) {
+        type.grasps_X_OG.push_back(Rigid(j["grasps"][k], file, path + ".grasps[" + std::to_string(k) + "]"));
+      }
+    }
+    db.Add(std::move(type));
+  }
+  return db;
+}
+
+}  // namespace binpick::perception

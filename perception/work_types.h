@@ -1,0 +1,110 @@
+#pragma once
+/// @file
+/// The work type database: what the work detection subsystem knows about each part type (spec
+/// 3.2.1.12 ワーク種類 ID), read from the cell file, with each type's pose model built once and
+/// cached on disk.
+///
+/// Cell file (JSON), the part this folder reads; other sections are left to their readers:
+///
+///     { "work_types": [ {
+///         "id": 1,                         // spec work type id, unique, >= 0
+///         "name": "tless_obj_19",          // for people and logs
+///         "mesh": "../parts/obj_19.stl",   // relative to the cell file
+///         "unit": "mm",                    // the mesh file's length unit: mm | m
+///         "symmetries": {                  // optional: detected from the mesh when absent
+///           "discrete": [[r00, r01, r02, tx, r10, ..., r22, tz]],  // 3x4 row-major, t in m
+///           "continuous": [{"axis": [0, 0, 1], "offset": [0, 0, 0]}]  // offset in m
+///         },
+///         "grasps": [[...12 numbers, X_OG 3x4 row-major, t in m...]],  // optional
+///         "detection": {"sampling_ratio": 0.05, ...}  // optional PoseEstimationParams fields
+///     } ] }
+///
+/// Reading is strict: an unknown key, a wrong type, a missing mesh or a duplicate id is a
+/// spec::SpecError naming the file and the field.
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "module/spec/types.h"
+#include "perception/geometry/errors.h"
+#include "perception/geometry/mesh.h"
+#include "perception/pose_estimation.h"
+#include "perception/symmetry.h"
+
+namespace binpick::perception {
+
+/// One part type.
+struct WorkType {
+  spec::WorkTypeId id = 0;
+  std::string name;
+  std::string mesh_path;  ///< As resolved (absolute or relative to the working directory).
+  geometry::LengthUnit unit = geometry::LengthUnit::kMillimetre;
+  geometry::TriangleMesh mesh;  ///< In metres, the work frame.
+  /// Instead of a mesh, a scanned model: points with normals in the work frame (m). Used when
+  /// `mesh` has no triangles.
+  geometry::PointCloud model_cloud;
+  /// The symmetries; `symmetries_detected` says they were found from the mesh, not given.
+  SymmetryReport symmetries;
+  bool symmetries_detected = false;
+  std::vector<Eigen::Isometry3d> grasps_X_OG;  ///< Registered grasps in the work frame.
+  PoseEstimationParams detection;
+};
+
+/// Loads the mesh and, unless given, detects the symmetries. Throws geometry::GeometryError for
+/// a bad mesh file.
+WorkType MakeWorkType(spec::WorkTypeId id, const std::string& name, const std::string& mesh_path,
+                      geometry::LengthUnit unit, const PoseEstimationParams& detection = {});
+
+/// A work type from a scanned model cloud (PCD or PLY, in `unit`): normals are estimated
+/// (radius 3% of the cloud's extent, towards the origin, its sensor) when the file has none.
+/// Symmetries are not detected (none). Throws geometry::GeometryError for a bad file.
+WorkType MakeWorkTypeFromCloud(spec::WorkTypeId id, const std::string& name, const std::string& cloud_path,
+                               geometry::LengthUnit unit, const PoseEstimationParams& detection = {});
+
+/// Where pose models are cached: $BINPICK_CACHE_DIR, else $XDG_CACHE_HOME/binpick, else
+/// $HOME/.cache/binpick; empty when none of them is set.
+std::string DefaultCacheDir();
+
+class WorkTypeDatabase {
+ public:
+  /// `cache_dir` holds the pose models (created when missing); empty: no disk cache.
+  explicit WorkTypeDatabase(std::string cache_dir = DefaultCacheDir());
+
+  /// Reads the "work_types" of a cell file. Throws spec::SpecError (file, field, value) for a
+  /// malformed file, geometry::GeometryError for a mesh that cannot be read.
+  static WorkTypeDatabase FromCellFile(const std::string& path, std::string cache_dir = DefaultCacheDir());
+
+  /// Adds a type; a duplicate id throws spec::SpecError.
+  void Add(WorkType type);
+  /// The type of `id`; an unknown id throws spec::SpecError naming it and the known ids.
+  [[nodiscard]] const WorkType& Get(spec::WorkTypeId id) const;
+  [[nodiscard]] bool Contains(spec::WorkTypeId id) const { return types_.count(id) != 0; }
+  [[nodiscard]] std::vector<spec::WorkTypeId> ids() const;
+
+  /// The pose model of `id`: read from the cache when a file with the same mesh and parameters
+  /// is there, else built (and written to the cache). Built once per database; thread-safe.
+  [[nodiscard]] const PoseEstimator& Estimator(spec::WorkTypeId id) const;
+
+  /// How the last Estimator() call for a type got its model (for reports and tests).
+  struct ModelSource {
+    bool from_cache = false;
+    double seconds = 0;  ///< Time to build or read it.
+    std::string path;    ///< Cache file, empty without a cache.
+  };
+  [[nodiscard]] ModelSource model_source(spec::WorkTypeId id) const;
+
+ private:
+  std::string cache_dir_;
+  std::map<spec::WorkTypeId, WorkType> types_;
+  std::unique_ptr<std::mutex> mutex_ = std::make_unique<std::mutex>();  // Movable database.
+  mutable std::map<spec::WorkTypeId, std::shared_ptr<const PoseEstimator>> estimators_;
+  mutable std::map<spec::WorkTypeId, ModelSource> sources_;
+};
+
+}  // namespace binpick::perception

@@ -1,0 +1,153 @@
+#include "perception/work_types.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "module/spec/error.h"
+
+namespace binpick::perception {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kParts = std::string(BINPICK_SOURCE_DIR) + "/data/parts/tless";
+
+// A directory of this test's own (ctest runs tests in parallel).
+fs::path TestDir() {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  const fs::path dir = fs::temp_directory_path() /
+                       ("binpick_wt_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+fs::path WriteCell(const fs::path& dir, const std::string& work_types) {
+  const fs::path path = dir / "cell.json";
+  std::ofstream(path) << "{\"work_types\": [" << work_types << "]}";
+  return path;
+}
+
+std::string Entry(int id, const std::string& extra = "") {
+  return "{\"id\": " + std::to_string(id) + ", \"mesh\": \"" + kParts + "/obj_19.stl\", \"unit\": \"mm\"" + extra + "}";
+}
+
+std::string ErrorOf(const fs::path& cell) {
+  try {
+    (void)WorkTypeDatabase::FromCellFile(cell.string(), "");
+  } catch (const spec::SpecError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(WorkTypes, ReadsTheShippedCellFileAndDetectsSymmetries) {
+  const auto db = WorkTypeDatabase::FromCellFile(std::string(BINPICK_SOURCE_DIR) + "/data/cells/tless_bin.json", "");
+  EXPECT_EQ(db.ids(), (std::vector<spec::WorkTypeId>{4, 19, 25}));
+  const WorkType& obj19 = db.Get(19);
+  EXPECT_EQ(obj19.name, "T-LESS obj_19");
+  EXPECT_TRUE(obj19.symmetries_detected);
+  EXPECT_EQ(obj19.symmetries.discrete.size(), 1u);  // 2-fold.
+  EXPECT_EQ(db.Get(4).symmetries.continuous.size(), 1u);
+  EXPECT_NEAR(obj19.mesh.Diameter(), 0.0891, 0.001);  // mm file read as metres.
+}
+
+TEST(WorkTypes, GivenSymmetriesGraspsAndParametersAreTaken) {
+  const fs::path dir = TestDir();
+  const auto db = WorkTypeDatabase::FromCellFile(
+      WriteCell(dir, Entry(7, R"(, "name": "plug", "symmetries": {"continuous": [{"axis": [0, 0, 2]}]},
+        "grasps": [[1, 0, 0, 0.01, 0, 1, 0, 0, 0, 0, 1, 0.02]], "detection": {"sampling_ratio": 0.04})"))
+          .string(),
+      "");
+  const WorkType& t = db.Get(7);
+  EXPECT_FALSE(t.symmetries_detected);
+  ASSERT_EQ(t.symmetries.continuous.size(), 1u);
+  EXPECT_TRUE(t.symmetries.continuous[0].axis.isApprox(Eigen::Vector3d::UnitZ()));
+  ASSERT_EQ(t.grasps_X_OG.size(), 1u);
+  EXPECT_NEAR(t.grasps_X_OG[0].translation().z(), 0.02, 1e-12);
+  EXPECT_DOUBLE_EQ(t.detection.sampling_ratio, 0.04);
+}
+
+TEST(WorkTypes, BadCellFilesNameTheField) {
+  const fs::path dir = TestDir();
+  EXPECT_NE(ErrorOf(WriteCell(dir, Entry(1, R"(, "colour": "red")"))).find("work_types[0].colour: unknown key"), std::string::npos);
+  EXPECT_NE(ErrorOf(WriteCell(dir, Entry(1) + "," + Entry(1))).find("work_types[1].id"), std::string::npos);
+  EXPECT_NE(ErrorOf(WriteCell(dir, R"({"id": 1, "mesh": "nope.stl", "unit": "mm"})")).find("no such file"), std::string::npos);
+  EXPECT_NE(ErrorOf(WriteCell(dir, R"({"id": -1, "mesh": "x", "unit": "mm"})")).find("work_types[0].id"), std::string::npos);
+  EXPECT_NE(ErrorOf(WriteCell(dir, "{\"id\": 1, \"mesh\": \"" + kParts + "/obj_19.stl\", \"unit\": \"in\"}")).find("work_types[0].unit"), std::string::npos);
+  EXPECT_NE(ErrorOf(WriteCell(dir, Entry(1, R"(, "grasps": [[2, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0]])"))).find("not a rotation"), std::string::npos);
+  EXPECT_NE(ErrorOf(WriteCell(dir, Entry(1, R"(, "detection": {"sampling_ratio": 0.9})"))).find("sampling_ratio"), std::string::npos);
+  std::ofstream(dir / "broken.json") << "{\"work_types\": [";
+  EXPECT_NE(ErrorOf(dir / "broken.json").find("not valid JSON"), std::string::npos);
+  EXPECT_NE(ErrorOf(dir / "missing.json").find("cannot open"), std::string::npos);
+}
+
+TEST(WorkTypes, UnknownWorkTypeIsAClearError) {
+  WorkTypeDatabase db("");
+  db.Add(MakeWorkType(3, "obj_19", kParts + "/obj_19.stl", geometry::LengthUnit::kMillimetre));
+  try {
+    (void)db.Get(9);
+    FAIL() << "no error";
+  } catch (const spec::SpecError& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown work type id 9 (known: 3)"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW((void)db.Estimator(9), spec::SpecError);
+  EXPECT_THROW(db.Add(MakeWorkType(3, "again", kParts + "/obj_19.stl", geometry::LengthUnit::kMillimetre)), spec::SpecError);
+}
+
+TEST(WorkTypes, PoseModelIsCachedOnDiskAndReadBackIdentical) {
+  const fs::path dir = TestDir();
+  const WorkType type = MakeWorkType(1, "obj_25", kParts + "/obj_25.stl", geometry::LengthUnit::kMillimetre);
+  WorkTypeDatabase first(dir.string());
+  first.Add(type);
+  const PoseEstimator& built = first.Estimator(1);
+  EXPECT_FALSE(first.model_source(1).from_cache);
+  ASSERT_TRUE(fs::exists(first.model_source(1).path));
+  WorkTypeDatabase second(dir.string());
+  second.Add(type);
+  const PoseEstimator& read = second.Estimator(1);
+  EXPECT_TRUE(second.model_source(1).from_cache);
+  EXPECT_EQ(read.model_points(), built.model_points());
+  EXPECT_EQ(read.table_entries(), built.table_entries());
+  EXPECT_DOUBLE_EQ(read.diameter(), built.diameter());
+  // Other parameters: another file, built afresh.
+  WorkType coarser = type;
+  coarser.detection.sampling_ratio = 0.07;
+  WorkTypeDatabase third(dir.string());
+  third.Add(coarser);
+  (void)third.Estimator(1);
+  EXPECT_FALSE(third.model_source(1).from_cache);
+  EXPECT_NE(third.model_source(1).path, first.model_source(1).path);
+}
+
+TEST(WorkTypes, BrokenCacheFilesAreRebuiltNotTrusted) {
+  const fs::path dir = TestDir();
+  const WorkType type = MakeWorkType(1, "obj_25", kParts + "/obj_25.stl", geometry::LengthUnit::kMillimetre);
+  const std::uint64_t key = PoseEstimator::CacheKey(type.mesh, type.detection);
+  {
+    WorkTypeDatabase db(dir.string());
+    db.Add(type);
+    (void)db.Estimator(1);
+  }
+  const std::string path = WorkTypeDatabase(dir.string()).model_source(1).path;  // Empty: nothing asked.
+  EXPECT_TRUE(path.empty());
+  fs::path file;
+  for (const auto& e : fs::directory_iterator(dir)) file = e.path();
+  // Wrong key, truncated, garbage: all refused.
+  EXPECT_NE(PoseEstimator::Load(file.string(), key), nullptr);
+  EXPECT_EQ(PoseEstimator::Load(file.string(), key + 1), nullptr);
+  fs::resize_file(file, fs::file_size(file) / 2);
+  EXPECT_EQ(PoseEstimator::Load(file.string(), key), nullptr);
+  std::ofstream(file, std::ios::trunc) << "not a model";
+  EXPECT_EQ(PoseEstimator::Load(file.string(), key), nullptr);
+  EXPECT_EQ(PoseEstimator::Load((dir / "absent.bin").string(), key), nullptr);
+  WorkTypeDatabase db(dir.string());
+  db.Add(type);
+  EXPECT_GT(db.Estimator(1).table_entries(), 0u);
+  EXPECT_FALSE(db.model_source(1).from_cache);
+}
+
+}  // namespace
+}  // namespace binpick::perception

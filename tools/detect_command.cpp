@@ -1,0 +1,244 @@
+// `binpick detect`: work detection alone, on a cloud file or one image of a BOP dataset.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "datasets/bop.h"
+#include "datasets/visualize.h"
+#include "module/spec/error.h"
+#include "module/spec/json.h"
+#include "perception/geometry/depth_image.h"
+#include "perception/geometry/errors.h"
+#include "perception/geometry/point_cloud.h"
+#include "perception/work_detector.h"
+#include "perception/work_types.h"
+#include "tools/commands.h"
+
+namespace binpick::tools {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct DetectArgs {
+  std::string model;
+  std::string unit = "mm";
+  std::string cell;
+  spec::WorkTypeId work_type = 1;
+  std::string cloud;
+  std::string bop;
+  std::string split = "test";
+  int scene = -1;
+  int image = -1;
+  std::vector<double> area;
+  int top = 10;
+  double min_confidence = 0.15;
+  bool json = false;
+  std::string overlay;
+  double timeout = 0;
+  std::string cache = perception::DefaultCacheDir();
+  bool no_cache = false;
+};
+
+// What the command works on, whatever the input.
+struct Input {
+  perception::StampedDepthFrame frame;
+  std::string description;
+};
+
+Input ReadInput(const DetectArgs& args) {
+  Input in;
+  if (!args.cloud.empty()) {
+    const geometry::PointCloud cloud = geometry::ReadCloud(args.cloud);
+    const geometry::DepthView view = geometry::DepthViewOfCloud(cloud);
+    in.frame.depth = view.depth;
+    in.frame.K = view.K;
+    in.frame.stamp = std::chrono::system_clock::now();
+    std::ostringstream d;
+    d << args.cloud << ": " << (cloud.organised() ? "organised " : "unorganised ") << cloud.width << "x"
+      << cloud.height << ", " << (cloud.organised() ? "fitted" : "virtual") << " camera fx " << view.K.fx;
+    in.description = d.str();
+    return in;
+  }
+  const datasets::BopScene scene = datasets::ReadBopScene(args.bop, args.split, args.scene);
+  for (const auto& image : scene.images) {
+    if (image.im_id != args.image) continue;
+    in.frame.depth = image.depth;
+    in.frame.K = image.K;
+    in.frame.X_WS = image.X_CW.inverse();
+    in.frame.stamp = std::chrono::system_clock::now();
+    in.description = args.bop + " scene " + std::to_string(args.scene) + " image " + std::to_string(args.image);
+    return in;
+  }
+  throw geometry::GeometryError(args.bop, "scene " + std::to_string(args.scene) + " has no image " +
+                                              std::to_string(args.image));
+}
+
+perception::WorkTypeDatabase MakeDatabase(const DetectArgs& args) {
+  const std::string cache = args.no_cache ? std::string() : args.cache;
+  if (!args.cell.empty()) return perception::WorkTypeDatabase::FromCellFile(args.cell, cache);
+  perception::WorkTypeDatabase db(cache);
+  const geometry::LengthUnit unit = geometry::ParseLengthUnit(args.unit);
+  const std::string ext = fs::path(args.model).extension().string();
+  if (ext == ".pcd") {
+    db.Add(perception::MakeWorkTypeFromCloud(args.work_type, fs::path(args.model).stem().string(), args.model, unit));
+  } else {
+    db.Add(perception::MakeWorkType(args.work_type, fs::path(args.model).stem().string(), args.model, unit));
+  }
+  return db;
+}
+
+spec::WorldPosition World(const Eigen::Vector3d& p_m) {
+  spec::WorldPosition out;
+  static_cast<spec::Position&>(out) = spec::FromVector3(p_m);
+  return out;
+}
+
+spec::Area3D AreaOf(const std::vector<double>& a) {
+  spec::Area3D area;
+  if (a.empty()) {
+    // No area given: everything the sensor sees.
+    area.start = World(Eigen::Vector3d::Constant(-1e3));
+    area.end = World(Eigen::Vector3d::Constant(1e3));
+    return area;
+  }
+  area.start = World(Eigen::Vector3d(a[0], a[1], a[2]));
+  area.end = World(Eigen::Vector3d(a[3], a[4], a[5]));
+  return area;
+}
+
+int RunDetect(const DetectArgs& args) {
+  const char* me = "binpick detect";
+  if (args.model.empty() == args.cell.empty()) {
+    std::cerr << me << ": give the part as --model MESH or as --cell FILE --work-type ID (one of them)\n";
+    return kExitBadInput;
+  }
+  if (args.cloud.empty() == args.bop.empty()) {
+    std::cerr << me << ": give the input as --cloud FILE or as --bop DIR --scene S --image I (one of them)\n";
+    return kExitBadInput;
+  }
+  if (!args.bop.empty() && (args.scene < 0 || args.image < 0)) {
+    std::cerr << me << ": --bop needs --scene and --image\n";
+    return kExitBadInput;
+  }
+  if (!args.area.empty() && args.area.size() != 6) {
+    std::cerr << me << ": --area takes six numbers x0,y0,z0,x1,y1,z1 (m), got " << args.area.size() << "\n";
+    return kExitBadInput;
+  }
+  if (args.top < 1) {
+    std::cerr << me << ": --top must be at least 1\n";
+    return kExitBadInput;
+  }
+  try {
+    const perception::WorkTypeDatabase db = MakeDatabase(args);
+    const perception::WorkType& type = db.Get(args.work_type);
+    const Input input = ReadInput(args);
+    const auto t_model = std::chrono::steady_clock::now();
+    (void)db.Estimator(type.id);
+    const auto source_info = db.model_source(type.id);
+    const double model_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_model).count();
+    perception::FixedDepthSource source(input.frame);
+    perception::WorkDetectorOptions options;
+    options.max_results = args.top;
+    options.min_confidence = args.min_confidence;
+    perception::ModelBasedWorkDetector detector(db, source, options);
+    spec::WorkRecognitionRequest request;
+    request.work_command_id = 1;
+    request.work_type_id = type.id;
+    request.area = AreaOf(args.area);
+    const spec::StopCondition stop = args.timeout > 0
+        ? spec::StopCondition::After(std::chrono::duration_cast<spec::StopCondition::Clock::duration>(
+              std::chrono::duration<double>(args.timeout)))
+        : spec::StopCondition();
+    const auto t0 = std::chrono::steady_clock::now();
+    const spec::WorkRecognitionResultList results = detector.Recognize(request, stop);
+    const double detect_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    if (args.json) {
+      std::cout << spec::ToJsonText(results) << "\n";
+    } else {
+      const auto& st = detector.last_stats();
+      std::printf("%s\n", input.description.c_str());
+      std::printf("work type %llu (%s), model %s in %.2f s; detection %.0f ms (prepare %.0f, vote %.0f, "
+                  "refine %.0f; %zu scene points, %zu clusters)\n",
+                  static_cast<unsigned long long>(type.id), type.name.c_str(),
+                  source_info.from_cache ? "read from the cache" : "built", model_s, detect_ms, st.prepare_ms,
+                  st.vote_ms, st.refine_ms, st.scene_points, st.clusters);
+      if (results.works.empty()) std::printf("no part found\n");
+      for (std::size_t k = 0; k < results.works.size(); ++k) {
+        const auto& w = results.works[k];
+        const Eigen::Isometry3d X = spec::ToIsometry(w.pose);
+        const Eigen::Quaterniond q(X.linear());
+        std::printf("%2zu  confidence %.3f  position (%.4f, %.4f, %.4f) m  quaternion xyzw (%.4f, %.4f, %.4f, %.4f)\n",
+                    k + 1, w.confidence.value_or(0), X.translation().x(), X.translation().y(),
+                    X.translation().z(), q.x(), q.y(), q.z(), q.w());
+      }
+    }
+    if (!args.overlay.empty()) {
+      std::vector<datasets::OverlayItem> items;
+      for (std::size_t k = 0; k < results.works.size(); ++k) {
+        char label[32];
+        std::snprintf(label, sizeof label, "%zu: %.2f", k + 1, results.works[k].confidence.value_or(0));
+        items.push_back({spec::ToIsometry(results.works[k].pose), label});
+      }
+      geometry::TriangleMesh shape = type.mesh;
+      if (shape.triangles.empty()) {
+        for (const auto& p : type.model_cloud.points) shape.vertices.push_back(p.cast<double>());
+      }
+      datasets::WriteDetectionOverlay(args.overlay, input.frame.depth, input.frame.K, shape, items);
+      if (!args.json) std::printf("overlay: %s\n", args.overlay.c_str());
+    }
+    return kExitOk;
+  } catch (const spec::SpecError& e) {
+    std::cerr << me << ": " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const geometry::GeometryError& e) {
+    std::cerr << me << ": " << e.what() << "\n";
+    return kExitIoError;
+  }
+}
+
+}  // namespace
+
+void AddDetectCommand(CLI::App& app) {
+  auto args = std::make_shared<DetectArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "detect",
+      "Work detection alone: find the parts of one type in a depth frame (model-based 6D pose "
+      "estimation: point pair features, ICP, verification against the depth image) and print "
+      "the spec's work recognition result list, best first.\n"
+      "Examples:\n"
+      "  binpick detect --model data/parts/tless/obj_19.stl --unit mm --bop /tmp/bin --scene 0 --image 0 --overlay det.png\n"
+      "  binpick detect --model milk.pcd --unit m --cloud scene.pcd --top 3 --json\n"
+      "Poses are the part (mesh frame) in the sensor's optical frame, m. The first run for a model "
+      "builds its pose model (seconds) and caches it on disk; later runs read it back.");
+  cmd->add_option("--model", args->model, "part model: a mesh (STL, PLY, OBJ, ...) or a scanned cloud (.pcd)");
+  cmd->add_option("--unit", args->unit, "unit of the model file: mm or m (default mm)");
+  cmd->add_option("--cell", args->cell, "instead of --model: a cell file with work types");
+  cmd->add_option("--work-type", args->work_type, "work type id (with --cell; default 1)");
+  cmd->add_option("--cloud", args->cloud,
+                  "input cloud (.pcd or .ply) in the sensor's optical frame, m; organised clouds "
+                  "(depth cameras) are used as depth images");
+  cmd->add_option("--bop", args->bop, "input: a BOP dataset root");
+  cmd->add_option("--split", args->split, "BOP split (default test)");
+  cmd->add_option("--scene", args->scene, "BOP scene id");
+  cmd->add_option("--image", args->image, "BOP image id");
+  cmd->add_option("--area", args->area,
+                  "the work command's area: x0,y0,z0,x1,y1,z1 in m, in the world frame (BOP: the "
+                  "scene's world; a cloud: its own frame); default everything")
+      ->delimiter(',')
+      ->expected(6);
+  cmd->add_option("--top", args->top, "at most this many parts (default 10)");
+  cmd->add_option("--min-confidence", args->min_confidence, "report parts at least this confident (default 0.15)");
+  cmd->add_flag("--json", args->json, "print the work recognition result list as JSON (spec 3.2.1.16)");
+  cmd->add_option("--overlay", args->overlay, "write the depth image with each part's outline and rank (PNG)");
+  cmd->add_option("--timeout", args->timeout, "stop the search after this many seconds (0: none)");
+  AddModelCacheOptions(cmd, args->cache, args->no_cache);
+  cmd->callback([args] {
+    const int code = RunDetect(*args);
+    if (code != kExitOk) throw CLI::RuntimeError(code);
+  });
+}
+
+}  // namespace binpick::tools
