@@ -153,6 +153,17 @@ struct PoseEstimator::Impl {
     return ((f0 * A + f1) * A + f2) * A + f3;
   }
 
+  // The mesh, for rendering (empty for a model cloud).
+  std::vector<Eigen::Vector3f> mesh_vertices;
+  std::vector<Eigen::Vector3i> mesh_triangles;
+
+  // The model's depth at X_SO over its image bounding box [u0, u1) x [v0, v1): z per pixel,
+  // infinity where the model is not. A mesh is rasterised (exact silhouette, perspective-
+  // correct depth, back faces culled); a model cloud is splatted, each sample covering its
+  // share of the surface.
+  void RenderDepth(const Eigen::Isometry3f& X, const geometry::PinholeIntrinsics& K, std::vector<float>& zbuf,
+                   int& u0, int& v0, int& u1, int& v1) const;
+
   void Derive();  // voxel, angle bins and tables, model frames from params and diameter.
   [[nodiscard]] std::uint32_t KeyCount() const;
   void Build(const std::vector<OrientedPoint>& samples, std::vector<OrientedPoint> dense, double spacing);
@@ -205,6 +216,111 @@ void PoseEstimator::Impl::Build(const std::vector<OrientedPoint>& samples, std::
   for (const auto& [key, entry] : keyed) entries.push_back(entry);
 }
 
+void PoseEstimator::Impl::RenderDepth(const Eigen::Isometry3f& X, const geometry::PinholeIntrinsics& K,
+                                      std::vector<float>& zbuf, int& u0, int& v0, int& u1, int& v1) const {
+  const float inf = std::numeric_limits<float>::infinity();
+  const float fx = static_cast<float>(K.fx), fy = static_cast<float>(K.fy);
+  const float cx = static_cast<float>(K.cx), cy = static_cast<float>(K.cy);
+  u0 = K.width;
+  v0 = K.height;
+  u1 = -1;
+  v1 = -1;
+  if (!mesh_triangles.empty()) {
+    // Project every vertex once: (u, v, z).
+    std::vector<Eigen::Vector3f> q(mesh_vertices.size());
+    for (std::size_t i = 0; i < mesh_vertices.size(); ++i) {
+      const Eigen::Vector3f p = X * mesh_vertices[i];
+      q[i] = Eigen::Vector3f(fx * p.x() / p.z() + cx, fy * p.y() / p.z() + cy, p.z());
+      if (p.z() > 0) {
+        u0 = std::min(u0, static_cast<int>(std::floor(q[i].x())));
+        v0 = std::min(v0, static_cast<int>(std::floor(q[i].y())));
+        u1 = std::max(u1, static_cast<int>(std::ceil(q[i].x())) + 1);
+        v1 = std::max(v1, static_cast<int>(std::ceil(q[i].y())) + 1);
+      }
+    }
+    u0 = std::max(u0 - 1, 0);
+    v0 = std::max(v0 - 1, 0);
+    u1 = std::min(u1 + 1, K.width);
+    v1 = std::min(v1 + 1, K.height);
+    if (u1 <= u0 || v1 <= v0) {
+      u1 = u0;
+      v1 = v0;
+      zbuf.clear();
+      return;
+    }
+    const int bw = u1 - u0;
+    zbuf.assign(static_cast<std::size_t>(bw) * (v1 - v0), inf);
+    for (const auto& t : mesh_triangles) {
+      const Eigen::Vector3f& a = q[static_cast<std::size_t>(t[0])];
+      const Eigen::Vector3f& b = q[static_cast<std::size_t>(t[1])];
+      const Eigen::Vector3f& c = q[static_cast<std::size_t>(t[2])];
+      if (!(a.z() > 0 && b.z() > 0 && c.z() > 0)) continue;
+      // Signed area in the image (y down): counter-clockwise outward faces seen from the front
+      // come out negative.
+      const float area = (b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x());
+      if (!(area < 0)) continue;  // Back face or degenerate.
+      const int tu0 = std::max(u0, static_cast<int>(std::ceil(std::min({a.x(), b.x(), c.x()}))));
+      const int tu1 = std::min(u1 - 1, static_cast<int>(std::floor(std::max({a.x(), b.x(), c.x()}))));
+      const int tv0 = std::max(v0, static_cast<int>(std::ceil(std::min({a.y(), b.y(), c.y()}))));
+      const int tv1 = std::min(v1 - 1, static_cast<int>(std::floor(std::max({a.y(), b.y(), c.y()}))));
+      if (tu0 > tu1 || tv0 > tv1) continue;
+      const float inv = 1.0f / area;
+      const float iza = 1.0f / a.z(), izb = 1.0f / b.z(), izc = 1.0f / c.z();
+      for (int v = tv0; v <= tv1; ++v) {
+        for (int u = tu0; u <= tu1; ++u) {
+          const float px = static_cast<float>(u), py = static_cast<float>(v);
+          // Barycentric weights; pixel centres on an edge belong to the triangle.
+          const float wa = ((b.x() - px) * (c.y() - py) - (b.y() - py) * (c.x() - px)) * inv;
+          const float wb = ((c.x() - px) * (a.y() - py) - (c.y() - py) * (a.x() - px)) * inv;
+          const float wc = 1.0f - wa - wb;
+          if (wa < 0 || wb < 0 || wc < 0) continue;
+          const float z = 1.0f / (wa * iza + wb * izb + wc * izc);  // Perspective-correct.
+          float& cell = zbuf[static_cast<std::size_t>(v - v0) * bw + (u - u0)];
+          cell = std::min(cell, z);
+        }
+      }
+    }
+    return;
+  }
+  std::vector<std::array<float, 3>> splats;  // u, v, z
+  for (const auto& mp : dense_model) {
+    const Eigen::Vector3f p = X * mp.p;
+    if ((X.linear() * mp.n).dot(p) >= 0 || p.z() <= 0) continue;
+    const float u = fx * p.x() / p.z() + cx, v = fy * p.y() / p.z() + cy;
+    if (!(u > -1 && v > -1 && u < K.width && v < K.height)) continue;
+    splats.push_back({u, v, p.z()});
+  }
+  zbuf.clear();
+  if (splats.empty()) {
+    u0 = v0 = u1 = v1 = 0;
+    return;
+  }
+  for (const auto& sp : splats) {
+    u0 = std::min(u0, static_cast<int>(sp[0]) - 3);
+    v0 = std::min(v0, static_cast<int>(sp[1]) - 3);
+    u1 = std::max(u1, static_cast<int>(sp[0]) + 4);
+    v1 = std::max(v1, static_cast<int>(sp[1]) + 4);
+  }
+  u0 = std::max(u0, 0);
+  v0 = std::max(v0, 0);
+  u1 = std::min(u1, K.width);
+  v1 = std::min(v1, K.height);
+  const int bw = u1 - u0;
+  zbuf.assign(static_cast<std::size_t>(bw) * (v1 - v0), inf);
+  for (const auto& sp : splats) {
+    // Cover the sample's share of the surface, no more: an oversized splat spills past the
+    // outline onto the background and reads as "seen through".
+    const int half = std::clamp(static_cast<int>(0.5 * K.fx * sample_spacing / sp[2] + 0.5), 0, 3);
+    const int cu = static_cast<int>(std::lround(sp[0])), cv = static_cast<int>(std::lround(sp[1]));
+    for (int v = std::max(cv - half, v0); v <= std::min(cv + half, v1 - 1); ++v) {
+      for (int u = std::max(cu - half, u0); u <= std::min(cu + half, u1 - 1); ++u) {
+        float& z = zbuf[static_cast<std::size_t>(v - v0) * bw + (u - u0)];
+        z = std::min(z, sp[2]);
+      }
+    }
+  }
+}
+
 PoseEstimator::PoseEstimator() : impl_(std::make_unique<Impl>()) {}
 
 PoseEstimator::PoseEstimator(const geometry::TriangleMesh& mesh, const PoseEstimationParams& params)
@@ -222,6 +338,8 @@ PoseEstimator::PoseEstimator(const geometry::TriangleMesh& mesh, const PoseEstim
   std::vector<OrientedPoint> dense_points;
   for (std::size_t i = 0; i < dense.size(); ++i) dense_points.push_back({dense.points[i], dense.normals[i]});
   m.Build(all, std::move(dense_points), std::sqrt(mesh.SurfaceArea() / static_cast<double>(dense.size())));
+  for (const auto& v : mesh.vertices) m.mesh_vertices.push_back(v.cast<float>());
+  m.mesh_triangles = mesh.triangles;
 }
 
 PoseEstimator::PoseEstimator(const geometry::PointCloud& cloud, const PoseEstimationParams& params)
@@ -277,8 +395,8 @@ PoseEstimator::PoseEstimator(const geometry::PointCloud& cloud, const PoseEstima
 
 namespace {
 
-constexpr char kMagic[8] = {'B', 'P', 'P', 'P', 'F', 'v', '0', '1'};
-constexpr std::uint64_t kFormatVersion = 1;
+constexpr char kMagic[8] = {'B', 'P', 'P', 'P', 'F', 'v', '0', '2'};
+constexpr std::uint64_t kFormatVersion = 2;
 
 std::uint64_t Fnv(std::uint64_t h, const void* data, std::size_t bytes) {
   const auto* p = static_cast<const unsigned char*>(data);
@@ -359,6 +477,8 @@ void PoseEstimator::Save(const std::string& path, std::uint64_t key) const {
     PutVector(out, m.dense_model);
     PutVector(out, m.offsets);
     PutVector(out, m.entries);
+    PutVector(out, m.mesh_vertices);
+    PutVector(out, m.mesh_triangles);
     if (!out) throw GeometryError("cannot write the pose model file '" + tmp + "'");
   }
   // Written whole, then renamed: a reader never sees half a file.
@@ -380,7 +500,8 @@ std::unique_ptr<PoseEstimator> PoseEstimator::Load(const std::string& path, std:
   constexpr std::uint64_t kMax = 1ull << 31;
   if (!Get(in, m.params) || !Get(in, m.diameter) || !Get(in, m.sample_spacing) ||
       !GetVector(in, m.model, kMax) || !GetVector(in, m.dense_model, kMax) ||
-      !GetVector(in, m.offsets, kMax) || !GetVector(in, m.entries, kMax)) {
+      !GetVector(in, m.offsets, kMax) || !GetVector(in, m.entries, kMax) ||
+      !GetVector(in, m.mesh_vertices, kMax) || !GetVector(in, m.mesh_triangles, kMax)) {
     return nullptr;
   }
   try {
@@ -395,6 +516,9 @@ std::unique_ptr<PoseEstimator> PoseEstimator::Load(const std::string& path, std:
   if (!std::is_sorted(m.offsets.begin(), m.offsets.end())) return nullptr;
   for (const auto& e : m.entries) {
     if (e.reference < 0 || static_cast<std::size_t>(e.reference) >= m.model.size()) return nullptr;
+  }
+  for (const auto& t : m.mesh_triangles) {
+    if ((t.array() < 0).any() || (t.array() >= static_cast<int>(m.mesh_vertices.size())).any()) return nullptr;
   }
   return estimator;
 }
@@ -663,51 +787,16 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
         X = Exp(x) * X;
         if (x.head<3>().norm() < 1e-5 && x.tail<3>().norm() < 1e-6) break;
       }
-      // Verification: render the model's depth at this pose by splatting its surface samples
-      // into a z-buffer (each sample covering its share of the surface), then compare the
+      // Verification: render the model's depth at this pose (RenderDepth), then compare the
       // interior of that silhouette (pixels whose four neighbours are covered too, so edges
       // blurred by pixel rounding do not count) with the measured depth.
       int facing = 0, unknown = 0, inliers = 0, through = 0;
       int edge_supported = 0, edge_flush = 0;
       {
-        int u0 = K.width, v0 = K.height, u1 = -1, v1 = -1;
-        std::vector<std::array<float, 3>> splats;  // u, v, z
-        for (const auto& mp : m.dense_model) {
-          const Eigen::Vector3f p = X * mp.p;
-          if ((X.linear() * mp.n).dot(p) >= 0 || p.z() <= 0) continue;
-          const Eigen::Vector2d uv = K.Project(p.cast<double>());
-          if (!(uv.x() > -1 && uv.y() > -1 && uv.x() < K.width && uv.y() < K.height)) continue;
-          splats.push_back({static_cast<float>(uv.x()), static_cast<float>(uv.y()), p.z()});
-        }
+        int u0 = 0, v0 = 0, u1 = 0, v1 = 0;
         std::vector<float> zbuf;
-        int bw = 0, bh = 0;
-        if (!splats.empty()) {
-          for (const auto& sp : splats) {
-            u0 = std::min(u0, static_cast<int>(sp[0]) - 3);
-            v0 = std::min(v0, static_cast<int>(sp[1]) - 3);
-            u1 = std::max(u1, static_cast<int>(sp[0]) + 4);
-            v1 = std::max(v1, static_cast<int>(sp[1]) + 4);
-          }
-          u0 = std::max(u0, 0);
-          v0 = std::max(v0, 0);
-          u1 = std::min(u1, K.width);
-          v1 = std::min(v1, K.height);
-          bw = u1 - u0;
-          bh = v1 - v0;
-          zbuf.assign(static_cast<std::size_t>(bw) * bh, std::numeric_limits<float>::infinity());
-          for (const auto& sp : splats) {
-            // Cover the sample's share of the surface, no more: an oversized splat spills past
-            // the outline onto the background and reads as "seen through".
-            const int half = std::clamp(static_cast<int>(0.5 * K.fx * m.sample_spacing / sp[2] + 0.5), 0, 3);
-            const int cu = static_cast<int>(std::lround(sp[0])), cv = static_cast<int>(std::lround(sp[1]));
-            for (int v = std::max(cv - half, v0); v <= std::min(cv + half, v1 - 1); ++v) {
-              for (int u = std::max(cu - half, u0); u <= std::min(cu + half, u1 - 1); ++u) {
-                float& z = zbuf[static_cast<std::size_t>(v - v0) * bw + (u - u0)];
-                z = std::min(z, sp[2]);
-              }
-            }
-          }
-        }
+        m.RenderDepth(X, K, zbuf, u0, v0, u1, v1);
+        const int bw = u1 - u0;
         const auto covered = [&](int u, int v) {
           return u >= u0 && v >= v0 && u < u1 && v < v1 &&
                  std::isfinite(zbuf[static_cast<std::size_t>(v - v0) * bw + (u - u0)]);
@@ -765,6 +854,8 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
       const int edges = edge_supported + edge_flush;
       const double outline = edges > 0 ? static_cast<double>(edge_supported) / edges : 0.0;
       det.confidence = surface * outline;
+      det.surface = surface;
+      det.outline = outline;
       detections[c] = det;
     }
   };

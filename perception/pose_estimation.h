@@ -53,6 +53,8 @@ struct Detection {
   /// than flush with it. A fully visible, well-aligned part scores near 1; a half-buried one
   /// about 0.5; a model face laid into a plane near 0.
   double confidence = 0.0;
+  double surface = 0.0;  ///< The surface term of the confidence.
+  double outline = 0.0;  ///< The outline term of the confidence.
   int votes = 0;  ///< Votes of its pose cluster.
 };
 
