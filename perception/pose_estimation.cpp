@@ -10,6 +10,7 @@
 #include <cstring>
 #include <fstream>
 #include <mutex>
+#include <numeric>
 #include <thread>
 #include <unordered_map>
 
@@ -17,6 +18,7 @@
 
 #include "perception/geometry/errors.h"
 #include "perception/internal/spatial_hash.h"
+#include "perception/symmetry.h"
 
 namespace binpick::perception {
 
@@ -33,9 +35,11 @@ void PoseEstimationParams::Validate() const {
   if (max_peaks_per_reference < 1) bad("max_peaks_per_reference must be at least 1");
   if (!(cluster_translation_ratio > 0) || !(cluster_rotation_deg > 0)) bad("cluster thresholds must be positive");
   if (clusters_to_refine < 1) bad("clusters_to_refine must be at least 1");
+  if (clusters_per_place < 1) bad("clusters_per_place must be at least 1");
   if (icp_iterations < 0) bad("icp_iterations must be >= 0");
   if (!(inlier_ratio > 0) || !(inlier_min_m >= 0)) bad("inlier band must be positive");
   if (!(nms_ratio > 0)) bad("nms_ratio must be positive");
+  if (!(max_shared_surface >= 0 && max_shared_surface <= 1)) bad("max_shared_surface must be in [0, 1]");
   if (model_samples < 100) bad("model_samples must be at least 100");
 }
 
@@ -89,6 +93,11 @@ Eigen::Isometry3f LocalFrame(const OrientedPoint& op) {
   T.linear() = q.toRotationMatrix();
   T.translation() = -(T.linear() * op.p);
   return T;
+}
+
+double RotationAngle(const Eigen::Matrix3f& a, const Eigen::Matrix3f& b) {
+  const double c = ((a.transpose() * b).trace() - 1.0) / 2.0;
+  return std::acos(std::clamp(c, -1.0, 1.0));
 }
 
 struct PairEntry {
@@ -152,6 +161,10 @@ struct PoseEstimator::Impl {
     const std::uint32_t A = static_cast<std::uint32_t>(angle_bins);
     return ((f0 * A + f1) * A + f2) * A + f3;
   }
+
+  // Near symmetries that are not symmetries: rotations S (model frame) under which the surface
+  // nearly maps onto itself. X * S is then a twin of pose X that verification must tell apart.
+  std::vector<Eigen::Isometry3f> twins;
 
   // The mesh, for rendering (empty for a model cloud).
   std::vector<Eigen::Vector3f> mesh_vertices;
@@ -340,6 +353,21 @@ PoseEstimator::PoseEstimator(const geometry::TriangleMesh& mesh, const PoseEstim
   m.Build(all, std::move(dense_points), std::sqrt(mesh.SurfaceArea() / static_cast<double>(dense.size())));
   for (const auto& v : mesh.vertices) m.mesh_vertices.push_back(v.cast<float>());
   m.mesh_triangles = mesh.triangles;
+  // Twins: symmetric to 4% of the diameter (at least 3 mm) but not at the default tolerance.
+  const SymmetryReport exact = DetectSymmetries(mesh);
+  const SymmetryReport near = DetectSymmetries(mesh, std::max(0.04 * m.diameter, 0.003));
+  for (const Eigen::Isometry3d& S : near.discrete) {
+    const Eigen::AngleAxisd aa(S.linear());
+    const bool known =
+        std::any_of(exact.discrete.begin(), exact.discrete.end(), [&](const Eigen::Isometry3d& E) {
+          return RotationAngle(E.linear().cast<float>(), S.linear().cast<float>()) < 5 * M_PI / 180 &&
+                 (E.translation() - S.translation()).norm() < 0.01 * m.diameter;
+        }) ||
+        std::any_of(exact.continuous.begin(), exact.continuous.end(), [&](const ContinuousSymmetry& c) {
+          return std::abs(c.axis.dot(aa.axis())) > std::cos(5 * M_PI / 180);
+        });
+    if (!known) m.twins.push_back(S.cast<float>());
+  }
 }
 
 PoseEstimator::PoseEstimator(const geometry::PointCloud& cloud, const PoseEstimationParams& params)
@@ -395,8 +423,8 @@ PoseEstimator::PoseEstimator(const geometry::PointCloud& cloud, const PoseEstima
 
 namespace {
 
-constexpr char kMagic[8] = {'B', 'P', 'P', 'P', 'F', 'v', '0', '2'};
-constexpr std::uint64_t kFormatVersion = 2;
+constexpr char kMagic[8] = {'B', 'P', 'P', 'P', 'F', 'v', '0', '3'};
+constexpr std::uint64_t kFormatVersion = 3;
 
 std::uint64_t Fnv(std::uint64_t h, const void* data, std::size_t bytes) {
   const auto* p = static_cast<const unsigned char*>(data);
@@ -435,10 +463,11 @@ namespace {
 std::uint64_t HashParams(std::uint64_t h, const PoseEstimationParams& p) {
   // Field by field (the struct may have padding).
   for (double x : {p.sampling_ratio, p.angle_step_deg, p.scene_sampling_factor, p.cluster_translation_ratio,
-                   p.cluster_rotation_deg, p.inlier_ratio, p.inlier_min_m, p.nms_ratio}) {
+                   p.cluster_rotation_deg, p.inlier_ratio, p.inlier_min_m, p.nms_ratio, p.max_shared_surface}) {
     h = Fnv(h, &x, sizeof x);
   }
-  for (int x : {p.reference_stride, p.max_peaks_per_reference, p.clusters_to_refine, p.icp_iterations, p.model_samples}) {
+  for (int x : {p.reference_stride, p.max_peaks_per_reference, p.clusters_to_refine, p.clusters_per_place,
+                p.icp_iterations, p.model_samples}) {
     h = Fnv(h, &x, sizeof x);
   }
   return h;
@@ -479,6 +508,9 @@ void PoseEstimator::Save(const std::string& path, std::uint64_t key) const {
     PutVector(out, m.entries);
     PutVector(out, m.mesh_vertices);
     PutVector(out, m.mesh_triangles);
+    std::vector<Eigen::Matrix4f> twins;
+    for (const auto& S : m.twins) twins.push_back(S.matrix());
+    PutVector(out, twins);
     if (!out) throw GeometryError("cannot write the pose model file '" + tmp + "'");
   }
   // Written whole, then renamed: a reader never sees half a file.
@@ -503,6 +535,14 @@ std::unique_ptr<PoseEstimator> PoseEstimator::Load(const std::string& path, std:
       !GetVector(in, m.offsets, kMax) || !GetVector(in, m.entries, kMax) ||
       !GetVector(in, m.mesh_vertices, kMax) || !GetVector(in, m.mesh_triangles, kMax)) {
     return nullptr;
+  }
+  std::vector<Eigen::Matrix4f> twins;
+  if (!GetVector(in, twins, 64)) return nullptr;
+  for (const auto& T : twins) {
+    Eigen::Isometry3f S;
+    S.matrix() = T;
+    if (!T.allFinite() || (S.linear() * S.linear().transpose() - Eigen::Matrix3f::Identity()).norm() > 1e-3f) return nullptr;
+    m.twins.push_back(S);
   }
   try {
     m.params.Validate();
@@ -535,37 +575,65 @@ struct Hypothesis {
   int votes;
 };
 
-// Normals of an organised depth image from central differences, facing the camera.
-std::vector<OrientedPoint> SceneFromDepth(const DepthFrame& frame, float max_jump) {
+// Normals of an organised depth image from central differences `step` pixels apart, facing
+// the camera, on every step-th pixel of every step-th row (two threads, row halves).
+std::vector<OrientedPoint> SceneFromDepth(const DepthFrame& frame, float max_jump_per_pixel, int step) {
   const auto& d = frame.depth;
+  // A surface as steep as one that jumps max_jump_per_pixel between neighbouring pixels jumps
+  // step times that between samples.
+  const float max_jump = max_jump_per_pixel * static_cast<float>(step);
   const auto& K = frame.K;
-  std::vector<OrientedPoint> out;
   const auto point = [&](int u, int v) -> Eigen::Vector3f {
     return K.Unproject(u, v, d.at(u, v)).cast<float>();
   };
-  for (int v = 1; v + 1 < d.height; ++v) {
-    for (int u = 1; u + 1 < d.width; ++u) {
-      // Written as !(x > 0) so that NaN and infinities count as missing too.
-      const auto usable = [](float x) { return x > 0 && std::isfinite(x); };
-      const float z = d.at(u, v);
-      if (!usable(z)) continue;
-      const float zl = d.at(u - 1, v), zr = d.at(u + 1, v), zu = d.at(u, v - 1), zd = d.at(u, v + 1);
-      if (!usable(zl) || !usable(zr) || !usable(zu) || !usable(zd)) continue;
-      if (std::abs(zl - z) > max_jump || std::abs(zr - z) > max_jump || std::abs(zu - z) > max_jump ||
-          std::abs(zd - z) > max_jump) {
-        continue;  // A depth edge: no reliable normal.
+  const auto rows = [&](int v_begin, int v_end, std::vector<OrientedPoint>& out) {
+    for (int v = v_begin; v < v_end; v += step) {
+      for (int u = step; u + step < d.width; u += step) {
+        // Written as !(x > 0) so that NaN and infinities count as missing too.
+        const auto usable = [](float x) { return x > 0 && std::isfinite(x); };
+        const float z = d.at(u, v);
+        if (!usable(z)) continue;
+        const float zl = d.at(u - step, v), zr = d.at(u + step, v), zu = d.at(u, v - step), zd = d.at(u, v + step);
+        if (!usable(zl) || !usable(zr) || !usable(zu) || !usable(zd)) continue;
+        if (std::abs(zl - z) > max_jump || std::abs(zr - z) > max_jump || std::abs(zu - z) > max_jump ||
+            std::abs(zd - z) > max_jump) {
+          continue;  // A depth edge: no reliable normal.
+        }
+        const Eigen::Vector3f p = point(u, v);
+        if (frame.roi_R && !frame.roi_R->contains(frame.X_RS * p.cast<double>())) continue;
+        Eigen::Vector3f n = (point(u + step, v) - point(u - step, v)).cross(point(u, v + step) - point(u, v - step));
+        const float norm = n.norm();
+        if (!(norm > 0)) continue;
+        n /= norm;
+        if (n.dot(p) > 0) n = -n;
+        out.push_back({p, n});
       }
-      const Eigen::Vector3f p = point(u, v);
-      if (frame.roi_R && !frame.roi_R->contains(frame.X_RS * p.cast<double>())) continue;
-      Eigen::Vector3f n = (point(u + 1, v) - point(u - 1, v)).cross(point(u, v + 1) - point(u, v - 1));
-      const float norm = n.norm();
-      if (!(norm > 0)) continue;
-      n /= norm;
-      if (n.dot(p) > 0) n = -n;
-      out.push_back({p, n});
     }
+  };
+  // Row ranges on the step grid: [step, middle) and [middle, height - step).
+  const int first = step, last = d.height - step;
+  if (last <= first) return {};
+  const int middle = first + ((last - first) / 2 / step) * step;
+  std::vector<OrientedPoint> top, bottom;
+  std::thread other([&] { rows(middle, last, bottom); });
+  rows(first, middle, top);
+  other.join();
+  top.insert(top.end(), bottom.begin(), bottom.end());
+  return top;
+}
+
+// The pixel step at which neighbouring depth pixels lie about `spacing` apart: the footprint
+// of a pixel at the median measured depth (sampled sparsely), between 1 and 4.
+int PixelStep(const DepthFrame& frame, float spacing) {
+  std::vector<float> z;
+  for (std::size_t i = 0; i < frame.depth.depth.size(); i += 97) {
+    const float d = frame.depth.depth[i];
+    if (d > 0 && std::isfinite(d)) z.push_back(d);
   }
-  return out;
+  if (z.empty()) return 1;
+  std::nth_element(z.begin(), z.begin() + static_cast<std::ptrdiff_t>(z.size() / 2), z.end());
+  const double footprint = z[z.size() / 2] / frame.K.fx;
+  return std::clamp(static_cast<int>(spacing / footprint), 1, 4);
 }
 
 // Drops the points of the plane that holds more than 40% of them (RANSAC over 200 seeded
@@ -602,10 +670,6 @@ std::vector<OrientedPoint> WithoutDominantPlane(std::vector<OrientedPoint> point
   return points;
 }
 
-double RotationAngle(const Eigen::Matrix3f& a, const Eigen::Matrix3f& b) {
-  const double c = ((a.transpose() * b).trace() - 1.0) / 2.0;
-  return std::acos(std::clamp(c, -1.0, 1.0));
-}
 
 Eigen::Isometry3f Exp(const Eigen::Matrix<double, 6, 1>& x) {
   Eigen::Isometry3f T = Eigen::Isometry3f::Identity();
@@ -632,7 +696,8 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
   const auto t_start = std::chrono::steady_clock::now();
   const auto ms = [&] { return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start).count(); };
   // Scene: oriented points, fine for ICP and verification, voxelised for voting.
-  const std::vector<OrientedPoint> raw = SceneFromDepth(frame, 0.25f * m.voxel + 0.002f);
+  // Sampled about as densely as the finest use below needs (the ICP and verification cloud).
+  const std::vector<OrientedPoint> raw = SceneFromDepth(frame, 0.25f * m.voxel + 0.002f, PixelStep(frame, 0.35f * m.voxel));
   if (raw.size() < 10) return {};
   const std::vector<OrientedPoint> fine = VoxelDownsample(raw, 0.35f * m.voxel);
   // Voting runs on the scene without its dominant plane, when one plane holds most of it (a
@@ -748,115 +813,229 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
     if (clusters.size() > 2000) break;
   }
   std::sort(clusters.begin(), clusters.end(), [](const Cluster& a, const Cluster& b) { return a.votes > b.votes; });
-  if (clusters.size() > static_cast<std::size_t>(m.params.clusters_to_refine)) clusters.resize(static_cast<std::size_t>(m.params.clusters_to_refine));
+  // Votes rank clusters poorly in a full bin (a large face collects votes for every pose that
+  // puts a model face on it). So the strongest clusters by votes get a quick look first: the
+  // share of (every 16th, camera-facing) model points that land near the measured depth, less
+  // those the sensor sees through; the refined ones are the best by that look.
+  {
+    const std::size_t looked = std::min(clusters.size(), static_cast<std::size_t>(m.params.clusters_to_refine) * 6);
+    clusters.resize(looked);
+    const float tol = std::max(0.1f * diameter, 2.0f * m.voxel);
+    std::vector<double> look(clusters.size(), 0.0);
+    std::atomic<std::size_t> next_look{0};
+    const auto quick = [&] {
+      for (std::size_t c = next_look++; c < clusters.size(); c = next_look++) {
+        const Eigen::Isometry3f& X = clusters[c].X;
+        int facing = 0, near = 0, through = 0;
+        for (std::size_t i = 0; i < m.dense_model.size(); i += 16) {
+          const Eigen::Vector3f p = X * m.dense_model[i].p;
+          if ((X.linear() * m.dense_model[i].n).dot(p) >= 0 || p.z() <= 0) continue;
+          const Eigen::Vector2d uv = frame.K.Project(p.cast<double>());
+          const int u = static_cast<int>(std::lround(uv.x())), v = static_cast<int>(std::lround(uv.y()));
+          ++facing;
+          if (u < 0 || v < 0 || u >= frame.K.width || v >= frame.K.height) continue;
+          const float d = frame.depth.at(u, v);
+          if (!(d > 0) || !std::isfinite(d)) continue;
+          if (std::abs(d - p.z()) < tol) {
+            ++near;
+          } else if (d > p.z() + tol) {
+            ++through;
+          }
+        }
+        look[c] = facing > 0 ? static_cast<double>(near - through) / facing : 0.0;
+      }
+    };
+    std::thread second(quick);
+    quick();
+    second.join();
+    std::vector<std::size_t> by_look(clusters.size());
+    std::iota(by_look.begin(), by_look.end(), 0);
+    std::stable_sort(by_look.begin(), by_look.end(), [&](std::size_t a, std::size_t b) {
+      return std::max(look[a], 0.0) * clusters[a].votes > std::max(look[b], 0.0) * clusters[b].votes;
+    });
+    std::vector<Cluster> sorted;
+    for (std::size_t i : by_look) sorted.push_back(clusters[i]);
+    clusters = std::move(sorted);
+  }
+  // The best clusters, but at most clusters_per_place of them at one place (within the NMS
+  // radius): in a full bin the best few hundred clusters are mostly rotations of the same few
+  // parts, and refining all of them finds the same parts again.
+  {
+    const float place = static_cast<float>(m.params.nms_ratio * m.diameter);
+    std::vector<Cluster> chosen;
+    for (const Cluster& c : clusters) {
+      if (chosen.size() >= static_cast<std::size_t>(m.params.clusters_to_refine)) break;
+      const auto crowd = std::count_if(chosen.begin(), chosen.end(), [&](const Cluster& k) {
+        return (k.X.translation() - c.X.translation()).norm() < place;
+      });
+      if (crowd < m.params.clusters_per_place) chosen.push_back(c);
+    }
+    clusters = std::move(chosen);
+  }
 
   // ---- Refinement (point-to-plane ICP) and verification, per cluster.
   const float band = static_cast<float>(std::max(m.params.inlier_ratio * m.diameter, m.params.inlier_min_m));
   const auto& K = frame.K;
   std::vector<Detection> detections(clusters.size());
+  // Per cluster, the pixels (v * width + u) its rendering explains: measured within the band.
+  std::vector<std::vector<std::int32_t>> explained(clusters.size());
   std::atomic<std::size_t> next_cluster{0};
-  const auto refine = [&] {
-    for (std::size_t c = next_cluster++; c < clusters.size(); c = next_cluster++) {
-      if (stop.ShouldStop()) break;
-      Eigen::Isometry3f X = clusters[c].X;
-      for (int it = 0; it < m.params.icp_iterations; ++it) {
-        const float radius = std::max(0.5f * m.voxel, 2.0f * m.voxel * (1.0f - static_cast<float>(it) / m.params.icp_iterations));
-        Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
-        Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
-        int pairs = 0;
-        for (std::size_t i = 0; i < m.dense_model.size(); i += 8) {
-          const Eigen::Vector3f p = X * m.dense_model[i].p;
-          const Eigen::Vector3f n_model = X.linear() * m.dense_model[i].n;
-          if (n_model.dot(p) >= 0) continue;  // Faces away from the camera.
-          const int j = fine_hash.Nearest(p, radius);
-          if (j < 0) continue;
-          const OrientedPoint& q = fine[static_cast<std::size_t>(j)];
-          if (q.n.dot(n_model) < 0.5f) continue;
-          const Eigen::Vector3d pd = p.cast<double>(), nd = q.n.cast<double>();
-          Eigen::Matrix<double, 6, 1> J;
-          J.head<3>() = pd.cross(nd);
-          J.tail<3>() = nd;
-          const double r = (pd - q.p.cast<double>()).dot(nd);
-          A += J * J.transpose();
-          b -= J * r;
-          ++pairs;
-        }
-        if (pairs < 12) break;
-        const Eigen::Matrix<double, 6, 1> x = A.ldlt().solve(b);
-        if (!x.allFinite()) break;
-        X = Exp(x) * X;
-        if (x.head<3>().norm() < 1e-5 && x.tail<3>().norm() < 1e-6) break;
+  // Point-to-plane ICP from X against the fine scene, `iterations` steps at most.
+  const auto icp = [&](Eigen::Isometry3f X, int iterations) {
+    for (int it = 0; it < iterations; ++it) {
+      const float radius = std::max(0.5f * m.voxel, 2.0f * m.voxel * (1.0f - static_cast<float>(it) / iterations));
+      Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
+      Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
+      int pairs = 0;
+      for (std::size_t i = 0; i < m.dense_model.size(); i += 8) {
+        const Eigen::Vector3f p = X * m.dense_model[i].p;
+        const Eigen::Vector3f n_model = X.linear() * m.dense_model[i].n;
+        if (n_model.dot(p) >= 0) continue;  // Faces away from the camera.
+        const int j = fine_hash.Nearest(p, radius);
+        if (j < 0) continue;
+        const OrientedPoint& q = fine[static_cast<std::size_t>(j)];
+        if (q.n.dot(n_model) < 0.5f) continue;
+        const Eigen::Vector3d pd = p.cast<double>(), nd = q.n.cast<double>();
+        Eigen::Matrix<double, 6, 1> J;
+        J.head<3>() = pd.cross(nd);
+        J.tail<3>() = nd;
+        const double r = (pd - q.p.cast<double>()).dot(nd);
+        A += J * J.transpose();
+        b -= J * r;
+        ++pairs;
       }
-      // Verification: render the model's depth at this pose (RenderDepth), then compare the
-      // interior of that silhouette (pixels whose four neighbours are covered too, so edges
-      // blurred by pixel rounding do not count) with the measured depth.
-      int facing = 0, unknown = 0, inliers = 0, through = 0;
-      int edge_supported = 0, edge_flush = 0;
-      {
-        int u0 = 0, v0 = 0, u1 = 0, v1 = 0;
-        std::vector<float> zbuf;
-        m.RenderDepth(X, K, zbuf, u0, v0, u1, v1);
-        const int bw = u1 - u0;
-        const auto covered = [&](int u, int v) {
-          return u >= u0 && v >= v0 && u < u1 && v < v1 &&
-                 std::isfinite(zbuf[static_cast<std::size_t>(v - v0) * bw + (u - u0)]);
-        };
-        for (int v = v0; v < v1; ++v) {
-          for (int u = u0; u < u1; ++u) {
-            if (!covered(u, v)) continue;
-            if (!covered(u - 1, v) || !covered(u + 1, v) || !covered(u, v - 1) || !covered(u, v + 1)) {
-              // A silhouette pixel: a real part stands out of what is around it. Look two
-              // pixels outward for the measured depth beyond the edge.
-              const float z = zbuf[static_cast<std::size_t>(v - v0) * bw + (u - u0)];
-              for (const auto& [du, dv] : {std::pair{-2, 0}, std::pair{2, 0}, std::pair{0, -2}, std::pair{0, 2}}) {
-                const int ou = u + du, ov = v + dv;
-                if (ou < 0 || ov < 0 || ou >= K.width || ov >= K.height || covered(ou, ov)) continue;
-                const float d = frame.depth.at(ou, ov);
-                if (!(d > 0) || !std::isfinite(d)) continue;
-                if (d > z + band) {
-                  ++edge_supported;
-                } else if (std::abs(d - z) <= band) {
-                  ++edge_flush;
-                }
-                break;
-              }
-              continue;
-            }
+      if (pairs < 12) break;
+      const Eigen::Matrix<double, 6, 1> x = A.ldlt().solve(b);
+      if (!x.allFinite()) break;
+      X = Exp(x) * X;
+      if (x.head<3>().norm() < 1e-5 && x.tail<3>().norm() < 1e-6) break;
+    }
+    return X;
+  };
+  struct Verified {
+    Detection det;
+    std::vector<std::int32_t> explained;  // Pixels (v * width + u) measured within the band.
+  };
+  const auto verify = [&](const Eigen::Isometry3f& X, int votes) {
+    Verified out;
+    std::vector<std::int32_t>& explained_px = out.explained;
+    // Verification: render the model's depth at this pose (RenderDepth), then compare the
+    // interior of that silhouette (pixels whose four neighbours are covered too, so edges
+    // blurred by pixel rounding do not count) with the measured depth.
+    int facing = 0, unknown = 0, inliers = 0, through = 0;
+    int edge_supported = 0, edge_flush = 0;
+    {
+      int u0 = 0, v0 = 0, u1 = 0, v1 = 0;
+      std::vector<float> zbuf;
+      m.RenderDepth(X, K, zbuf, u0, v0, u1, v1);
+      const int bw = u1 - u0;
+      const auto covered = [&](int u, int v) {
+        return u >= u0 && v >= v0 && u < u1 && v < v1 &&
+               std::isfinite(zbuf[static_cast<std::size_t>(v - v0) * bw + (u - u0)]);
+      };
+      for (int v = v0; v < v1; ++v) {
+        for (int u = u0; u < u1; ++u) {
+          if (!covered(u, v)) continue;
+          if (!covered(u - 1, v) || !covered(u + 1, v) || !covered(u, v - 1) || !covered(u, v + 1)) {
+            // A silhouette pixel: a real part stands out of what is around it. Look two
+            // pixels outward for the measured depth beyond the edge.
             const float z = zbuf[static_cast<std::size_t>(v - v0) * bw + (u - u0)];
-            // Only where the model's own rendering is smooth: at its inner depth steps (holes,
-            // slots, overhangs) pixel rounding alone makes model and sensor disagree.
-            const auto zat = [&](int uu, int vv) { return zbuf[static_cast<std::size_t>(vv - v0) * bw + (uu - u0)]; };
-            if (std::abs(zat(u - 1, v) - z) > band || std::abs(zat(u + 1, v) - z) > band ||
-                std::abs(zat(u, v - 1) - z) > band || std::abs(zat(u, v + 1) - z) > band) {
-              continue;
+            for (const auto& [du, dv] : {std::pair{-2, 0}, std::pair{2, 0}, std::pair{0, -2}, std::pair{0, 2}}) {
+              const int ou = u + du, ov = v + dv;
+              if (ou < 0 || ov < 0 || ou >= K.width || ov >= K.height || covered(ou, ov)) continue;
+              const float d = frame.depth.at(ou, ov);
+              if (!(d > 0) || !std::isfinite(d)) continue;
+              if (d > z + band) {
+                ++edge_supported;
+              } else if (std::abs(d - z) <= band) {
+                ++edge_flush;
+              }
+              break;
             }
-            ++facing;
-            const float d = frame.depth.at(u, v);
-            if (!(d > 0) || !std::isfinite(d)) {
-              ++unknown;
-            } else if (std::abs(d - z) <= band) {
-              ++inliers;
-            } else if (d > z + band) {
-              ++through;
-            }
+            continue;
+          }
+          const float z = zbuf[static_cast<std::size_t>(v - v0) * bw + (u - u0)];
+          // Only where the model's own rendering is smooth: at its inner depth steps (holes,
+          // slots, overhangs) pixel rounding alone makes model and sensor disagree.
+          const auto zat = [&](int uu, int vv) { return zbuf[static_cast<std::size_t>(vv - v0) * bw + (uu - u0)]; };
+          if (std::abs(zat(u - 1, v) - z) > band || std::abs(zat(u + 1, v) - z) > band ||
+              std::abs(zat(u, v - 1) - z) > band || std::abs(zat(u, v + 1) - z) > band) {
+            continue;
+          }
+          ++facing;
+          const float d = frame.depth.at(u, v);
+          if (!(d > 0) || !std::isfinite(d)) {
+            ++unknown;
+          } else if (std::abs(d - z) <= band) {
+            ++inliers;
+            explained_px.push_back(v * K.width + u);
+          } else if (d > z + band) {
+            ++through;
           }
         }
       }
-      Detection det;
-      det.X_SO = X.cast<double>();
-      // Float products drift off orthonormality (~1e-4): project back onto a rotation.
-      det.X_SO.linear() = Eigen::Quaterniond(det.X_SO.linear()).normalized().toRotationMatrix();
-      det.votes = clusters[c].votes;
-      const int counted = facing - unknown;
-      const double surface = counted > 0 ? std::clamp(static_cast<double>(inliers - through) / counted, 0.0, 1.0) : 0.0;
-      // A pose whose outline continues flush into the surrounding surface (a face of the model
-      // laid into a plane, as on an empty bin floor) is not a part standing out of the scene.
-      const int edges = edge_supported + edge_flush;
-      const double outline = edges > 0 ? static_cast<double>(edge_supported) / edges : 0.0;
-      det.confidence = surface * outline;
-      det.surface = surface;
-      det.outline = outline;
-      detections[c] = det;
+    }
+    Detection& det = out.det;
+    det.X_SO = X.cast<double>();
+    // Float products drift off orthonormality (~1e-4): project back onto a rotation.
+    det.X_SO.linear() = Eigen::Quaterniond(det.X_SO.linear()).normalized().toRotationMatrix();
+    det.votes = votes;
+    const int counted = facing - unknown;
+    const double surface = counted > 0 ? std::clamp(static_cast<double>(inliers - through) / counted, 0.0, 1.0) : 0.0;
+    // A pose whose outline continues flush into the surrounding surface (a face of the model
+    // laid into a plane, as on an empty bin floor) is not a part standing out of the scene.
+    const int edges = edge_supported + edge_flush;
+    const double outline = edges > 0 ? static_cast<double>(edge_supported) / edges : 0.0;
+    det.confidence = surface * outline;
+    det.surface = surface;
+    det.outline = outline;
+    return out;
+  };
+  // A near-symmetric twin X * S of a pose looks the same except at the few places where the
+  // model is not symmetric. Score each pose there only: pixels where the two renderings differ
+  // by more than the band, +1 where the measured depth agrees with the pose, -1 where it is
+  // seen through it.
+  const auto twin_evidence = [&](const Eigen::Isometry3f& A, const Eigen::Isometry3f& B) {
+    int au0, av0, au1, av1, bu0, bv0, bu1, bv1;
+    std::vector<float> za, zb;
+    m.RenderDepth(A, K, za, au0, av0, au1, av1);
+    m.RenderDepth(B, K, zb, bu0, bv0, bu1, bv1);
+    const float inf = std::numeric_limits<float>::infinity();
+    const auto at = [&](const std::vector<float>& z, int u0, int v0, int u1, int v1, int u, int v) {
+      return (u >= u0 && v >= v0 && u < u1 && v < v1) ? z[static_cast<std::size_t>(v - v0) * (u1 - u0) + (u - u0)] : inf;
+    };
+    int score_a = 0, score_b = 0;
+    for (int v = std::min(av0, bv0); v < std::max(av1, bv1); ++v) {
+      for (int u = std::min(au0, bu0); u < std::max(au1, bu1); ++u) {
+        const float a = at(za, au0, av0, au1, av1, u, v), b = at(zb, bu0, bv0, bu1, bv1, u, v);
+        if (!std::isfinite(a) && !std::isfinite(b)) continue;
+        if (std::isfinite(a) && std::isfinite(b) && std::abs(a - b) <= band) continue;
+        const float d = frame.depth.at(u, v);
+        if (!(d > 0) || !std::isfinite(d)) continue;
+        const auto agrees = [&](float z) { return !std::isfinite(z) ? 0 : std::abs(d - z) <= band ? 1 : d > z + band ? -1 : 0; };
+        score_a += agrees(a);
+        score_b += agrees(b);
+      }
+    }
+    return std::pair{score_a, score_b};
+  };
+  const auto refine = [&] {
+    for (std::size_t c = next_cluster++; c < clusters.size(); c = next_cluster++) {
+      if (stop.ShouldStop()) break;
+      const Eigen::Isometry3f X = icp(clusters[c].X, m.params.icp_iterations);
+      Verified best = verify(X, clusters[c].votes);
+      Eigen::Isometry3f X_best = X;
+      for (const Eigen::Isometry3f& S : m.twins) {
+        if (best.det.confidence <= 0) break;
+        const Eigen::Isometry3f X_twin = icp(X_best * S, 4);
+        const auto [keep, flip] = twin_evidence(X_best, X_twin);
+        if (flip > keep) {
+          best = verify(X_twin, clusters[c].votes);
+          X_best = X_twin;
+        }
+      }
+      detections[c] = best.det;
+      explained[c] = std::move(best.explained);
     }
   };
   {
@@ -867,22 +1046,35 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
   local_stats.clusters = clusters.size();
   local_stats.refine_ms = ms() - local_stats.prepare_ms - local_stats.vote_ms;
   if (stats != nullptr) *stats = local_stats;
-  // ---- Non-maximum suppression by instance position, best first.
-  std::sort(detections.begin(), detections.end(), [](const Detection& a, const Detection& b) {
-    if (a.confidence != b.confidence) return a.confidence > b.confidence;
-    return a.votes > b.votes;
+  // ---- Non-maximum suppression, best first: by instance position (the same part found twice,
+  // whatever the rotation, so symmetric twins too), and by measured surface (a pixel shows one
+  // surface, so a pose whose confirmed pixels are mostly a better detection's is that part
+  // misplaced, or a phantom straddling parts).
+  std::vector<std::size_t> order(detections.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    if (detections[a].confidence != detections[b].confidence) return detections[a].confidence > detections[b].confidence;
+    return detections[a].votes > detections[b].votes;
   });
   std::vector<Detection> kept;
+  std::vector<bool> claimed(static_cast<std::size_t>(K.width) * K.height, false);
   const double nms = m.params.nms_ratio * m.diameter;
-  for (const auto& d : detections) {
+  for (std::size_t i : order) {
+    const Detection& d = detections[i];
     if (d.confidence <= 0) continue;
     const bool duplicate = std::any_of(kept.begin(), kept.end(), [&](const Detection& k) {
       return (k.X_SO.translation() - d.X_SO.translation()).norm() < nms;
     });
-    if (!duplicate) kept.push_back(d);
+    if (duplicate) continue;
+    const auto taken = std::count_if(explained[i].begin(), explained[i].end(),
+                                     [&](std::int32_t px) { return claimed[static_cast<std::size_t>(px)]; });
+    if (static_cast<double>(taken) > m.params.max_shared_surface * static_cast<double>(explained[i].size())) continue;
+    for (std::int32_t px : explained[i]) claimed[static_cast<std::size_t>(px)] = true;
+    kept.push_back(d);
     if (static_cast<int>(kept.size()) >= top_k) break;
   }
   return kept;
 }
 
 }  // namespace binpick::perception
+

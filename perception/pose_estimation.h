@@ -34,11 +34,14 @@ struct PoseEstimationParams {
   int max_peaks_per_reference = 3; ///< Pose candidates taken from one reference's votes.
   double cluster_translation_ratio = 0.1;  ///< Pose clustering: translation, x diameter.
   double cluster_rotation_deg = 30.0;      ///< Pose clustering: rotation.
-  int clusters_to_refine = 40;     ///< Best clusters refined and verified.
+  int clusters_to_refine = 40;     ///< Best clusters refined and verified...
+  int clusters_per_place = 3;      ///< ...at most this many within nms_ratio x diameter.
   int icp_iterations = 12;
   double inlier_ratio = 0.03;      ///< Verification inlier band (depth), x diameter...
   double inlier_min_m = 0.002;     ///< ...but at least this, m (sensor noise).
   double nms_ratio = 0.3;          ///< Detections closer than this x diameter are one instance.
+  /// A detection whose confirmed pixels are more than this share a better detection's is dropped.
+  double max_shared_surface = 0.3;
   int model_samples = 12000;       ///< Surface samples for verification (1 in 8 for ICP).
   void Validate() const;
 };
