@@ -36,6 +36,7 @@ void PoseEstimationParams::Validate() const {
   if (!(cluster_translation_ratio > 0) || !(cluster_rotation_deg > 0)) bad("cluster thresholds must be positive");
   if (clusters_to_refine < 1) bad("clusters_to_refine must be at least 1");
   if (clusters_per_place < 1) bad("clusters_per_place must be at least 1");
+  if (clusters_per_result < 1) bad("clusters_per_result must be at least 1");
   if (icp_iterations < 0) bad("icp_iterations must be >= 0");
   if (!(inlier_ratio > 0) || !(inlier_min_m >= 0)) bad("inlier band must be positive");
   if (!(nms_ratio > 0)) bad("nms_ratio must be positive");
@@ -466,7 +467,7 @@ std::uint64_t HashParams(std::uint64_t h, const PoseEstimationParams& p) {
                    p.cluster_rotation_deg, p.inlier_ratio, p.inlier_min_m, p.nms_ratio, p.max_shared_surface}) {
     h = Fnv(h, &x, sizeof x);
   }
-  for (int x : {p.reference_stride, p.max_peaks_per_reference, p.clusters_to_refine, p.clusters_per_place,
+  for (int x : {p.reference_stride, p.max_peaks_per_reference, p.clusters_to_refine, p.clusters_per_place, p.clusters_per_result,
                 p.icp_iterations, p.model_samples}) {
     h = Fnv(h, &x, sizeof x);
   }
@@ -732,6 +733,7 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
     const std::size_t cells = m.model.size() * static_cast<std::size_t>(m.alpha_bins);
     std::vector<std::int32_t> accumulator(cells, 0);
     std::vector<std::size_t> touched;
+    std::vector<std::pair<std::int32_t, std::size_t>> supports;  // (support, cell)
     std::vector<Hypothesis> local;
     for (std::size_t r = next++; r < references.size(); r = next++) {
       if (stop.ShouldStop()) break;
@@ -754,20 +756,26 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
           if (alpha >= static_cast<float>(M_PI)) alpha -= 2 * static_cast<float>(M_PI);
           const float f = (alpha + static_cast<float>(M_PI)) / m.angle_step;
           const int bin = std::min(static_cast<int>(f), m.alpha_bins - 1);
-          // Vote spreading: the neighbouring angle bin on the nearer side gets a vote too.
-          const int other = (f - bin < 0.5f) ? (bin + m.alpha_bins - 1) % m.alpha_bins : (bin + 1) % m.alpha_bins;
-          for (int b : {bin, other}) {
-            const std::size_t cell = static_cast<std::size_t>(e.reference) * m.alpha_bins + b;
-            if (accumulator[cell]++ == 0) touched.push_back(cell);
-          }
+          const std::size_t cell = static_cast<std::size_t>(e.reference) * m.alpha_bins + bin;
+          if (accumulator[cell]++ == 0) touched.push_back(cell);
         }
       });
+      // Vote spreading, done at the peaks rather than per vote (half the accumulator writes):
+      // a cell's support is its votes plus its stronger neighbour's over the rotation angle.
+      const auto support = [&](std::size_t cell) {
+        const std::size_t base = cell - cell % static_cast<std::size_t>(m.alpha_bins);
+        const std::size_t a = cell % static_cast<std::size_t>(m.alpha_bins);
+        const std::size_t n = static_cast<std::size_t>(m.alpha_bins);
+        return accumulator[cell] + std::max(accumulator[base + (a + n - 1) % n], accumulator[base + (a + 1) % n]);
+      };
+      supports.clear();
+      for (std::size_t cell : touched) supports.push_back({support(cell), cell});
       // The strongest peaks become pose candidates.
-      std::partial_sort(touched.begin(), touched.begin() + std::min<std::size_t>(touched.size(), m.params.max_peaks_per_reference),
-                        touched.end(), [&](std::size_t a, std::size_t b) { return accumulator[a] > accumulator[b]; });
-      for (std::size_t k = 0; k < std::min<std::size_t>(touched.size(), m.params.max_peaks_per_reference); ++k) {
-        const std::size_t cell = touched[k];
-        const int votes = accumulator[cell];
+      const std::size_t peaks = std::min<std::size_t>(supports.size(), m.params.max_peaks_per_reference);
+      std::partial_sort(supports.begin(), supports.begin() + static_cast<std::ptrdiff_t>(peaks), supports.end(),
+                        [](const auto& a, const auto& b) { return a.first > b.first; });
+      for (std::size_t k = 0; k < peaks; ++k) {
+        const auto [votes, cell] = supports[k];
         if (votes < 3) break;
         const std::size_t mr = cell / static_cast<std::size_t>(m.alpha_bins);
         const float alpha = (static_cast<float>(cell % m.alpha_bins) + 0.5f) * m.angle_step - static_cast<float>(M_PI);
@@ -813,12 +821,16 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
     if (clusters.size() > 2000) break;
   }
   std::sort(clusters.begin(), clusters.end(), [](const Cluster& a, const Cluster& b) { return a.votes > b.votes; });
+  // More results asked, more clusters refined: each found part costs about two (one lost to a
+  // wrong pose at the same place).
+  const std::size_t to_refine = static_cast<std::size_t>(
+      std::max(m.params.clusters_to_refine, m.params.clusters_per_result * top_k));
   // Votes rank clusters poorly in a full bin (a large face collects votes for every pose that
   // puts a model face on it). So the strongest clusters by votes get a quick look first: the
   // share of (every 16th, camera-facing) model points that land near the measured depth, less
   // those the sensor sees through; the refined ones are the best by that look.
   {
-    const std::size_t looked = std::min(clusters.size(), static_cast<std::size_t>(m.params.clusters_to_refine) * 6);
+    const std::size_t looked = std::min(clusters.size(), to_refine * 6);
     clusters.resize(looked);
     const float tol = std::max(0.1f * diameter, 2.0f * m.voxel);
     std::vector<double> look(clusters.size(), 0.0);
@@ -864,7 +876,7 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
     const float place = static_cast<float>(m.params.nms_ratio * m.diameter);
     std::vector<Cluster> chosen;
     for (const Cluster& c : clusters) {
-      if (chosen.size() >= static_cast<std::size_t>(m.params.clusters_to_refine)) break;
+      if (chosen.size() >= to_refine) break;
       const auto crowd = std::count_if(chosen.begin(), chosen.end(), [&](const Cluster& k) {
         return (k.X.translation() - c.X.translation()).norm() < place;
       });
@@ -887,7 +899,7 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
       Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
       Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
       int pairs = 0;
-      for (std::size_t i = 0; i < m.dense_model.size(); i += 8) {
+      for (std::size_t i = 0; i < m.dense_model.size(); i += 16) {
         const Eigen::Vector3f p = X * m.dense_model[i].p;
         const Eigen::Vector3f n_model = X.linear() * m.dense_model[i].n;
         if (n_model.dot(p) >= 0) continue;  // Faces away from the camera.
@@ -1026,7 +1038,8 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
       Verified best = verify(X, clusters[c].votes);
       Eigen::Isometry3f X_best = X;
       for (const Eigen::Isometry3f& S : m.twins) {
-        if (best.det.confidence <= 0) break;
+        // A pose this poorly confirmed is not reported whichever twin it is.
+        if (best.det.confidence < 0.3) break;
         const Eigen::Isometry3f X_twin = icp(X_best * S, 4);
         const auto [keep, flip] = twin_evidence(X_best, X_twin);
         if (flip > keep) {

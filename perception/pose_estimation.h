@@ -30,13 +30,14 @@ struct PoseEstimationParams {
   double sampling_ratio = 0.05;    ///< Voxel size for model and scene, x diameter.
   double angle_step_deg = 12.0;    ///< Quantisation of the feature angles and the vote angle.
   double scene_sampling_factor = 1.5;  ///< Voting voxel in scenes of > 4000 points, x the model's.
-  int reference_stride = 15;       ///< At most every n-th scene point votes (>= ~300 do).
+  int reference_stride = 20;       ///< At most every n-th scene point votes (>= ~300 do).
   int max_peaks_per_reference = 3; ///< Pose candidates taken from one reference's votes.
   double cluster_translation_ratio = 0.1;  ///< Pose clustering: translation, x diameter.
   double cluster_rotation_deg = 30.0;      ///< Pose clustering: rotation.
-  int clusters_to_refine = 40;     ///< Best clusters refined and verified...
-  int clusters_per_place = 3;      ///< ...at most this many within nms_ratio x diameter.
-  int icp_iterations = 12;
+  int clusters_to_refine = 40;     ///< Best clusters refined and verified, at least...
+  int clusters_per_result = 3;     ///< ...and this many per result asked (top_k)...
+  int clusters_per_place = 2;      ///< ...at most this many within nms_ratio x diameter.
+  int icp_iterations = 8;
   double inlier_ratio = 0.03;      ///< Verification inlier band (depth), x diameter...
   double inlier_min_m = 0.002;     ///< ...but at least this, m (sensor noise).
   double nms_ratio = 0.3;          ///< Detections closer than this x diameter are one instance.

@@ -180,7 +180,7 @@ Eigen::Isometry3d Rigid(const json& j, const std::string& file, const std::strin
 void ReadDetection(const json& j, const std::string& file, const std::string& path, PoseEstimationParams& p) {
   CheckKeys(j, file, path, {"sampling_ratio", "angle_step_deg", "scene_sampling_factor", "reference_stride",
                             "max_peaks_per_reference", "cluster_translation_ratio", "cluster_rotation_deg",
-                            "clusters_to_refine", "clusters_per_place", "icp_iterations", "inlier_ratio", "inlier_min_m", "nms_ratio", "max_shared_surface",
+                            "clusters_to_refine", "clusters_per_result", "clusters_per_place", "icp_iterations", "inlier_ratio", "inlier_min_m", "nms_ratio", "max_shared_surface",
                             "model_samples"});
   const auto real = [&](const char* key, double& field) {
     if (j.contains(key)) field = Number(j[key], file, path + "." + key);
@@ -198,6 +198,7 @@ void ReadDetection(const json& j, const std::string& file, const std::string& pa
   real("cluster_translation_ratio", p.cluster_translation_ratio);
   real("cluster_rotation_deg", p.cluster_rotation_deg);
   integer("clusters_to_refine", p.clusters_to_refine);
+  integer("clusters_per_result", p.clusters_per_result);
   integer("clusters_per_place", p.clusters_per_place);
   integer("icp_iterations", p.icp_iterations);
   real("inlier_ratio", p.inlier_ratio);

@@ -100,3 +100,29 @@ TEST(PoseEstimation, BadOrEmptyInputNeverCrashes) {
 
 }  // namespace
 }  // namespace binpick::perception
+
+namespace binpick::perception {
+namespace {
+
+// A bin of obj_04 (cylinders) searched with other parts' models: no confident pose. The right
+// model finds its parts with high confidence in the same frame.
+TEST(PoseEstimation, AModelTheBinDoesNotHoldGetsNoConfidentPose) {
+  datasets::GenerateOptions options;
+  options.part_path = std::string(BINPICK_SOURCE_DIR) + "/data/parts/tless/obj_04.stl";
+  options.seed = 5151;
+  const geometry::TriangleMesh obj04 = geometry::LoadMesh(options.part_path, options.unit);
+  const datasets::SyntheticScene scene = datasets::MakeScene(obj04, datasets::MakeCollisionModel(obj04), options, 0);
+  const DepthFrame frame{scene.image.depth, scene.image.K, {}, Eigen::Isometry3d::Identity()};
+  const auto right = PoseEstimator(obj04).Detect(frame, 5);
+  ASSERT_FALSE(right.empty());
+  EXPECT_GT(right.front().confidence, 0.9);
+  for (const char* other : {"obj_19", "obj_25"}) {
+    SCOPED_TRACE(other);
+    const auto mesh = geometry::LoadMesh(std::string(BINPICK_SOURCE_DIR) + "/data/parts/tless/" + other + ".stl",
+                                         geometry::LengthUnit::kMillimetre);
+    for (const auto& d : PoseEstimator(mesh).Detect(frame, 5)) EXPECT_LT(d.confidence, 0.7);
+  }
+}
+
+}  // namespace
+}  // namespace binpick::perception
