@@ -7,3 +7,8 @@ find_package(embree 3 REQUIRED)
 add_executable(bench_datasets bench_datasets.cpp)
 target_link_libraries(bench_datasets PRIVATE binpick::datasets embree benchmark::benchmark)
 target_compile_definitions(bench_datasets PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+find_package(OpenCV REQUIRED COMPONENTS core surface_matching)
+add_executable(bench_perception bench_perception.cpp)
+target_link_libraries(bench_perception PRIVATE binpick::perception binpick::datasets ${OpenCV_LIBS} benchmark::benchmark)
+target_compile_definitions(bench_perception PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
