@@ -1,0 +1,60 @@
+// Issue 4's pick-grade goals on fixed-seed synthetic bins that no tuning run used: 30 T-LESS
+// parts per bin, 1280x1024 camera, sensor artefacts on, symmetries detected from the mesh.
+//   top-1: the best detection of a bin is within MSSD 3 mm of a true part in >= 99% of bins;
+//   top-5: >= 97% of the five best are.
+// Four bins per part (12 in all) keep the test to about a minute; `binpick dataset eval` and
+// bench_perception measure the same on 50 bins per part (docs/benchmarks.md).
+#include <gtest/gtest.h>
+
+#include "datasets/evaluation.h"
+#include "datasets/generate.h"
+#include "perception/pose_estimation.h"
+#include "perception/symmetry.h"
+
+namespace binpick::perception {
+namespace {
+
+constexpr int kBinsPerPart = 4;
+
+datasets::EvaluationSummary DetectBins(const std::string& part_name, std::uint64_t seed) {
+  datasets::GenerateOptions options;
+  options.part_path = std::string(BINPICK_SOURCE_DIR) + "/data/parts/tless/" + part_name + ".stl";
+  options.seed = seed;
+  const geometry::TriangleMesh part = geometry::LoadMesh(options.part_path, options.unit);
+  datasets::BopModelInfo info = datasets::ModelInfoOf(part, 1);
+  const SymmetryReport symmetries = DetectSymmetries(part);
+  info.symmetries_discrete = symmetries.discrete;
+  for (const auto& c : symmetries.continuous) info.symmetries_continuous.push_back({c.axis, c.offset_m});
+  const datasets::PartCollisionModel model = datasets::MakeCollisionModel(part);
+  const PoseEstimator estimator(part);
+  datasets::PoseEvaluator evaluator(part, info);
+  for (int s = 0; s < kBinsPerPart; ++s) {
+    const datasets::SyntheticScene scene = datasets::MakeScene(part, model, options, s);
+    const auto detections =
+        estimator.Detect({scene.image.depth, scene.image.K, {}, Eigen::Isometry3d::Identity()}, 10);
+    std::vector<datasets::PoseEstimate> estimates;
+    for (const auto& d : detections) estimates.push_back({d.confidence, d.X_SO});
+    evaluator.AddImage(scene.image, estimates);
+  }
+  return evaluator.Summary();
+}
+
+class DetectionAccuracy : public ::testing::TestWithParam<std::pair<const char*, std::uint64_t>> {};
+
+TEST_P(DetectionAccuracy, PickGradeTop1AndTop5) {
+  const auto [part, seed] = GetParam();
+  const datasets::EvaluationSummary s = DetectBins(part, seed);
+  ASSERT_EQ(s.images, kBinsPerPart);
+  // >= 99% of 4 bins is all of them; >= 97% of 20 slots allows none wrong.
+  EXPECT_GE(s.top1(), 0.99) << s.top1_hits << " of " << s.images << " bins";
+  EXPECT_GE(s.top5(), 0.97) << s.top5_hits << " of " << s.top5_slots;
+}
+
+INSTANTIATE_TEST_SUITE_P(TlessBins, DetectionAccuracy,
+                         ::testing::Values(std::pair{"obj_04", std::uint64_t{31704}},
+                                           std::pair{"obj_19", std::uint64_t{31719}},
+                                           std::pair{"obj_25", std::uint64_t{31725}}),
+                         [](const auto& test) { return std::string(test.param.first); });
+
+}  // namespace
+}  // namespace binpick::perception
