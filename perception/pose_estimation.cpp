@@ -468,7 +468,7 @@ std::uint64_t HashParams(std::uint64_t h, const PoseEstimationParams& p) {
     h = Fnv(h, &x, sizeof x);
   }
   for (int x : {p.reference_stride, p.max_peaks_per_reference, p.clusters_to_refine, p.clusters_per_place, p.clusters_per_result,
-                p.icp_iterations, p.model_samples}) {
+                p.icp_iterations, p.model_samples, p.second_pass ? 1 : 0}) {
     h = Fnv(h, &x, sizeof x);
   }
   return h;
@@ -719,373 +719,409 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
   const SpatialHash fine_hash(Positions(fine), 2.0f * m.voxel);
 
   // ---- Voting.
-  std::vector<std::size_t> references;
+  std::vector<std::size_t> first_references;
   // Every n-th point votes, but at least ~300 do: a small scene needs all the votes it has.
   const std::size_t stride = std::clamp<std::size_t>(scene.size() / 300, 1,
                                                      static_cast<std::size_t>(m.params.reference_stride));
   for (std::size_t i = 0; i < scene.size(); i += stride) {
-    references.push_back(i);
+    first_references.push_back(i);
   }
-  std::vector<Hypothesis> hypotheses;
-  std::mutex mutex;
-  std::atomic<std::size_t> next{0};
-  const auto vote = [&] {
-    const std::size_t cells = m.model.size() * static_cast<std::size_t>(m.alpha_bins);
-    std::vector<std::int32_t> accumulator(cells, 0);
-    std::vector<std::size_t> touched;
-    std::vector<std::pair<std::int32_t, std::size_t>> supports;  // (support, cell)
-    std::vector<Hypothesis> local;
-    for (std::size_t r = next++; r < references.size(); r = next++) {
-      if (stop.ShouldStop()) break;
-      const OrientedPoint& sr = scene[references[r]];
-      const Eigen::Isometry3f Ts = LocalFrame(sr);
-      touched.clear();
-      scene_hash.ForEachWithin(sr.p, diameter, [&](int i) {
-        const OrientedPoint& si = scene[static_cast<std::size_t>(i)];
-        bool ok = false;
-        const std::uint32_t key = m.Key(sr, si, ok);
-        if (!ok || key + 1 >= m.offsets.size()) return;
-        const std::uint32_t begin = m.offsets[key], end = m.offsets[key + 1];
-        if (begin == end) return;
-        const Eigen::Vector3f q = Ts * si.p;
-        const float alpha_s = std::atan2(q.z(), q.y());
-        for (std::uint32_t k = begin; k < end; ++k) {
-          const PairEntry& e = m.entries[k];
-          float alpha = alpha_s - e.alpha;
-          if (alpha < -static_cast<float>(M_PI)) alpha += 2 * static_cast<float>(M_PI);
-          if (alpha >= static_cast<float>(M_PI)) alpha -= 2 * static_cast<float>(M_PI);
-          const float f = (alpha + static_cast<float>(M_PI)) / m.angle_step;
-          const int bin = std::min(static_cast<int>(f), m.alpha_bins - 1);
-          const std::size_t cell = static_cast<std::size_t>(e.reference) * m.alpha_bins + bin;
-          if (accumulator[cell]++ == 0) touched.push_back(cell);
+  const auto& K = frame.K;
+  // Every pass appends its refined detections and the pixels each explains.
+  std::vector<Detection> all_detections;
+  std::vector<std::vector<std::int32_t>> all_explained;
+  const auto run_pass = [&](const std::vector<std::size_t>& references, std::size_t to_refine) {
+    const double t_pass = ms();
+    std::vector<Hypothesis> hypotheses;
+    std::mutex mutex;
+    std::atomic<std::size_t> next{0};
+    const auto vote = [&] {
+      const std::size_t cells = m.model.size() * static_cast<std::size_t>(m.alpha_bins);
+      std::vector<std::int32_t> accumulator(cells, 0);
+      std::vector<std::size_t> touched;
+      std::vector<std::pair<std::int32_t, std::size_t>> supports;  // (support, cell)
+      std::vector<Hypothesis> local;
+      for (std::size_t r = next++; r < references.size(); r = next++) {
+        if (stop.ShouldStop()) break;
+        const OrientedPoint& sr = scene[references[r]];
+        const Eigen::Isometry3f Ts = LocalFrame(sr);
+        touched.clear();
+        scene_hash.ForEachWithin(sr.p, diameter, [&](int i) {
+          const OrientedPoint& si = scene[static_cast<std::size_t>(i)];
+          bool ok = false;
+          const std::uint32_t key = m.Key(sr, si, ok);
+          if (!ok || key + 1 >= m.offsets.size()) return;
+          const std::uint32_t begin = m.offsets[key], end = m.offsets[key + 1];
+          if (begin == end) return;
+          const Eigen::Vector3f q = Ts * si.p;
+          const float alpha_s = std::atan2(q.z(), q.y());
+          for (std::uint32_t k = begin; k < end; ++k) {
+            const PairEntry& e = m.entries[k];
+            float alpha = alpha_s - e.alpha;
+            if (alpha < -static_cast<float>(M_PI)) alpha += 2 * static_cast<float>(M_PI);
+            if (alpha >= static_cast<float>(M_PI)) alpha -= 2 * static_cast<float>(M_PI);
+            const float f = (alpha + static_cast<float>(M_PI)) / m.angle_step;
+            const int bin = std::min(static_cast<int>(f), m.alpha_bins - 1);
+            const std::size_t cell = static_cast<std::size_t>(e.reference) * m.alpha_bins + bin;
+            if (accumulator[cell]++ == 0) touched.push_back(cell);
+          }
+        });
+        // Vote spreading, done at the peaks rather than per vote (half the accumulator writes):
+        // a cell's support is its votes plus its stronger neighbour's over the rotation angle.
+        const auto support = [&](std::size_t cell) {
+          const std::size_t base = cell - cell % static_cast<std::size_t>(m.alpha_bins);
+          const std::size_t a = cell % static_cast<std::size_t>(m.alpha_bins);
+          const std::size_t n = static_cast<std::size_t>(m.alpha_bins);
+          return accumulator[cell] + std::max(accumulator[base + (a + n - 1) % n], accumulator[base + (a + 1) % n]);
+        };
+        supports.clear();
+        for (std::size_t cell : touched) supports.push_back({support(cell), cell});
+        // The strongest peaks become pose candidates.
+        const std::size_t peaks = std::min<std::size_t>(supports.size(), m.params.max_peaks_per_reference);
+        std::partial_sort(supports.begin(), supports.begin() + static_cast<std::ptrdiff_t>(peaks), supports.end(),
+                          [](const auto& a, const auto& b) { return a.first > b.first; });
+        for (std::size_t k = 0; k < peaks; ++k) {
+          const auto [votes, cell] = supports[k];
+          if (votes < 3) break;
+          const std::size_t mr = cell / static_cast<std::size_t>(m.alpha_bins);
+          const float alpha = (static_cast<float>(cell % m.alpha_bins) + 0.5f) * m.angle_step - static_cast<float>(M_PI);
+          const Eigen::Isometry3f X = Ts.inverse() * Eigen::AngleAxisf(alpha, Eigen::Vector3f::UnitX()) * m.model_frames[mr];
+          local.push_back({X, votes});
         }
-      });
-      // Vote spreading, done at the peaks rather than per vote (half the accumulator writes):
-      // a cell's support is its votes plus its stronger neighbour's over the rotation angle.
-      const auto support = [&](std::size_t cell) {
-        const std::size_t base = cell - cell % static_cast<std::size_t>(m.alpha_bins);
-        const std::size_t a = cell % static_cast<std::size_t>(m.alpha_bins);
-        const std::size_t n = static_cast<std::size_t>(m.alpha_bins);
-        return accumulator[cell] + std::max(accumulator[base + (a + n - 1) % n], accumulator[base + (a + 1) % n]);
+        for (std::size_t cell : touched) accumulator[cell] = 0;
+      }
+      std::lock_guard<std::mutex> lock(mutex);
+      hypotheses.insert(hypotheses.end(), local.begin(), local.end());
+    };
+    {
+      std::thread second(vote);
+      vote();
+      second.join();
+    }
+    local_stats.references += references.size();
+    local_stats.hypotheses += hypotheses.size();
+    local_stats.vote_ms += ms() - t_pass;
+    const double t_refine = ms();
+    // ---- Pose clustering (greedy, strongest first).
+    std::sort(hypotheses.begin(), hypotheses.end(), [](const Hypothesis& a, const Hypothesis& b) {
+      if (a.votes != b.votes) return a.votes > b.votes;
+      return a.X_SO.translation().x() < b.X_SO.translation().x();
+    });
+    struct Cluster {
+      Eigen::Isometry3f X;
+      int votes;
+    };
+    std::vector<Cluster> clusters;
+    const float t_thr = static_cast<float>(m.params.cluster_translation_ratio * m.diameter);
+    const double r_thr = m.params.cluster_rotation_deg * M_PI / 180.0;
+    for (const auto& h : hypotheses) {
+      bool merged = false;
+      for (auto& c : clusters) {
+        if ((c.X.translation() - h.X_SO.translation()).norm() < t_thr &&
+            RotationAngle(c.X.linear(), h.X_SO.linear()) < r_thr) {
+          c.votes += h.votes;
+          merged = true;
+          break;
+        }
+      }
+      if (!merged) clusters.push_back({h.X_SO, h.votes});
+      if (clusters.size() > 2000) break;
+    }
+    std::sort(clusters.begin(), clusters.end(), [](const Cluster& a, const Cluster& b) { return a.votes > b.votes; });
+    // Votes rank clusters poorly in a full bin (a large face collects votes for every pose that
+    // puts a model face on it). So the strongest clusters by votes get a quick look first: the
+    // share of (every 16th, camera-facing) model points that land near the measured depth, less
+    // those the sensor sees through; the refined ones are the best by that look.
+    {
+      const std::size_t looked = std::min(clusters.size(), to_refine * 6);
+      clusters.resize(looked);
+      const float tol = std::max(0.1f * diameter, 2.0f * m.voxel);
+      std::vector<double> look(clusters.size(), 0.0);
+      std::atomic<std::size_t> next_look{0};
+      const auto quick = [&] {
+        for (std::size_t c = next_look++; c < clusters.size(); c = next_look++) {
+          const Eigen::Isometry3f& X = clusters[c].X;
+          int facing = 0, near = 0, through = 0;
+          for (std::size_t i = 0; i < m.dense_model.size(); i += 16) {
+            const Eigen::Vector3f p = X * m.dense_model[i].p;
+            if ((X.linear() * m.dense_model[i].n).dot(p) >= 0 || p.z() <= 0) continue;
+            const Eigen::Vector2d uv = frame.K.Project(p.cast<double>());
+            const int u = static_cast<int>(std::lround(uv.x())), v = static_cast<int>(std::lround(uv.y()));
+            ++facing;
+            if (u < 0 || v < 0 || u >= frame.K.width || v >= frame.K.height) continue;
+            const float d = frame.depth.at(u, v);
+            if (!(d > 0) || !std::isfinite(d)) continue;
+            if (std::abs(d - p.z()) < tol) {
+              ++near;
+            } else if (d > p.z() + tol) {
+              ++through;
+            }
+          }
+          look[c] = facing > 0 ? static_cast<double>(near - through) / facing : 0.0;
+        }
       };
-      supports.clear();
-      for (std::size_t cell : touched) supports.push_back({support(cell), cell});
-      // The strongest peaks become pose candidates.
-      const std::size_t peaks = std::min<std::size_t>(supports.size(), m.params.max_peaks_per_reference);
-      std::partial_sort(supports.begin(), supports.begin() + static_cast<std::ptrdiff_t>(peaks), supports.end(),
-                        [](const auto& a, const auto& b) { return a.first > b.first; });
-      for (std::size_t k = 0; k < peaks; ++k) {
-        const auto [votes, cell] = supports[k];
-        if (votes < 3) break;
-        const std::size_t mr = cell / static_cast<std::size_t>(m.alpha_bins);
-        const float alpha = (static_cast<float>(cell % m.alpha_bins) + 0.5f) * m.angle_step - static_cast<float>(M_PI);
-        const Eigen::Isometry3f X = Ts.inverse() * Eigen::AngleAxisf(alpha, Eigen::Vector3f::UnitX()) * m.model_frames[mr];
-        local.push_back({X, votes});
-      }
-      for (std::size_t cell : touched) accumulator[cell] = 0;
+      std::thread second(quick);
+      quick();
+      second.join();
+      std::vector<std::size_t> by_look(clusters.size());
+      std::iota(by_look.begin(), by_look.end(), 0);
+      std::stable_sort(by_look.begin(), by_look.end(), [&](std::size_t a, std::size_t b) {
+        return std::max(look[a], 0.0) * clusters[a].votes > std::max(look[b], 0.0) * clusters[b].votes;
+      });
+      std::vector<Cluster> sorted;
+      for (std::size_t i : by_look) sorted.push_back(clusters[i]);
+      clusters = std::move(sorted);
     }
-    std::lock_guard<std::mutex> lock(mutex);
-    hypotheses.insert(hypotheses.end(), local.begin(), local.end());
-  };
-  {
-    std::thread second(vote);
-    vote();
-    second.join();
-  }
-  local_stats.references = references.size();
-  local_stats.hypotheses = hypotheses.size();
-  local_stats.vote_ms = ms() - local_stats.prepare_ms;
-  // ---- Pose clustering (greedy, strongest first).
-  std::sort(hypotheses.begin(), hypotheses.end(), [](const Hypothesis& a, const Hypothesis& b) {
-    if (a.votes != b.votes) return a.votes > b.votes;
-    return a.X_SO.translation().x() < b.X_SO.translation().x();
-  });
-  struct Cluster {
-    Eigen::Isometry3f X;
-    int votes;
-  };
-  std::vector<Cluster> clusters;
-  const float t_thr = static_cast<float>(m.params.cluster_translation_ratio * m.diameter);
-  const double r_thr = m.params.cluster_rotation_deg * M_PI / 180.0;
-  for (const auto& h : hypotheses) {
-    bool merged = false;
-    for (auto& c : clusters) {
-      if ((c.X.translation() - h.X_SO.translation()).norm() < t_thr &&
-          RotationAngle(c.X.linear(), h.X_SO.linear()) < r_thr) {
-        c.votes += h.votes;
-        merged = true;
-        break;
+    // The best clusters, but at most clusters_per_place of them at one place (within the NMS
+    // radius): in a full bin the best few hundred clusters are mostly rotations of the same few
+    // parts, and refining all of them finds the same parts again.
+    {
+      const float place = static_cast<float>(m.params.nms_ratio * m.diameter);
+      std::vector<Cluster> chosen;
+      for (const Cluster& c : clusters) {
+        if (chosen.size() >= to_refine) break;
+        const auto crowd = std::count_if(chosen.begin(), chosen.end(), [&](const Cluster& k) {
+          return (k.X.translation() - c.X.translation()).norm() < place;
+        });
+        if (crowd < m.params.clusters_per_place) chosen.push_back(c);
       }
+      clusters = std::move(chosen);
     }
-    if (!merged) clusters.push_back({h.X_SO, h.votes});
-    if (clusters.size() > 2000) break;
-  }
-  std::sort(clusters.begin(), clusters.end(), [](const Cluster& a, const Cluster& b) { return a.votes > b.votes; });
-  // More results asked, more clusters refined: each found part costs about two (one lost to a
-  // wrong pose at the same place).
-  const std::size_t to_refine = static_cast<std::size_t>(
-      std::max(m.params.clusters_to_refine, m.params.clusters_per_result * top_k));
-  // Votes rank clusters poorly in a full bin (a large face collects votes for every pose that
-  // puts a model face on it). So the strongest clusters by votes get a quick look first: the
-  // share of (every 16th, camera-facing) model points that land near the measured depth, less
-  // those the sensor sees through; the refined ones are the best by that look.
-  {
-    const std::size_t looked = std::min(clusters.size(), to_refine * 6);
-    clusters.resize(looked);
-    const float tol = std::max(0.1f * diameter, 2.0f * m.voxel);
-    std::vector<double> look(clusters.size(), 0.0);
-    std::atomic<std::size_t> next_look{0};
-    const auto quick = [&] {
-      for (std::size_t c = next_look++; c < clusters.size(); c = next_look++) {
-        const Eigen::Isometry3f& X = clusters[c].X;
-        int facing = 0, near = 0, through = 0;
+
+    // ---- Refinement (point-to-plane ICP) and verification, per cluster.
+    const float band = static_cast<float>(std::max(m.params.inlier_ratio * m.diameter, m.params.inlier_min_m));
+    std::vector<Detection> detections(clusters.size());
+    // Per cluster, the pixels (v * width + u) its rendering explains: measured within the band.
+    std::vector<std::vector<std::int32_t>> explained(clusters.size());
+    std::atomic<std::size_t> next_cluster{0};
+    // Point-to-plane ICP from X against the fine scene, `iterations` steps at most.
+    const auto icp = [&](Eigen::Isometry3f X, int iterations) {
+      for (int it = 0; it < iterations; ++it) {
+        const float radius = std::max(0.5f * m.voxel, 2.0f * m.voxel * (1.0f - static_cast<float>(it) / iterations));
+        Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
+        Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
+        int pairs = 0;
         for (std::size_t i = 0; i < m.dense_model.size(); i += 16) {
           const Eigen::Vector3f p = X * m.dense_model[i].p;
-          if ((X.linear() * m.dense_model[i].n).dot(p) >= 0 || p.z() <= 0) continue;
-          const Eigen::Vector2d uv = frame.K.Project(p.cast<double>());
-          const int u = static_cast<int>(std::lround(uv.x())), v = static_cast<int>(std::lround(uv.y()));
-          ++facing;
-          if (u < 0 || v < 0 || u >= frame.K.width || v >= frame.K.height) continue;
+          const Eigen::Vector3f n_model = X.linear() * m.dense_model[i].n;
+          if (n_model.dot(p) >= 0) continue;  // Faces away from the camera.
+          const int j = fine_hash.Nearest(p, radius);
+          if (j < 0) continue;
+          const OrientedPoint& q = fine[static_cast<std::size_t>(j)];
+          if (q.n.dot(n_model) < 0.5f) continue;
+          const Eigen::Vector3d pd = p.cast<double>(), nd = q.n.cast<double>();
+          Eigen::Matrix<double, 6, 1> J;
+          J.head<3>() = pd.cross(nd);
+          J.tail<3>() = nd;
+          const double r = (pd - q.p.cast<double>()).dot(nd);
+          A += J * J.transpose();
+          b -= J * r;
+          ++pairs;
+        }
+        if (pairs < 12) break;
+        const Eigen::Matrix<double, 6, 1> x = A.ldlt().solve(b);
+        if (!x.allFinite()) break;
+        X = Exp(x) * X;
+        if (x.head<3>().norm() < 1e-5 && x.tail<3>().norm() < 1e-6) break;
+      }
+      return X;
+    };
+    struct Verified {
+      Detection det;
+      std::vector<std::int32_t> explained;  // Pixels (v * width + u) measured within the band.
+    };
+    const auto verify = [&](const Eigen::Isometry3f& X, int votes) {
+      Verified out;
+      std::vector<std::int32_t>& explained_px = out.explained;
+      // Verification: render the model's depth at this pose (RenderDepth), then compare the
+      // interior of that silhouette (pixels whose four neighbours are covered too, so edges
+      // blurred by pixel rounding do not count) with the measured depth.
+      int facing = 0, unknown = 0, inliers = 0, through = 0;
+      int edge_supported = 0, edge_flush = 0;
+      {
+        int u0 = 0, v0 = 0, u1 = 0, v1 = 0;
+        std::vector<float> zbuf;
+        m.RenderDepth(X, K, zbuf, u0, v0, u1, v1);
+        const int bw = u1 - u0;
+        const auto covered = [&](int u, int v) {
+          return u >= u0 && v >= v0 && u < u1 && v < v1 &&
+                 std::isfinite(zbuf[static_cast<std::size_t>(v - v0) * bw + (u - u0)]);
+        };
+        for (int v = v0; v < v1; ++v) {
+          for (int u = u0; u < u1; ++u) {
+            if (!covered(u, v)) continue;
+            if (!covered(u - 1, v) || !covered(u + 1, v) || !covered(u, v - 1) || !covered(u, v + 1)) {
+              // A silhouette pixel: a real part stands out of what is around it. Look two
+              // pixels outward for the measured depth beyond the edge.
+              const float z = zbuf[static_cast<std::size_t>(v - v0) * bw + (u - u0)];
+              for (const auto& [du, dv] : {std::pair{-2, 0}, std::pair{2, 0}, std::pair{0, -2}, std::pair{0, 2}}) {
+                const int ou = u + du, ov = v + dv;
+                if (ou < 0 || ov < 0 || ou >= K.width || ov >= K.height || covered(ou, ov)) continue;
+                const float d = frame.depth.at(ou, ov);
+                if (!(d > 0) || !std::isfinite(d)) continue;
+                if (d > z + band) {
+                  ++edge_supported;
+                } else if (std::abs(d - z) <= band) {
+                  ++edge_flush;
+                }
+                break;
+              }
+              continue;
+            }
+            const float z = zbuf[static_cast<std::size_t>(v - v0) * bw + (u - u0)];
+            // Only where the model's own rendering is smooth: at its inner depth steps (holes,
+            // slots, overhangs) pixel rounding alone makes model and sensor disagree.
+            const auto zat = [&](int uu, int vv) { return zbuf[static_cast<std::size_t>(vv - v0) * bw + (uu - u0)]; };
+            if (std::abs(zat(u - 1, v) - z) > band || std::abs(zat(u + 1, v) - z) > band ||
+                std::abs(zat(u, v - 1) - z) > band || std::abs(zat(u, v + 1) - z) > band) {
+              continue;
+            }
+            ++facing;
+            const float d = frame.depth.at(u, v);
+            if (!(d > 0) || !std::isfinite(d)) {
+              ++unknown;
+            } else if (std::abs(d - z) <= band) {
+              ++inliers;
+              explained_px.push_back(v * K.width + u);
+            } else if (d > z + band) {
+              ++through;
+            }
+          }
+        }
+      }
+      Detection& det = out.det;
+      det.X_SO = X.cast<double>();
+      // Float products drift off orthonormality (~1e-4): project back onto a rotation.
+      det.X_SO.linear() = Eigen::Quaterniond(det.X_SO.linear()).normalized().toRotationMatrix();
+      det.votes = votes;
+      const int counted = facing - unknown;
+      const double surface = counted > 0 ? std::clamp(static_cast<double>(inliers - through) / counted, 0.0, 1.0) : 0.0;
+      // A pose whose outline continues flush into the surrounding surface (a face of the model
+      // laid into a plane, as on an empty bin floor) is not a part standing out of the scene.
+      const int edges = edge_supported + edge_flush;
+      const double outline = edges > 0 ? static_cast<double>(edge_supported) / edges : 0.0;
+      det.confidence = surface * outline;
+      det.surface = surface;
+      det.outline = outline;
+      return out;
+    };
+    // A near-symmetric twin X * S of a pose looks the same except at the few places where the
+    // model is not symmetric. Score each pose there only: pixels where the two renderings differ
+    // by more than the band, +1 where the measured depth agrees with the pose, -1 where it is
+    // seen through it.
+    const auto twin_evidence = [&](const Eigen::Isometry3f& A, const Eigen::Isometry3f& B) {
+      int au0, av0, au1, av1, bu0, bv0, bu1, bv1;
+      std::vector<float> za, zb;
+      m.RenderDepth(A, K, za, au0, av0, au1, av1);
+      m.RenderDepth(B, K, zb, bu0, bv0, bu1, bv1);
+      const float inf = std::numeric_limits<float>::infinity();
+      const auto at = [&](const std::vector<float>& z, int u0, int v0, int u1, int v1, int u, int v) {
+        return (u >= u0 && v >= v0 && u < u1 && v < v1) ? z[static_cast<std::size_t>(v - v0) * (u1 - u0) + (u - u0)] : inf;
+      };
+      int score_a = 0, score_b = 0;
+      for (int v = std::min(av0, bv0); v < std::max(av1, bv1); ++v) {
+        for (int u = std::min(au0, bu0); u < std::max(au1, bu1); ++u) {
+          const float a = at(za, au0, av0, au1, av1, u, v), b = at(zb, bu0, bv0, bu1, bv1, u, v);
+          if (!std::isfinite(a) && !std::isfinite(b)) continue;
+          if (std::isfinite(a) && std::isfinite(b) && std::abs(a - b) <= band) continue;
           const float d = frame.depth.at(u, v);
           if (!(d > 0) || !std::isfinite(d)) continue;
-          if (std::abs(d - p.z()) < tol) {
-            ++near;
-          } else if (d > p.z() + tol) {
-            ++through;
+          const auto agrees = [&](float z) { return !std::isfinite(z) ? 0 : std::abs(d - z) <= band ? 1 : d > z + band ? -1 : 0; };
+          score_a += agrees(a);
+          score_b += agrees(b);
+        }
+      }
+      return std::pair{score_a, score_b};
+    };
+    const auto refine = [&] {
+      for (std::size_t c = next_cluster++; c < clusters.size(); c = next_cluster++) {
+        if (stop.ShouldStop()) break;
+        const Eigen::Isometry3f X = icp(clusters[c].X, m.params.icp_iterations);
+        Verified best = verify(X, clusters[c].votes);
+        Eigen::Isometry3f X_best = X;
+        for (const Eigen::Isometry3f& S : m.twins) {
+          // A pose this poorly confirmed is not reported whichever twin it is.
+          if (best.det.confidence < 0.3) break;
+          const Eigen::Isometry3f X_twin = icp(X_best * S, 4);
+          const auto [keep, flip] = twin_evidence(X_best, X_twin);
+          if (flip > keep) {
+            best = verify(X_twin, clusters[c].votes);
+            X_best = X_twin;
           }
         }
-        look[c] = facing > 0 ? static_cast<double>(near - through) / facing : 0.0;
+        detections[c] = best.det;
+        explained[c] = std::move(best.explained);
       }
     };
-    std::thread second(quick);
-    quick();
-    second.join();
-    std::vector<std::size_t> by_look(clusters.size());
-    std::iota(by_look.begin(), by_look.end(), 0);
-    std::stable_sort(by_look.begin(), by_look.end(), [&](std::size_t a, std::size_t b) {
-      return std::max(look[a], 0.0) * clusters[a].votes > std::max(look[b], 0.0) * clusters[b].votes;
-    });
-    std::vector<Cluster> sorted;
-    for (std::size_t i : by_look) sorted.push_back(clusters[i]);
-    clusters = std::move(sorted);
-  }
-  // The best clusters, but at most clusters_per_place of them at one place (within the NMS
-  // radius): in a full bin the best few hundred clusters are mostly rotations of the same few
-  // parts, and refining all of them finds the same parts again.
-  {
-    const float place = static_cast<float>(m.params.nms_ratio * m.diameter);
-    std::vector<Cluster> chosen;
-    for (const Cluster& c : clusters) {
-      if (chosen.size() >= to_refine) break;
-      const auto crowd = std::count_if(chosen.begin(), chosen.end(), [&](const Cluster& k) {
-        return (k.X.translation() - c.X.translation()).norm() < place;
-      });
-      if (crowd < m.params.clusters_per_place) chosen.push_back(c);
-    }
-    clusters = std::move(chosen);
-  }
-
-  // ---- Refinement (point-to-plane ICP) and verification, per cluster.
-  const float band = static_cast<float>(std::max(m.params.inlier_ratio * m.diameter, m.params.inlier_min_m));
-  const auto& K = frame.K;
-  std::vector<Detection> detections(clusters.size());
-  // Per cluster, the pixels (v * width + u) its rendering explains: measured within the band.
-  std::vector<std::vector<std::int32_t>> explained(clusters.size());
-  std::atomic<std::size_t> next_cluster{0};
-  // Point-to-plane ICP from X against the fine scene, `iterations` steps at most.
-  const auto icp = [&](Eigen::Isometry3f X, int iterations) {
-    for (int it = 0; it < iterations; ++it) {
-      const float radius = std::max(0.5f * m.voxel, 2.0f * m.voxel * (1.0f - static_cast<float>(it) / iterations));
-      Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
-      Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
-      int pairs = 0;
-      for (std::size_t i = 0; i < m.dense_model.size(); i += 16) {
-        const Eigen::Vector3f p = X * m.dense_model[i].p;
-        const Eigen::Vector3f n_model = X.linear() * m.dense_model[i].n;
-        if (n_model.dot(p) >= 0) continue;  // Faces away from the camera.
-        const int j = fine_hash.Nearest(p, radius);
-        if (j < 0) continue;
-        const OrientedPoint& q = fine[static_cast<std::size_t>(j)];
-        if (q.n.dot(n_model) < 0.5f) continue;
-        const Eigen::Vector3d pd = p.cast<double>(), nd = q.n.cast<double>();
-        Eigen::Matrix<double, 6, 1> J;
-        J.head<3>() = pd.cross(nd);
-        J.tail<3>() = nd;
-        const double r = (pd - q.p.cast<double>()).dot(nd);
-        A += J * J.transpose();
-        b -= J * r;
-        ++pairs;
-      }
-      if (pairs < 12) break;
-      const Eigen::Matrix<double, 6, 1> x = A.ldlt().solve(b);
-      if (!x.allFinite()) break;
-      X = Exp(x) * X;
-      if (x.head<3>().norm() < 1e-5 && x.tail<3>().norm() < 1e-6) break;
-    }
-    return X;
-  };
-  struct Verified {
-    Detection det;
-    std::vector<std::int32_t> explained;  // Pixels (v * width + u) measured within the band.
-  };
-  const auto verify = [&](const Eigen::Isometry3f& X, int votes) {
-    Verified out;
-    std::vector<std::int32_t>& explained_px = out.explained;
-    // Verification: render the model's depth at this pose (RenderDepth), then compare the
-    // interior of that silhouette (pixels whose four neighbours are covered too, so edges
-    // blurred by pixel rounding do not count) with the measured depth.
-    int facing = 0, unknown = 0, inliers = 0, through = 0;
-    int edge_supported = 0, edge_flush = 0;
     {
-      int u0 = 0, v0 = 0, u1 = 0, v1 = 0;
-      std::vector<float> zbuf;
-      m.RenderDepth(X, K, zbuf, u0, v0, u1, v1);
-      const int bw = u1 - u0;
-      const auto covered = [&](int u, int v) {
-        return u >= u0 && v >= v0 && u < u1 && v < v1 &&
-               std::isfinite(zbuf[static_cast<std::size_t>(v - v0) * bw + (u - u0)]);
-      };
-      for (int v = v0; v < v1; ++v) {
-        for (int u = u0; u < u1; ++u) {
-          if (!covered(u, v)) continue;
-          if (!covered(u - 1, v) || !covered(u + 1, v) || !covered(u, v - 1) || !covered(u, v + 1)) {
-            // A silhouette pixel: a real part stands out of what is around it. Look two
-            // pixels outward for the measured depth beyond the edge.
-            const float z = zbuf[static_cast<std::size_t>(v - v0) * bw + (u - u0)];
-            for (const auto& [du, dv] : {std::pair{-2, 0}, std::pair{2, 0}, std::pair{0, -2}, std::pair{0, 2}}) {
-              const int ou = u + du, ov = v + dv;
-              if (ou < 0 || ov < 0 || ou >= K.width || ov >= K.height || covered(ou, ov)) continue;
-              const float d = frame.depth.at(ou, ov);
-              if (!(d > 0) || !std::isfinite(d)) continue;
-              if (d > z + band) {
-                ++edge_supported;
-              } else if (std::abs(d - z) <= band) {
-                ++edge_flush;
-              }
-              break;
-            }
-            continue;
-          }
-          const float z = zbuf[static_cast<std::size_t>(v - v0) * bw + (u - u0)];
-          // Only where the model's own rendering is smooth: at its inner depth steps (holes,
-          // slots, overhangs) pixel rounding alone makes model and sensor disagree.
-          const auto zat = [&](int uu, int vv) { return zbuf[static_cast<std::size_t>(vv - v0) * bw + (uu - u0)]; };
-          if (std::abs(zat(u - 1, v) - z) > band || std::abs(zat(u + 1, v) - z) > band ||
-              std::abs(zat(u, v - 1) - z) > band || std::abs(zat(u, v + 1) - z) > band) {
-            continue;
-          }
-          ++facing;
-          const float d = frame.depth.at(u, v);
-          if (!(d > 0) || !std::isfinite(d)) {
-            ++unknown;
-          } else if (std::abs(d - z) <= band) {
-            ++inliers;
-            explained_px.push_back(v * K.width + u);
-          } else if (d > z + band) {
-            ++through;
-          }
-        }
-      }
+      std::thread second(refine);
+      refine();
+      second.join();
     }
-    Detection& det = out.det;
-    det.X_SO = X.cast<double>();
-    // Float products drift off orthonormality (~1e-4): project back onto a rotation.
-    det.X_SO.linear() = Eigen::Quaterniond(det.X_SO.linear()).normalized().toRotationMatrix();
-    det.votes = votes;
-    const int counted = facing - unknown;
-    const double surface = counted > 0 ? std::clamp(static_cast<double>(inliers - through) / counted, 0.0, 1.0) : 0.0;
-    // A pose whose outline continues flush into the surrounding surface (a face of the model
-    // laid into a plane, as on an empty bin floor) is not a part standing out of the scene.
-    const int edges = edge_supported + edge_flush;
-    const double outline = edges > 0 ? static_cast<double>(edge_supported) / edges : 0.0;
-    det.confidence = surface * outline;
-    det.surface = surface;
-    det.outline = outline;
-    return out;
-  };
-  // A near-symmetric twin X * S of a pose looks the same except at the few places where the
-  // model is not symmetric. Score each pose there only: pixels where the two renderings differ
-  // by more than the band, +1 where the measured depth agrees with the pose, -1 where it is
-  // seen through it.
-  const auto twin_evidence = [&](const Eigen::Isometry3f& A, const Eigen::Isometry3f& B) {
-    int au0, av0, au1, av1, bu0, bv0, bu1, bv1;
-    std::vector<float> za, zb;
-    m.RenderDepth(A, K, za, au0, av0, au1, av1);
-    m.RenderDepth(B, K, zb, bu0, bv0, bu1, bv1);
-    const float inf = std::numeric_limits<float>::infinity();
-    const auto at = [&](const std::vector<float>& z, int u0, int v0, int u1, int v1, int u, int v) {
-      return (u >= u0 && v >= v0 && u < u1 && v < v1) ? z[static_cast<std::size_t>(v - v0) * (u1 - u0) + (u - u0)] : inf;
-    };
-    int score_a = 0, score_b = 0;
-    for (int v = std::min(av0, bv0); v < std::max(av1, bv1); ++v) {
-      for (int u = std::min(au0, bu0); u < std::max(au1, bu1); ++u) {
-        const float a = at(za, au0, av0, au1, av1, u, v), b = at(zb, bu0, bv0, bu1, bv1, u, v);
-        if (!std::isfinite(a) && !std::isfinite(b)) continue;
-        if (std::isfinite(a) && std::isfinite(b) && std::abs(a - b) <= band) continue;
-        const float d = frame.depth.at(u, v);
-        if (!(d > 0) || !std::isfinite(d)) continue;
-        const auto agrees = [&](float z) { return !std::isfinite(z) ? 0 : std::abs(d - z) <= band ? 1 : d > z + band ? -1 : 0; };
-        score_a += agrees(a);
-        score_b += agrees(b);
-      }
-    }
-    return std::pair{score_a, score_b};
-  };
-  const auto refine = [&] {
-    for (std::size_t c = next_cluster++; c < clusters.size(); c = next_cluster++) {
-      if (stop.ShouldStop()) break;
-      const Eigen::Isometry3f X = icp(clusters[c].X, m.params.icp_iterations);
-      Verified best = verify(X, clusters[c].votes);
-      Eigen::Isometry3f X_best = X;
-      for (const Eigen::Isometry3f& S : m.twins) {
-        // A pose this poorly confirmed is not reported whichever twin it is.
-        if (best.det.confidence < 0.3) break;
-        const Eigen::Isometry3f X_twin = icp(X_best * S, 4);
-        const auto [keep, flip] = twin_evidence(X_best, X_twin);
-        if (flip > keep) {
-          best = verify(X_twin, clusters[c].votes);
-          X_best = X_twin;
-        }
-      }
-      detections[c] = best.det;
-      explained[c] = std::move(best.explained);
+    local_stats.clusters += clusters.size();
+    local_stats.refine_ms += ms() - t_refine;
+    for (std::size_t c = 0; c < clusters.size(); ++c) {
+      all_detections.push_back(detections[c]);
+      all_explained.push_back(std::move(explained[c]));
     }
   };
-  {
-    std::thread second(refine);
-    refine();
-    second.join();
-  }
-  local_stats.clusters = clusters.size();
-  local_stats.refine_ms = ms() - local_stats.prepare_ms - local_stats.vote_ms;
-  if (stats != nullptr) *stats = local_stats;
   // ---- Non-maximum suppression, best first: by instance position (the same part found twice,
   // whatever the rotation, so symmetric twins too), and by measured surface (a pixel shows one
   // surface, so a pose whose confirmed pixels are mostly a better detection's is that part
   // misplaced, or a phantom straddling parts).
-  std::vector<std::size_t> order(detections.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    if (detections[a].confidence != detections[b].confidence) return detections[a].confidence > detections[b].confidence;
-    return detections[a].votes > detections[b].votes;
-  });
   std::vector<Detection> kept;
-  std::vector<bool> claimed(static_cast<std::size_t>(K.width) * K.height, false);
-  const double nms = m.params.nms_ratio * m.diameter;
-  for (std::size_t i : order) {
-    const Detection& d = detections[i];
-    if (d.confidence <= 0) continue;
-    const bool duplicate = std::any_of(kept.begin(), kept.end(), [&](const Detection& k) {
-      return (k.X_SO.translation() - d.X_SO.translation()).norm() < nms;
+  std::vector<bool> claimed;
+  const auto suppress = [&] {
+    std::vector<std::size_t> order(all_detections.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      if (all_detections[a].confidence != all_detections[b].confidence) return all_detections[a].confidence > all_detections[b].confidence;
+      return all_detections[a].votes > all_detections[b].votes;
     });
-    if (duplicate) continue;
-    const auto taken = std::count_if(explained[i].begin(), explained[i].end(),
-                                     [&](std::int32_t px) { return claimed[static_cast<std::size_t>(px)]; });
-    if (static_cast<double>(taken) > m.params.max_shared_surface * static_cast<double>(explained[i].size())) continue;
-    for (std::int32_t px : explained[i]) claimed[static_cast<std::size_t>(px)] = true;
-    kept.push_back(d);
-    if (static_cast<int>(kept.size()) >= top_k) break;
+    kept.clear();
+    claimed.assign(static_cast<std::size_t>(K.width) * K.height, false);
+    const double nms = m.params.nms_ratio * m.diameter;
+    for (std::size_t i : order) {
+      const Detection& d = all_detections[i];
+      if (d.confidence <= 0) continue;
+      const bool duplicate = std::any_of(kept.begin(), kept.end(), [&](const Detection& k) {
+        return (k.X_SO.translation() - d.X_SO.translation()).norm() < nms;
+      });
+      if (duplicate) continue;
+      const auto taken = std::count_if(all_explained[i].begin(), all_explained[i].end(),
+                                       [&](std::int32_t px) { return claimed[static_cast<std::size_t>(px)]; });
+      if (static_cast<double>(taken) > m.params.max_shared_surface * static_cast<double>(all_explained[i].size())) continue;
+      for (std::int32_t px : all_explained[i]) claimed[static_cast<std::size_t>(px)] = true;
+      kept.push_back(d);
+      if (static_cast<int>(kept.size()) >= top_k) break;
+    }
+  };
+  // More results asked, more clusters refined: each found part costs about two (one lost to a
+  // wrong pose at the same place).
+  run_pass(first_references, static_cast<std::size_t>(std::max(m.params.clusters_to_refine, m.params.clusters_per_result * top_k)));
+  suppress();
+  // Fewer parts than asked for: a second pass votes from the scene points that no detection
+  // explains, five times as densely, and refines for the parts still missing. In a full bin
+  // the first pass's references are spread over every part; the second puts them where parts
+  // were missed.
+  const std::size_t missing = static_cast<std::size_t>(top_k) - std::min(kept.size(), static_cast<std::size_t>(top_k));
+  if (missing > 0 && m.params.second_pass && !stop.ShouldStop()) {
+    std::vector<std::size_t> unexplained;
+    for (std::size_t i = 0; i < scene.size(); ++i) {
+      const Eigen::Vector2d uv = K.Project(scene[i].p.cast<double>());
+      const long u = std::lround(uv.x()), v = std::lround(uv.y());
+      if (u < 0 || v < 0 || u >= K.width || v >= K.height) continue;
+      if (!claimed[static_cast<std::size_t>(v) * K.width + static_cast<std::size_t>(u)]) unexplained.push_back(i);
+    }
+    const std::size_t dense = std::max<std::size_t>(1, stride / 5);
+    std::vector<std::size_t> second;
+    for (std::size_t k = 0; k < unexplained.size(); k += dense) second.push_back(unexplained[k]);
+    if (second.size() >= 10) {
+      run_pass(second, std::max<std::size_t>(20, static_cast<std::size_t>(m.params.clusters_per_result) * missing));
+      suppress();
+    }
   }
+  if (stats != nullptr) *stats = local_stats;
   return kept;
 }
 
