@@ -1,9 +1,13 @@
 #pragma once
 // The subcommands of `binpick`: each registers itself on the app and runs when selected.
 
+#include <iostream>
 #include <string>
 
 #include <CLI/CLI.hpp>
+
+#include "module/spec/error.h"
+#include "perception/geometry/errors.h"
 
 namespace binpick::tools {
 
@@ -28,5 +32,20 @@ inline void AddModelCacheOptions(CLI::App* cmd, std::string& cache, bool& no_cac
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitBadInput = 1;  ///< The input was read but is not valid.
 inline constexpr int kExitIoError = 3;   ///< A file could not be read or written.
+
+/// Runs `body` (returning an exit code); bad input (SpecError) exits kExitBadInput, a file that
+/// cannot be read or written (GeometryError) kExitIoError, each with "<me>: <what>" on stderr.
+template <class Body>
+int ReportingErrors(const char* me, Body&& body) {
+  try {
+    return body();
+  } catch (const spec::SpecError& e) {
+    std::cerr << me << ": " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const geometry::GeometryError& e) {
+    std::cerr << me << ": " << e.what() << "\n";
+    return kExitIoError;
+  }
+}
 
 }  // namespace binpick::tools

@@ -50,7 +50,7 @@ int RunEval(const EvalArgs& args) {
     std::cerr << me << ": --top must be 0 (as many as ground-truth instances) or positive\n";
     return kExitBadInput;
   }
-  try {
+  return ReportingErrors(me, [&] {
     const std::vector<datasets::BopModelInfo> infos = datasets::ReadBopModelsInfo(args.dataset);
     std::vector<datasets::BopModelInfo> chosen;
     for (const auto& info : infos) {
@@ -142,13 +142,7 @@ int RunEval(const EvalArgs& args) {
     }
     if (!args.results.empty()) std::printf("results: %s (BOP19 CSV, %zu estimates)\n", args.results.c_str(), results.size());
     return kExitOk;
-  } catch (const spec::SpecError& e) {
-    std::cerr << me << ": " << e.what() << "\n";
-    return kExitBadInput;
-  } catch (const geometry::GeometryError& e) {
-    std::cerr << me << ": " << e.what() << "\n";
-    return kExitIoError;
-  }
+  });
 }
 
 }  // namespace

@@ -131,7 +131,7 @@ int RunDetect(const DetectArgs& args) {
     std::cerr << me << ": --top must be at least 1\n";
     return kExitBadInput;
   }
-  try {
+  return ReportingErrors(me, [&] {
     const perception::WorkTypeDatabase db = MakeDatabase(args);
     const perception::WorkType& type = db.Get(args.work_type);
     const Input input = ReadInput(args);
@@ -190,13 +190,7 @@ int RunDetect(const DetectArgs& args) {
       if (!args.json) std::printf("overlay: %s\n", args.overlay.c_str());
     }
     return kExitOk;
-  } catch (const spec::SpecError& e) {
-    std::cerr << me << ": " << e.what() << "\n";
-    return kExitBadInput;
-  } catch (const geometry::GeometryError& e) {
-    std::cerr << me << ": " << e.what() << "\n";
-    return kExitIoError;
-  }
+  });
 }
 
 }  // namespace
