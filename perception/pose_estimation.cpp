@@ -41,6 +41,7 @@ void PoseEstimationParams::Validate() const {
   if (!(inlier_ratio > 0) || !(inlier_min_m >= 0)) bad("inlier band must be positive");
   if (!(nms_ratio > 0)) bad("nms_ratio must be positive");
   if (!(max_shared_surface >= 0 && max_shared_surface <= 1)) bad("max_shared_surface must be in [0, 1]");
+  if (extra_passes < 0) bad("extra_passes must be >= 0");
   if (model_samples < 100) bad("model_samples must be at least 100");
 }
 
@@ -468,7 +469,7 @@ std::uint64_t HashParams(std::uint64_t h, const PoseEstimationParams& p) {
     h = Fnv(h, &x, sizeof x);
   }
   for (int x : {p.reference_stride, p.max_peaks_per_reference, p.clusters_to_refine, p.clusters_per_place, p.clusters_per_result,
-                p.icp_iterations, p.model_samples, p.second_pass ? 1 : 0}) {
+                p.icp_iterations, p.model_samples, p.extra_passes}) {
     h = Fnv(h, &x, sizeof x);
   }
   return h;
@@ -1104,8 +1105,9 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
   // explains, five times as densely, and refines for the parts still missing. In a full bin
   // the first pass's references are spread over every part; the second puts them where parts
   // were missed.
-  const std::size_t missing = static_cast<std::size_t>(top_k) - std::min(kept.size(), static_cast<std::size_t>(top_k));
-  if (missing > 0 && m.params.second_pass && !stop.ShouldStop()) {
+  for (int pass = 1; pass <= m.params.extra_passes && !stop.ShouldStop(); ++pass) {
+    const std::size_t missing = static_cast<std::size_t>(top_k) - std::min(kept.size(), static_cast<std::size_t>(top_k));
+    if (missing == 0) break;
     std::vector<std::size_t> unexplained;
     for (std::size_t i = 0; i < scene.size(); ++i) {
       const Eigen::Vector2d uv = K.Project(scene[i].p.cast<double>());
@@ -1114,12 +1116,12 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
       if (!claimed[static_cast<std::size_t>(v) * K.width + static_cast<std::size_t>(u)]) unexplained.push_back(i);
     }
     const std::size_t dense = std::max<std::size_t>(1, stride / 5);
-    std::vector<std::size_t> second;
-    for (std::size_t k = 0; k < unexplained.size(); k += dense) second.push_back(unexplained[k]);
-    if (second.size() >= 10) {
-      run_pass(second, std::max<std::size_t>(20, static_cast<std::size_t>(m.params.clusters_per_result) * missing));
-      suppress();
-    }
+    std::vector<std::size_t> again;
+    // Each pass starts at another offset, so that it does not repeat the last one's points.
+    for (std::size_t k = static_cast<std::size_t>(pass - 1) % dense; k < unexplained.size(); k += dense) again.push_back(unexplained[k]);
+    if (again.size() < 10) break;
+    run_pass(again, std::max<std::size_t>(20, static_cast<std::size_t>(m.params.clusters_per_result) * missing));
+    suppress();
   }
   if (stats != nullptr) *stats = local_stats;
   return kept;

@@ -43,8 +43,9 @@ struct PoseEstimationParams {
   double nms_ratio = 0.3;          ///< Detections closer than this x diameter are one instance.
   /// A detection whose confirmed pixels are more than this share a better detection's is dropped.
   double max_shared_surface = 0.3;
-  /// When fewer parts than asked were found, vote again from the unexplained scene points.
-  bool second_pass = true;
+  /// While fewer parts than asked were found, vote again (up to this many times) from the
+  /// scene points no detection explains.
+  int extra_passes = 1;
   int model_samples = 12000;       ///< Surface samples for verification (1 in 8 for ICP).
   void Validate() const;
 };

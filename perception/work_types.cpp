@@ -180,7 +180,7 @@ Eigen::Isometry3d Rigid(const json& j, const std::string& file, const std::strin
 void ReadDetection(const json& j, const std::string& file, const std::string& path, PoseEstimationParams& p) {
   CheckKeys(j, file, path, {"sampling_ratio", "angle_step_deg", "scene_sampling_factor", "reference_stride",
                             "max_peaks_per_reference", "cluster_translation_ratio", "cluster_rotation_deg",
-                            "clusters_to_refine", "clusters_per_result", "clusters_per_place", "icp_iterations", "inlier_ratio", "inlier_min_m", "nms_ratio", "max_shared_surface", "second_pass",
+                            "clusters_to_refine", "clusters_per_result", "clusters_per_place", "icp_iterations", "inlier_ratio", "inlier_min_m", "nms_ratio", "max_shared_surface", "extra_passes",
                             "model_samples"});
   const auto real = [&](const char* key, double& field) {
     if (j.contains(key)) field = Number(j[key], file, path + "." + key);
@@ -206,10 +206,7 @@ void ReadDetection(const json& j, const std::string& file, const std::string& pa
   real("nms_ratio", p.nms_ratio);
   real("max_shared_surface", p.max_shared_surface);
   integer("model_samples", p.model_samples);
-  if (j.contains("second_pass")) {
-    if (!j["second_pass"].is_boolean()) Fail(file, path + ".second_pass", "must be true or false");
-    p.second_pass = j["second_pass"].get<bool>();
-  }
+  integer("extra_passes", p.extra_passes);
   try {
     p.Validate();
   } catch (const geometry::GeometryError& e) {
