@@ -1040,16 +1040,22 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
         const Eigen::Isometry3f X = icp(clusters[c].X, m.params.icp_iterations);
         Verified best = verify(X, clusters[c].votes);
         Eigen::Isometry3f X_best = X;
+        double certainty = 1.0;
         for (const Eigen::Isometry3f& S : m.twins) {
           // A pose this poorly confirmed is not reported whichever twin it is.
           if (best.det.confidence < 0.3) break;
           const Eigen::Isometry3f X_twin = icp(X_best * S, 4);
           const auto [keep, flip] = twin_evidence(X_best, X_twin);
+          const double margin = std::abs(keep - flip) / std::max(1.0, std::abs(keep) + std::abs(static_cast<double>(flip)));
           if (flip > keep) {
             best = verify(X_twin, clusters[c].votes);
             X_best = X_twin;
           }
+          // Which twin it is, is part of how certain the pose is: a narrow decision costs
+          // confidence (full above a margin of one half).
+          certainty = std::min(certainty, std::min(1.0, 0.5 + margin));
         }
+        best.det.confidence *= certainty;
         detections[c] = best.det;
         explained[c] = std::move(best.explained);
       }

@@ -5,9 +5,9 @@
 //   recall: >= 90% of the parts at least 50% visible are found within MSSD 0.1 x diameter, and
 //   BOP's average recall of MSSD and MSPD is >= 0.85 (as many estimates as parts).
 // Only the goals that hold on 50 unseen bins per part (`binpick dataset eval`,
-// docs/benchmarks.md) are here: top-1 and top-5 for obj_04 and obj_19, recall and AR for
-// obj_04. obj_25 (top-1 98%, top-5 92%, recall 57%) and obj_19's recall (76%) do not meet
-// them yet. Four bins per part keep the test to about a minute.
+// docs/benchmarks.md) are here: top-1 and top-5 for obj_04 and obj_19, top-1 for obj_25,
+// recall and AR for obj_04. obj_25's top-5 (94%) and recall (65%) and obj_19's recall (84%) do
+// not meet them yet. Four bins per part keep the test to about a minute and a half.
 #include <gtest/gtest.h>
 
 #include "datasets/evaluation.h"
@@ -59,6 +59,11 @@ INSTANTIATE_TEST_SUITE_P(TlessBins, DetectionAccuracy,
                          ::testing::Values(std::pair{"obj_04", std::uint64_t{31704}},
                                            std::pair{"obj_19", std::uint64_t{31719}}),
                          [](const auto& test) { return std::string(test.param.first); });
+
+TEST(DetectionAccuracy, PickGradeTop1Obj25) {
+  const datasets::EvaluationSummary s = DetectBins("obj_25", 31725, false);
+  EXPECT_GE(s.top1(), 0.99) << s.top1_hits << " of " << s.images << " bins";
+}
 
 TEST(DetectionAccuracy, RecallAndAverageRecallObj04) {
   const datasets::EvaluationSummary s = DetectBins("obj_04", 31804, true);
