@@ -18,7 +18,7 @@ namespace fs = std::filesystem;
 using spec::SpecError;
 
 WorkType MakeWorkType(spec::WorkTypeId id, const std::string& name, const std::string& mesh_path,
-                      geometry::LengthUnit unit, const PoseEstimationParams& detection) {
+                      geometry::LengthUnit unit, const PoseEstimationParams& detection, bool find_symmetries) {
   detection.Validate();
   WorkType type;
   type.id = id;
@@ -26,8 +26,10 @@ WorkType MakeWorkType(spec::WorkTypeId id, const std::string& name, const std::s
   type.mesh_path = mesh_path;
   type.unit = unit;
   type.mesh = geometry::LoadMesh(mesh_path, unit);
-  type.symmetries = DetectSymmetries(type.mesh);
-  type.symmetries_detected = true;
+  if (find_symmetries) {
+    type.symmetries = DetectSymmetries(type.mesh);
+    type.symmetries_detected = true;
+  }
   type.detection = detection;
   return type;
 }

@@ -56,10 +56,12 @@ struct WorkType {
   PoseEstimationParams detection;
 };
 
-/// Loads the mesh and, unless given, detects the symmetries. Throws geometry::GeometryError for
-/// a bad mesh file.
+/// Loads the mesh and detects the symmetries (about a second; `find_symmetries` false skips it
+/// for callers that do not use them: detection itself does not). Throws geometry::GeometryError
+/// for a bad mesh file.
 WorkType MakeWorkType(spec::WorkTypeId id, const std::string& name, const std::string& mesh_path,
-                      geometry::LengthUnit unit, const PoseEstimationParams& detection = {});
+                      geometry::LengthUnit unit, const PoseEstimationParams& detection = {},
+                      bool find_symmetries = true);
 
 /// A work type from a scanned model cloud (PCD or PLY, in `unit`): normals are estimated
 /// (radius 3% of the cloud's extent, towards the origin, its sensor) when the file has none.

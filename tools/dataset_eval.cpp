@@ -75,8 +75,9 @@ int RunEval(const EvalArgs& args) {
       char name[32];
       std::snprintf(name, sizeof name, "obj_%06d.ply", info.obj_id);
       const std::string model_path = (fs::path(args.dataset) / "models" / name).string();
+      // The metrics take the symmetries from models_info.json, detection needs none.
       perception::WorkType type = perception::MakeWorkType(static_cast<spec::WorkTypeId>(info.obj_id), name, model_path,
-                                                           geometry::LengthUnit::kMillimetre);
+                                                           geometry::LengthUnit::kMillimetre, {}, false);
       evaluators[info.obj_id] = std::make_unique<datasets::PoseEvaluator>(type.mesh, info);
       if (info.symmetries_discrete.empty() && info.symmetries_continuous.empty()) {
         std::fprintf(stderr, "note: object %d has no symmetries in models_info.json; scored as asymmetric\n", info.obj_id);

@@ -85,7 +85,8 @@ perception::WorkTypeDatabase MakeDatabase(const DetectArgs& args) {
   if (ext == ".pcd") {
     db.Add(perception::MakeWorkTypeFromCloud(args.work_type, fs::path(args.model).stem().string(), args.model, unit));
   } else {
-    db.Add(perception::MakeWorkType(args.work_type, fs::path(args.model).stem().string(), args.model, unit));
+    // Detection does not use the symmetries (the pose model holds what it needs): skip finding them.
+    db.Add(perception::MakeWorkType(args.work_type, fs::path(args.model).stem().string(), args.model, unit, {}, false));
   }
   return db;
 }
