@@ -69,8 +69,12 @@ SymmetryReport DetectSymmetries(const geometry::TriangleMesh& mesh, double toler
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(covariance);
   std::vector<Eigen::Vector3f> dense_f;
   for (const auto& p : dense) dense_f.push_back(p.cast<float>());
-  const internal::SpatialHash grid(std::move(dense_f), static_cast<float>(std::max(tolerance_m, 1e-6)));
-  const double cap = 3 * tolerance_m;
+  // Mismatch only asks whether the percentile is below the tolerance, so distances beyond it
+  // need not be known: capped a little over it (a cap of exactly the tolerance, rounded to
+  // float, could fall below it), the nearest-sample search stays within the 27 neighbouring
+  // cells instead of 343. The same answers, several times faster.
+  const internal::SpatialHash grid(std::move(dense_f), static_cast<float>(1.01 * std::max(tolerance_m, 1e-6)));
+  const double cap = 1.001 * tolerance_m;
 
   SymmetryReport report;
   std::vector<Eigen::Isometry3d> generators;
