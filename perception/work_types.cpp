@@ -3,12 +3,11 @@
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
-#include <set>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
 
+#include "module/spec/cell_file.h"
 #include "module/spec/error.h"
 #include "perception/normals.h"
 
@@ -139,45 +138,11 @@ namespace {
 
 using nlohmann::json;
 
-[[noreturn]] void Fail(const std::string& file, const std::string& path, const std::string& message) {
-  throw SpecError(file + ": " + path, message);
-}
-
-void CheckKeys(const json& j, const std::string& file, const std::string& path,
-               const std::set<std::string>& allowed) {
-  if (!j.is_object()) Fail(file, path, "must be an object");
-  for (const auto& [key, value] : j.items()) {
-    if (allowed.count(key) == 0) Fail(file, path + "." + key, "unknown key");
-  }
-}
-
-double Number(const json& j, const std::string& file, const std::string& path) {
-  if (!j.is_number()) Fail(file, path, "must be a number, is " + j.dump());
-  const double x = j.get<double>();
-  if (!std::isfinite(x)) Fail(file, path, "must be finite");
-  return x;
-}
-
-std::vector<double> Numbers(const json& j, const std::string& file, const std::string& path, std::size_t n) {
-  if (!j.is_array() || j.size() != n) Fail(file, path, "must be an array of " + std::to_string(n) + " numbers");
-  std::vector<double> out;
-  for (std::size_t i = 0; i < n; ++i) out.push_back(Number(j[i], file, path + "[" + std::to_string(i) + "]"));
-  return out;
-}
-
-Eigen::Isometry3d Rigid(const json& j, const std::string& file, const std::string& path) {
-  const std::vector<double> v = Numbers(j, file, path, 12);
-  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) X.linear()(r, c) = v[static_cast<std::size_t>(r * 4 + c)];
-    X.translation()(r) = v[static_cast<std::size_t>(r * 4 + 3)];
-  }
-  const Eigen::Matrix3d R = X.linear();
-  if ((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-6 || R.determinant() < 0) {
-    Fail(file, path, "is not a rotation (R^T R != I or det R < 0)");
-  }
-  return X;
-}
+using spec::cell::CheckKeys;
+using spec::cell::Fail;
+using spec::cell::Number;
+using spec::cell::Numbers;
+using spec::cell::Rigid;
 
 void ReadDetection(const json& j, const std::string& file, const std::string& path, PoseEstimationParams& p) {
   CheckKeys(j, file, path, {"sampling_ratio", "angle_step_deg", "scene_sampling_factor", "reference_stride",
@@ -188,9 +153,7 @@ void ReadDetection(const json& j, const std::string& file, const std::string& pa
     if (j.contains(key)) field = Number(j[key], file, path + "." + key);
   };
   const auto integer = [&](const char* key, int& field) {
-    if (!j.contains(key)) return;
-    if (!j[key].is_number_integer()) Fail(file, path + "." + key, "must be an integer, is " + j[key].dump());
-    field = j[key].get<int>();
+    if (j.contains(key)) field = spec::cell::Integer(j[key], file, path + "." + key);
   };
   real("sampling_ratio", p.sampling_ratio);
   real("angle_step_deg", p.angle_step_deg);
@@ -219,15 +182,7 @@ void ReadDetection(const json& j, const std::string& file, const std::string& pa
 }  // namespace
 
 WorkTypeDatabase WorkTypeDatabase::FromCellFile(const std::string& file, std::string cache_dir) {
-  std::ifstream in(file);
-  if (!in) throw SpecError(file, "cannot open the cell file");
-  json root;
-  try {
-    root = json::parse(in);
-  } catch (const json::parse_error& e) {
-    throw SpecError(file, std::string("not valid JSON: ") + e.what());
-  }
-  if (!root.is_object()) Fail(file, "", "the cell file must be a JSON object");
+  json root = spec::cell::ReadRoot(file);
   if (!root.contains("work_types")) Fail(file, "work_types", "missing");
   const json& list = root["work_types"];
   if (!list.is_array()) Fail(file, "work_types", "must be an array");
