@@ -12,3 +12,7 @@ find_package(OpenCV REQUIRED COMPONENTS core surface_matching)
 add_executable(bench_perception bench_perception.cpp)
 target_link_libraries(bench_perception PRIVATE binpick::perception binpick::datasets ${OpenCV_LIBS} benchmark::benchmark)
 target_compile_definitions(bench_perception PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(bench_grasp bench_grasp.cpp)
+target_link_libraries(bench_grasp PRIVATE binpick::grasp binpick::datasets benchmark::benchmark)
+target_compile_definitions(bench_grasp PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

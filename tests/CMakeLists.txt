@@ -60,3 +60,7 @@ binpick_test(NAME detection_accuracy_test LABEL accuracy
 binpick_test(NAME milk_real_data_test LABEL integration
   SOURCES perception/milk_real_data_test.cpp
   LIBS binpick::perception)
+
+binpick_test(NAME grasp_test LABEL unit
+  SOURCES grasp/graspability_test.cpp grasp/gripper_test.cpp
+  LIBS binpick::grasp)

@@ -1,0 +1,107 @@
+// Graspability on depth maps (issue 5), on rendered VGA bins of 30 T-LESS parts (sensor
+// artefacts on, seeds of this file only):
+// - BM_GraspabilityMap/<part>: the parallel-gripper map at 16 orientations (Domae et al. 2014,
+//   each template window's minimum by one erosion per orientation), against
+//   BM_GraspabilityMap_Baseline/<part>: the same map the straightforward way, Domae's binarised
+//   layers each convolved with each template (cv::filter2D). The two maps are equal (tested).
+// - BM_GraspabilitySuction/<part>: the suction map (bin interior as the region).
+// - BM_GraspabilityMapBin/<part>: the parallel map with the bin's interior as the region of
+//   interest (its floor projected into the image): candidates from the pile, not the rim.
+// Counters: candidates per frame and the median ms per frame.
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <chrono>
+#include <map>
+
+#include "datasets/generate.h"
+#include "datasets/scenes.h"
+#include "grasp/graspability.h"
+
+namespace {
+
+using namespace binpick;
+
+constexpr int kScenes = 3;
+const char* const kParts[] = {"obj_04", "obj_19", "obj_25"};
+
+struct Frame {
+  datasets::BopImage image;
+  grasp::GraspabilityParams bin;  // Defaults, with the bin's interior as the region.
+};
+
+const std::vector<Frame>& Frames(int part) {
+  static std::map<int, std::vector<Frame>> cache;
+  auto it = cache.find(part);
+  if (it != cache.end()) return it->second;
+  datasets::GenerateOptions options;
+  options.part_path = std::string(BINPICK_SOURCE_DIR) + "/data/parts/tless/" + kParts[part] + ".stl";
+  options.camera = "vga";
+  options.seed = 515100 + static_cast<std::uint64_t>(part);
+  const geometry::TriangleMesh mesh = geometry::LoadMesh(options.part_path, options.unit);
+  const datasets::PartCollisionModel model = datasets::MakeCollisionModel(mesh);
+  const Eigen::AlignedBox3d inner = datasets::BinSpec::ForParts(mesh, options.parts_per_scene).Inner();
+  std::vector<Frame> frames;
+  for (int s = 0; s < kScenes; ++s) {
+    const datasets::SyntheticScene scene = datasets::MakeScene(mesh, model, options, s);
+    Frame f{scene.image, {}};
+    // The bin floor's corners in the image, four pixels in: the pile lies over it, the walls' inner
+    // faces (high, near the rim) around it.
+    Eigen::AlignedBox2d roi;
+    for (double x : {inner.min().x(), inner.max().x()}) {
+      for (double y : {inner.min().y(), inner.max().y()}) {
+        const Eigen::Vector3d p_S = scene.camera.X_WS.inverse() * Eigen::Vector3d(x, y, inner.min().z());
+        roi.extend(scene.camera.K.Project(p_S));
+      }
+    }
+    f.bin.roi_u0 = std::max(0, static_cast<int>(roi.min().x()) + 4);
+    f.bin.roi_v0 = std::max(0, static_cast<int>(roi.min().y()) + 4);
+    f.bin.roi_u1 = std::min(scene.camera.K.width, static_cast<int>(roi.max().x()) - 4);
+    f.bin.roi_v1 = std::min(scene.camera.K.height, static_cast<int>(roi.max().y()) - 4);
+    frames.push_back(std::move(f));
+  }
+  return cache.emplace(part, std::move(frames)).first->second;
+}
+
+template <class Fn>
+void Run(benchmark::State& state, Fn&& evaluate) {
+  const auto& frames = Frames(static_cast<int>(state.range(0)));
+  std::vector<double> ms;
+  std::size_t candidates = 0;
+  for (auto _ : state) {
+    for (const Frame& f : frames) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const grasp::GraspabilityMap map = evaluate(f);
+      ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      candidates += map.candidates.size();
+      benchmark::DoNotOptimize(map.score.data());
+    }
+  }
+  std::sort(ms.begin(), ms.end());
+  state.counters["median_ms"] = ms[ms.size() / 2];
+  state.counters["candidates"] = static_cast<double>(candidates) / static_cast<double>(ms.size());
+}
+
+void BM_GraspabilityMap(benchmark::State& state) {
+  Run(state, [](const Frame& f) { return grasp::EvaluateGraspability(f.image.depth, f.image.K, grasp::ParallelGripper{}); });
+}
+void BM_GraspabilityMapBin(benchmark::State& state) {
+  Run(state, [](const Frame& f) { return grasp::EvaluateGraspability(f.image.depth, f.image.K, grasp::ParallelGripper{}, f.bin); });
+}
+void BM_GraspabilityMap_Baseline(benchmark::State& state) {
+  Run(state, [](const Frame& f) {
+    return grasp::EvaluateGraspabilityBaseline(f.image.depth, f.image.K, grasp::ParallelGripper{});
+  });
+}
+void BM_GraspabilitySuction(benchmark::State& state) {
+  Run(state, [](const Frame& f) { return grasp::EvaluateGraspability(f.image.depth, f.image.K, grasp::SuctionGripper{}, f.bin); });
+}
+
+BENCHMARK(BM_GraspabilityMap)->DenseRange(0, 2)->Iterations(5)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_GraspabilityMap_Baseline)->DenseRange(0, 2)->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_GraspabilityMapBin)->DenseRange(0, 2)->Iterations(5)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_GraspabilitySuction)->DenseRange(0, 2)->Iterations(5)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,68 @@
+#pragma once
+/// @file
+/// Gripper models: a parallel two-finger gripper and a suction cup, each with its tool centre
+/// point (TCP) and the dimensions graspability and collision checks need. Lengths in metres.
+///
+/// Gripper frame G (the TCP): z is the approach direction (out of the palm, towards the part),
+/// x the closing direction of a parallel gripper, y = z x x. The TCP of a parallel gripper sits
+/// between the fingertips' pads, half a pad in from the tips; of a suction cup, at the centre of
+/// the cup's lip.
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+namespace binpick::grasp {
+
+/// A parallel two-finger gripper. The defaults are the Robotiq 2F-85 class: 85 mm stroke,
+/// 22 mm wide pads, fingers reaching 45 mm below a 150 x 60 mm palm.
+struct ParallelGripper {
+  double stroke_m = 0.085;           ///< Largest opening between the pads.
+  double min_opening_m = 0.0;        ///< Smallest opening (fully closed).
+  double finger_width_m = 0.022;     ///< Pad size across the closing direction (along y).
+  double finger_thickness_m = 0.010; ///< Finger size along the closing direction (along x).
+  double finger_length_m = 0.045;    ///< From the palm to the tips (along z).
+  double pad_length_m = 0.020;       ///< Contact pad length at the tips (along z).
+  Eigen::Vector3d palm_size_m{0.150, 0.060, 0.100};  ///< Palm box (x, y, z), above the fingers.
+  double clearance_m = 0.005;        ///< Kept to each side of the part when opening.
+  /// TCP in the flange frame.
+  Eigen::Isometry3d X_FG = Eigen::Isometry3d(Eigen::Translation3d(0, 0, 0.150));
+
+  /// Throws spec::SpecError naming the bad field (non-positive or non-finite sizes, a pad
+  /// longer than the finger, a minimum opening above the stroke).
+  void Validate() const;
+};
+
+/// A suction cup on a straight body.
+struct SuctionGripper {
+  double cup_diameter_m = 0.020;    ///< Lip diameter.
+  double bellows_length_m = 0.020;  ///< Cup and bellows, from the lip up to the body.
+  double body_diameter_m = 0.040;   ///< The body above the bellows (collision).
+  double min_flat_patch_m = 0.024;  ///< Side of the flat square the lip must lie on.
+  double flatness_m = 0.0015;       ///< Plane-fit residual (std) the patch may have.
+  double max_tilt_deg = 30.0;       ///< Largest angle between the patch normal and the view axis.
+  Eigen::Isometry3d X_FG = Eigen::Isometry3d(Eigen::Translation3d(0, 0, 0.120));
+
+  /// Throws spec::SpecError naming the bad field.
+  void Validate() const;
+};
+
+enum class GripperKind { kParallel, kSuction };
+
+/// A named gripper of either kind.
+struct Gripper {
+  std::string name;
+  GripperKind kind = GripperKind::kParallel;
+  ParallelGripper parallel;  ///< Used when kind is kParallel.
+  SuctionGripper suction;    ///< Used when kind is kSuction.
+};
+
+/// The grippers of a cell file's "grippers" array (empty when the file has none):
+///   {"name": "2f85", "type": "parallel", "stroke_m": 0.085, ..., "X_FG": [12 numbers]}
+///   {"name": "cup20", "type": "suction", "cup_diameter_m": 0.02, ...}
+/// Every field but name and type is optional (the defaults above). Throws spec::SpecError naming
+/// the file and field for an unreadable file, unknown keys or types, bad values, duplicate names.
+std::vector<Gripper> GrippersFromCellFile(const std::string& file);
+
+}  // namespace binpick::grasp
