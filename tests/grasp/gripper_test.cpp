@@ -1,37 +1,25 @@
 #include "grasp/gripper.h"
 
-#include <cstdlib>
-#include <filesystem>
 #include <fstream>
 
 #include <gtest/gtest.h>
 
 #include "module/spec/error.h"
+#include "tests/support/scratch_dir.h"
 
 namespace binpick::grasp {
 namespace {
 
-namespace fs = std::filesystem;
-
-// A cell file unique to this test (ctest runs tests in parallel).
-std::string WriteCell(const std::string& text) {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path dir = fs::temp_directory_path() / ("binpick_gripper_" + std::string(info->name()));
-  fs::create_directories(dir);
-  const fs::path file = dir / "cell.json";
-  std::ofstream(file) << text;
-  return file.string();
-}
-
+// Reads `text` as a cell file of this test's own; the error text, or "" when it reads.
 std::string ErrorOf(const std::string& text) {
-  const std::string file = WriteCell(text);
+  const binpick::testing::ScratchDir scratch("binpick_gripper");
+  const std::string file = scratch.str() + "/cell.json";
+  std::ofstream(file) << text;
   try {
     (void)GrippersFromCellFile(file);
   } catch (const spec::SpecError& e) {
-    fs::remove_all(fs::path(file).parent_path());
     return e.what();
   }
-  fs::remove_all(fs::path(file).parent_path());
   return "";
 }
 
@@ -50,10 +38,12 @@ TEST(Gripper, TheShippedCellFileHasAParallelGripperAndASuctionCup) {
 }
 
 TEST(Gripper, CellFileFieldsAreRead) {
-  const std::string file = WriteCell(R"({"grippers": [
+  const binpick::testing::ScratchDir scratch("binpick_gripper");
+  const std::string file = scratch.str() + "/cell.json";
+  std::ofstream(file) << R"({"grippers": [
     {"name": "wide", "type": "parallel", "stroke_m": 0.14, "finger_length_m": 0.06, "palm_size_m": [0.2, 0.07, 0.1],
      "X_FG": [1, 0, 0, 0,  0, 1, 0, 0,  0, 0, 1, 0.2]},
-    {"name": "cup", "type": "suction", "cup_diameter_m": 0.03, "min_flat_patch_m": 0.035}]})");
+    {"name": "cup", "type": "suction", "cup_diameter_m": 0.03, "min_flat_patch_m": 0.035}]})";
   const auto g = GrippersFromCellFile(file);
   ASSERT_EQ(g.size(), 2u);
   EXPECT_EQ(g[0].name, "wide");
@@ -63,7 +53,6 @@ TEST(Gripper, CellFileFieldsAreRead) {
   EXPECT_DOUBLE_EQ(g[0].parallel.X_FG.translation().z(), 0.2);
   EXPECT_DOUBLE_EQ(g[0].parallel.finger_width_m, ParallelGripper{}.finger_width_m);  // Default kept.
   EXPECT_DOUBLE_EQ(g[1].suction.cup_diameter_m, 0.03);
-  fs::remove_all(fs::path(file).parent_path());
   // No grippers at all is an empty list, not an error.
   EXPECT_EQ(ErrorOf(R"({"work_types": []})"), "");
 }

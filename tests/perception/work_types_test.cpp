@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "module/spec/error.h"
+#include "tests/support/scratch_dir.h"
 
 namespace binpick::perception {
 namespace {
@@ -13,16 +14,6 @@ namespace {
 namespace fs = std::filesystem;
 
 const std::string kParts = std::string(BINPICK_SOURCE_DIR) + "/data/parts/tless";
-
-// A directory of this test's own (ctest runs tests in parallel).
-fs::path TestDir() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path dir = fs::temp_directory_path() /
-                       ("binpick_wt_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
 
 fs::path WriteCell(const fs::path& dir, const std::string& work_types) {
   const fs::path path = dir / "cell.json";
@@ -55,7 +46,8 @@ TEST(WorkTypes, ReadsTheShippedCellFileAndDetectsSymmetries) {
 }
 
 TEST(WorkTypes, GivenSymmetriesGraspsAndParametersAreTaken) {
-  const fs::path dir = TestDir();
+  const binpick::testing::ScratchDir scratch("binpick_wt");
+  const fs::path dir = scratch.path();
   const auto db = WorkTypeDatabase::FromCellFile(
       WriteCell(dir, Entry(7, R"(, "name": "plug", "symmetries": {"continuous": [{"axis": [0, 0, 2]}]},
         "grasps": [[1, 0, 0, 0.01, 0, 1, 0, 0, 0, 0, 1, 0.02]], "detection": {"sampling_ratio": 0.04})"))
@@ -71,7 +63,8 @@ TEST(WorkTypes, GivenSymmetriesGraspsAndParametersAreTaken) {
 }
 
 TEST(WorkTypes, BadCellFilesNameTheField) {
-  const fs::path dir = TestDir();
+  const binpick::testing::ScratchDir scratch("binpick_wt");
+  const fs::path dir = scratch.path();
   EXPECT_NE(ErrorOf(WriteCell(dir, Entry(1, R"(, "colour": "red")"))).find("work_types[0].colour: unknown key"), std::string::npos);
   EXPECT_NE(ErrorOf(WriteCell(dir, Entry(1) + "," + Entry(1))).find("work_types[1].id"), std::string::npos);
   EXPECT_NE(ErrorOf(WriteCell(dir, R"({"id": 1, "mesh": "nope.stl", "unit": "mm"})")).find("no such file"), std::string::npos);
@@ -98,7 +91,8 @@ TEST(WorkTypes, UnknownWorkTypeIsAClearError) {
 }
 
 TEST(WorkTypes, PoseModelIsCachedOnDiskAndReadBackIdentical) {
-  const fs::path dir = TestDir();
+  const binpick::testing::ScratchDir scratch("binpick_wt");
+  const fs::path dir = scratch.path();
   const WorkType type = MakeWorkType(1, "obj_25", kParts + "/obj_25.stl", geometry::LengthUnit::kMillimetre);
   WorkTypeDatabase first(dir.string());
   first.Add(type);
@@ -123,7 +117,8 @@ TEST(WorkTypes, PoseModelIsCachedOnDiskAndReadBackIdentical) {
 }
 
 TEST(WorkTypes, BrokenCacheFilesAreRebuiltNotTrusted) {
-  const fs::path dir = TestDir();
+  const binpick::testing::ScratchDir scratch("binpick_wt");
+  const fs::path dir = scratch.path();
   const WorkType type = MakeWorkType(1, "obj_25", kParts + "/obj_25.stl", geometry::LengthUnit::kMillimetre);
   const std::uint64_t key = PoseEstimator::CacheKey(type.mesh, type.detection);
   {

@@ -8,6 +8,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "tests/support/scratch_dir.h"
+
 namespace {
 
 struct CliRun {
@@ -86,7 +88,8 @@ TEST(Cli, ValidateMissingFileAndMalformedJson) {
 }
 
 TEST(Cli, DatasetGenerateWritesABopDatasetAndSummarises) {
-  const std::string out = ::testing::TempDir() + "/cli_dataset";
+  const binpick::testing::ScratchDir scratch("cli_dataset");
+  const std::string out = scratch.str() + "/out";
   const CliRun run = Binpick("dataset generate --part " + std::string(BINPICK_SOURCE_DIR) +
                              "/data/parts/tless/obj_19.stl --unit mm --scenes 2 "
                              "--parts-per-scene 4 --camera vga --seed 9 --previews --out " + out);
@@ -120,8 +123,10 @@ TEST(Cli, DatasetGenerateRejectsBadArguments) {
 
 // One small dataset for the detect and eval tests (made once, by the first test that needs it).
 const std::string& SmallDataset() {
+  // Shared by the tests of this process, removed at exit.
+  static const binpick::testing::ScratchDir scratch("cli_detect_dataset");
   static const std::string out = [] {
-    const std::string dir = ::testing::TempDir() + "/cli_detect_dataset_" + std::to_string(::getpid());
+    const std::string dir = scratch.str();
     const CliRun run = Binpick("dataset generate --part " + std::string(BINPICK_SOURCE_DIR) +
                                "/data/parts/tless/obj_19.stl --scenes 2 --parts-per-scene 6 --camera vga --seed 77 --out " + dir);
     EXPECT_EQ(run.exit_code, 0) << run.output;
@@ -133,8 +138,9 @@ const std::string& SmallDataset() {
 const std::string kObj19 = std::string(BINPICK_SOURCE_DIR) + "/data/parts/tless/obj_19.stl";
 
 TEST(Cli, DetectPrintsTheSpecResultListAndWritesTheOverlay) {
-  const std::string overlay = ::testing::TempDir() + "/cli_overlay_" + std::to_string(::getpid()) + ".png";
-  const std::string cache = ::testing::TempDir() + "/cli_cache_" + std::to_string(::getpid());
+  const binpick::testing::ScratchDir scratch("cli_detect");
+  const std::string overlay = scratch.str() + "/overlay.png";
+  const std::string cache = scratch.str() + "/cache";
   const CliRun run = Binpick("detect --model " + kObj19 + " --unit mm --bop " + SmallDataset() +
                              " --scene 1 --image 0 --top 3 --json --cache " + cache + " --overlay " + overlay);
   EXPECT_EQ(run.exit_code, 0) << run.output;
@@ -175,7 +181,8 @@ TEST(Cli, DetectRejectsBadArguments) {
 }
 
 TEST(Cli, DatasetEvalScoresEveryImageAndWritesBopResults) {
-  const std::string csv = ::testing::TempDir() + "/cli_eval_" + std::to_string(::getpid()) + ".csv";
+  const binpick::testing::ScratchDir scratch("cli_eval");
+  const std::string csv = scratch.str() + "/results.csv";
   const CliRun run = Binpick("dataset eval --dataset " + SmallDataset() + " --part 1 --no-cache --results " + csv);
   EXPECT_EQ(run.exit_code, 0) << run.output;
   EXPECT_NE(run.output.find("2/2 scenes"), std::string::npos) << "progress is shown";
