@@ -1,0 +1,223 @@
+#include "grasp/grasp_generation.h"
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+
+#include <fcl/geometry/bvh/BVH_model.h>
+#include <fcl/geometry/shape/box.h>
+#include <fcl/narrowphase/collision.h>
+#include <fcl/narrowphase/collision_object.h>
+
+#include "module/spec/error.h"
+
+namespace binpick::grasp {
+namespace {
+
+using spec::SpecError;
+
+// The part as an FCL BVH, built once per generation.
+class PartCollider {
+ public:
+  explicit PartCollider(const geometry::TriangleMesh& part) {
+    auto model = std::make_shared<fcl::BVHModel<fcl::OBBRSSd>>();
+    std::vector<fcl::Vector3d> vertices(part.vertices.begin(), part.vertices.end());
+    std::vector<fcl::Triangle> triangles;
+    for (const auto& t : part.triangles) {
+      triangles.emplace_back(static_cast<std::size_t>(t[0]), static_cast<std::size_t>(t[1]), static_cast<std::size_t>(t[2]));
+    }
+    model->beginModel();
+    model->addSubModel(vertices, triangles);
+    model->endModel();
+    object_ = std::make_unique<fcl::CollisionObjectd>(model, fcl::Transform3d::Identity());
+  }
+
+  // Whether a box of `size` centred at X_OB (box frame in the part frame) touches the part.
+  [[nodiscard]] bool Touches(const Eigen::Vector3d& size, const Eigen::Isometry3d& X_OB) const {
+    auto box = std::make_shared<fcl::Boxd>(size.x(), size.y(), size.z());
+    fcl::Transform3d T = fcl::Transform3d::Identity();
+    T.linear() = X_OB.linear();
+    T.translation() = X_OB.translation();
+    const fcl::CollisionObjectd other(box, T);
+    fcl::CollisionRequestd request;
+    fcl::CollisionResultd result;
+    fcl::collide(object_.get(), &other, request, result);
+    return result.isCollision();
+  }
+
+ private:
+  std::unique_ptr<fcl::CollisionObjectd> object_;
+};
+
+Eigen::Isometry3d Offset(const Eigen::Isometry3d& X_OG, const Eigen::Vector3d& p_G) {
+  Eigen::Isometry3d X = X_OG;
+  X.translation() = X_OG * p_G;
+  return X;
+}
+
+bool OpenTouches(const PartCollider& part, const ParallelGripper& g, const Eigen::Isometry3d& X_OG, double opening) {
+  // In G: tips at z = +pad/2 (the TCP is half a pad in from them), fingers up to the palm.
+  const double tip = 0.5 * g.pad_length_m;
+  const Eigen::Vector3d finger(g.finger_thickness_m, g.finger_width_m, g.finger_length_m);
+  for (const double side : {-1.0, 1.0}) {
+    const Eigen::Vector3d centre(side * (0.5 * opening + 0.5 * g.finger_thickness_m), 0, tip - 0.5 * g.finger_length_m);
+    if (part.Touches(finger, Offset(X_OG, centre))) return true;
+  }
+  const Eigen::Vector3d palm_centre(0, 0, tip - g.finger_length_m - 0.5 * g.palm_size_m.z());
+  return part.Touches(g.palm_size_m, Offset(X_OG, palm_centre));
+}
+
+// A frame with z = approach and x = closing (or any direction normal to z for suction).
+Eigen::Matrix3d Frame(const Eigen::Vector3d& x, const Eigen::Vector3d& z) {
+  Eigen::Matrix3d R;
+  R.col(0) = x;
+  R.col(1) = z.cross(x);
+  R.col(2) = z;
+  return R;
+}
+
+Eigen::Vector3d AnyNormal(const Eigen::Vector3d& z) {
+  const Eigen::Vector3d a = std::abs(z.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+  return (a - a.dot(z) * z).normalized();
+}
+
+// Whether grasp `g` is within the spacing of one already kept with the same axes.
+bool NearKept(const std::vector<RegisteredGrasp>& kept, const Eigen::Isometry3d& X, double spacing) {
+  const double same = std::cos(10 * M_PI / 180);
+  return std::any_of(kept.begin(), kept.end(), [&](const RegisteredGrasp& k) {
+    return (k.X_OG.translation() - X.translation()).norm() < spacing &&
+           std::abs(k.X_OG.linear().col(0).dot(X.linear().col(0))) > same &&
+           k.X_OG.linear().col(2).dot(X.linear().col(2)) > same;
+  });
+}
+
+}  // namespace
+
+void GraspGenerationParams::Validate() const {
+  const auto bad = [](const char* field, const std::string& what) { throw SpecError(field, what); };
+  if (samples < 10 || samples > 200000) bad("samples", "must be in [10, 200000]");
+  if (!(friction > 0 && std::isfinite(friction))) bad("friction", "must be positive");
+  if (approaches < 1 || approaches > 360) bad("approaches", "must be in [1, 360]");
+  if (max_grasps < 0) bad("max_grasps", "must be >= 0");
+  if (!(min_spacing_m >= 0 && std::isfinite(min_spacing_m))) bad("min_spacing_m", "must be >= 0");
+}
+
+bool OpenGripperTouches(const geometry::TriangleMesh& part, const ParallelGripper& gripper,
+                        const Eigen::Isometry3d& X_OG, double opening_m) {
+  return OpenTouches(PartCollider(part), gripper, X_OG, opening_m);
+}
+
+std::vector<RegisteredGrasp> GenerateGrasps(const geometry::TriangleMesh& part, const ParallelGripper& g,
+                                            const GraspGenerationParams& p) {
+  p.Validate();
+  g.Validate();
+  const geometry::PointCloud s = geometry::SampleSurface(part, static_cast<std::size_t>(p.samples), p.seed);
+  const double cos_cone = std::cos(std::atan(p.friction));
+  const double widest = g.stroke_m - 2 * g.clearance_m;
+  // Per sample, the most antipodal partner that fits the stroke.
+  struct Pair {
+    std::size_t i, j;
+    double quality;
+  };
+  std::vector<Pair> pairs;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const Eigen::Vector3d pi = s.points[i].cast<double>(), ni = s.normals[i].cast<double>();
+    double best = -1;
+    std::size_t best_j = 0;
+    for (std::size_t j = 0; j < s.size(); ++j) {
+      const Eigen::Vector3d d = s.points[j].cast<double>() - pi;
+      const double length = d.norm();
+      if (length < std::max(1e-4, g.min_opening_m) || length > widest) continue;
+      const Eigen::Vector3d u = d / length;
+      // The finger at p pushes along u, the one at q along -u: each within its cone about the
+      // inward normal (-n).
+      const double at_p = -u.dot(ni), at_q = u.dot(s.normals[j].cast<double>());
+      const double worst = std::min(at_p, at_q);
+      if (worst >= cos_cone && worst > best) {
+        best = worst;
+        best_j = j;
+      }
+    }
+    if (best >= 0) pairs.push_back({i, best_j, (best - cos_cone) / (1 - cos_cone)});
+  }
+  std::stable_sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) { return a.quality > b.quality; });
+  const PartCollider collider(part);
+  std::vector<RegisteredGrasp> out;
+  for (const Pair& pair : pairs) {
+    if (static_cast<int>(out.size()) >= p.max_grasps) break;
+    const Eigen::Vector3d a = s.points[pair.i].cast<double>(), b = s.points[pair.j].cast<double>();
+    const Eigen::Vector3d x = (b - a).normalized();
+    const Eigen::Vector3d centre = 0.5 * (a + b);
+    const double fit = std::max((b - a).norm() + 2 * g.clearance_m, g.min_opening_m);
+    const Eigen::Vector3d y0 = AnyNormal(x);
+    for (int k = 0; k < p.approaches && static_cast<int>(out.size()) < p.max_grasps; ++k) {
+      const double angle = 2 * M_PI * k / p.approaches;
+      const Eigen::Vector3d z = std::cos(angle) * y0 + std::sin(angle) * x.cross(y0);
+      Eigen::Isometry3d X_OG = Eigen::Isometry3d::Identity();
+      X_OG.linear() = Frame(x, z);
+      X_OG.translation() = centre;
+      if (NearKept(out, X_OG, p.min_spacing_m)) continue;
+      // Opened just enough, else as wide as it goes.
+      for (const double opening : {fit, g.stroke_m}) {
+        if (!OpenTouches(collider, g, X_OG, opening)) {
+          out.push_back({X_OG, opening, pair.quality});
+          break;
+        }
+      }
+    }
+  }
+  return out;
+}
+
+std::vector<RegisteredGrasp> GenerateGrasps(const geometry::TriangleMesh& part, const SuctionGripper& g,
+                                            const GraspGenerationParams& p) {
+  p.Validate();
+  g.Validate();
+  const geometry::PointCloud s = geometry::SampleSurface(part, static_cast<std::size_t>(p.samples), p.seed);
+  const double radius = 0.5 * g.min_flat_patch_m;
+  // Samples expected in a flat disc of that radius; a patch over an edge has fewer on its plane.
+  const double expected = static_cast<double>(s.size()) * M_PI * radius * radius / part.SurfaceArea();
+  const double same_normal = std::cos(10 * M_PI / 180);
+  struct Patch {
+    std::size_t i;
+    double quality;
+  };
+  std::vector<Patch> patches;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const Eigen::Vector3d pi = s.points[i].cast<double>(), ni = s.normals[i].cast<double>();
+    double worst = 0;
+    int on_plane = 0;
+    bool flat = true;
+    for (std::size_t j = 0; j < s.size() && flat; ++j) {
+      const Eigen::Vector3d d = s.points[j].cast<double>() - pi;
+      if (d.norm() > radius) continue;
+      const double off = std::abs(d.dot(ni));
+      if (off > g.flatness_m || s.normals[j].cast<double>().dot(ni) < same_normal) {
+        flat = false;
+        break;
+      }
+      worst = std::max(worst, off);
+      ++on_plane;
+    }
+    if (flat && on_plane >= 0.8 * expected) patches.push_back({i, 1.0 - worst / g.flatness_m});
+  }
+  std::stable_sort(patches.begin(), patches.end(), [](const Patch& a, const Patch& b) { return a.quality > b.quality; });
+  const PartCollider collider(part);
+  std::vector<RegisteredGrasp> out;
+  const double body_length = 0.05;
+  for (const Patch& patch : patches) {
+    if (static_cast<int>(out.size()) >= p.max_grasps) break;
+    const Eigen::Vector3d z = -s.normals[patch.i].cast<double>();  // Approach against the normal.
+    Eigen::Isometry3d X_OG = Eigen::Isometry3d::Identity();
+    X_OG.linear() = Frame(AnyNormal(z), z);
+    X_OG.translation() = s.points[patch.i].cast<double>();
+    if (NearKept(out, X_OG, p.min_spacing_m)) continue;
+    // The body above the bellows (z < 0 in G) must clear the part.
+    const Eigen::Vector3d body(g.body_diameter_m, g.body_diameter_m, body_length);
+    if (collider.Touches(body, Offset(X_OG, Eigen::Vector3d(0, 0, -g.bellows_length_m - 0.5 * body_length)))) continue;
+    out.push_back({X_OG, 0.0, patch.quality});
+  }
+  return out;
+}
+
+}  // namespace binpick::grasp

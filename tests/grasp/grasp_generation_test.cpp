@@ -1,0 +1,130 @@
+#include "grasp/grasp_generation.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "module/spec/error.h"
+
+namespace binpick::grasp {
+namespace {
+
+// An axis-aligned box centred at the origin, triangles counter-clockwise outward.
+geometry::TriangleMesh Box(const Eigen::Vector3d& size) {
+  geometry::TriangleMesh m;
+  const Eigen::Vector3d h = size / 2;
+  for (int i = 0; i < 8; ++i) m.vertices.emplace_back(i & 1 ? h.x() : -h.x(), i & 2 ? h.y() : -h.y(), i & 4 ? h.z() : -h.z());
+  const int faces[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (const auto& f : faces) {
+    m.triangles.emplace_back(f[0], f[1], f[2]);
+    m.triangles.emplace_back(f[0], f[2], f[3]);
+  }
+  return m;
+}
+
+// A closed n-gon prism along z (a cylinder for large n), centred at the origin.
+geometry::TriangleMesh Prism(int n, double radius, double length) {
+  geometry::TriangleMesh m;
+  for (int i = 0; i < n; ++i) {
+    const double a = 2 * M_PI * i / n;
+    m.vertices.emplace_back(radius * std::cos(a), radius * std::sin(a), -length / 2);
+    m.vertices.emplace_back(radius * std::cos(a), radius * std::sin(a), length / 2);
+  }
+  const int bottom = static_cast<int>(m.vertices.size());
+  m.vertices.emplace_back(0, 0, -length / 2);
+  m.vertices.emplace_back(0, 0, length / 2);
+  for (int i = 0; i < n; ++i) {
+    const int a = 2 * i, b = 2 * ((i + 1) % n);
+    m.triangles.emplace_back(a, b, b + 1);
+    m.triangles.emplace_back(a, b + 1, a + 1);
+    m.triangles.emplace_back(bottom, b, a);
+    m.triangles.emplace_back(bottom + 1, a + 1, b + 1);
+  }
+  return m;
+}
+
+TEST(GraspGeneration, AMeshIsCheckedOutwardByItsOwnSampling) {
+  // The helpers' winding: sampled normals point away from the centre.
+  for (const auto& mesh : {Box({0.06, 0.03, 0.02}), Prism(48, 0.02, 0.1)}) {
+    const geometry::PointCloud s = geometry::SampleSurface(mesh, 200, 3);
+    for (std::size_t i = 0; i < s.size(); ++i) EXPECT_GT(s.normals[i].dot(s.points[i]), 0.0f);
+  }
+}
+
+TEST(GraspGeneration, ABoxIsGraspedAcrossOpposingFacesWithinTheFrictionCone) {
+  const geometry::TriangleMesh box = Box({0.06, 0.03, 0.02});
+  const ParallelGripper g;
+  const auto grasps = GenerateGrasps(box, g);
+  ASSERT_GE(grasps.size(), 20u);
+  const double cone = std::cos(std::atan(0.5));
+  for (const auto& grasp : grasps) {
+    const Eigen::Vector3d x = grasp.X_OG.linear().col(0), z = grasp.X_OG.linear().col(2);
+    EXPECT_NEAR(x.dot(z), 0.0, 1e-9);
+    // The closing line is within the cone of a face normal (the box's faces are axis-aligned).
+    EXPECT_GE(x.cwiseAbs().maxCoeff(), cone - 1e-9);
+    // The part's extent along the closing direction fits the opening less the clearance.
+    const Eigen::Vector3d size(0.06, 0.03, 0.02);
+    int axis = 0;
+    x.cwiseAbs().maxCoeff(&axis);
+    EXPECT_LE(size[axis], grasp.opening_m - 2 * g.clearance_m + 0.002);
+    EXPECT_LE(grasp.opening_m, g.stroke_m + 1e-12);
+    // The TCP is inside the box, and the open gripper clears it (an independent FCL call).
+    EXPECT_TRUE((grasp.X_OG.translation().cwiseAbs().array() <= (size / 2).array() + 1e-9).all());
+    EXPECT_FALSE(OpenGripperTouches(box, g, grasp.X_OG, grasp.opening_m));
+    EXPECT_GE(grasp.quality, 0.0);
+    EXPECT_LE(grasp.quality, 1.0);
+  }
+  // The check is not vacuous: closed onto the part, the same gripper touches it.
+  EXPECT_TRUE(OpenGripperTouches(box, g, grasps.front().X_OG, 0.001));
+}
+
+TEST(GraspGeneration, ACylinderIsGraspedAcrossItsDiameterNotAlongItsAxis) {
+  // 40 mm across, 100 mm long: along the axis it exceeds the 85 mm stroke.
+  const auto grasps = GenerateGrasps(Prism(48, 0.02, 0.1), ParallelGripper{});
+  ASSERT_FALSE(grasps.empty());
+  for (const auto& grasp : grasps) EXPECT_LT(std::abs(grasp.X_OG.linear().col(0).z()), 0.1);
+}
+
+TEST(GraspGeneration, APartWiderThanTheStrokeEverywhereGetsNoParallelGrasp) {
+  EXPECT_TRUE(GenerateGrasps(Box({0.1, 0.1, 0.1}), ParallelGripper{}).empty());
+}
+
+TEST(GraspGeneration, SuctionTakesFlatFacesAndNotNarrowOrCurvedOnes) {
+  const geometry::TriangleMesh box = Box({0.06, 0.04, 0.03});
+  const auto grasps = GenerateGrasps(box, SuctionGripper{});
+  ASSERT_GE(grasps.size(), 10u);
+  for (const auto& grasp : grasps) {
+    // Approach against a face normal, the lip on that face, at least the patch radius from its
+    // edges.
+    const Eigen::Vector3d z = grasp.X_OG.linear().col(2);
+    int axis = 0;
+    z.cwiseAbs().maxCoeff(&axis);
+    EXPECT_GT(std::abs(z[axis]), 0.999);
+    const Eigen::Vector3d p = grasp.X_OG.translation();
+    const Eigen::Vector3d half(0.03, 0.02, 0.015);
+    EXPECT_NEAR(std::abs(p[axis]), half[axis], 1e-6);
+    EXPECT_LT(p[axis] * z[axis], 0);  // Approaching from outside.
+    for (int k = 0; k < 3; ++k) {
+      if (k != axis) {
+        EXPECT_LE(std::abs(p[k]), half[k] - 0.012 + 0.003);
+      }
+    }
+  }
+  // A 12 mm rod: its ends are smaller than the 24 mm patch, its side curves within it.
+  EXPECT_TRUE(GenerateGrasps(Prism(48, 0.006, 0.1), SuctionGripper{}).empty());
+}
+
+TEST(GraspGeneration, BadParametersNameTheField) {
+  GraspGenerationParams p;
+  p.friction = 0;
+  try {
+    (void)GenerateGrasps(Box({0.05, 0.03, 0.02}), ParallelGripper{}, p);
+    FAIL();
+  } catch (const spec::SpecError& e) {
+    EXPECT_NE(std::string(e.what()).find("friction"), std::string::npos);
+  }
+  EXPECT_THROW((void)GenerateGrasps(geometry::TriangleMesh{}, ParallelGripper{}), std::exception);
+}
+
+}  // namespace
+}  // namespace binpick::grasp
