@@ -62,5 +62,5 @@ binpick_test(NAME milk_real_data_test LABEL integration
   LIBS binpick::perception)
 
 binpick_test(NAME grasp_test LABEL unit
-  SOURCES grasp/graspability_test.cpp grasp/gripper_test.cpp grasp/grasp_generation_test.cpp
+  SOURCES grasp/graspability_test.cpp grasp/gripper_test.cpp grasp/grasp_generation_test.cpp grasp/grasp_check_test.cpp
   LIBS binpick::grasp)

@@ -1,0 +1,189 @@
+#include "grasp/grasp_check.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <unordered_map>
+
+#include "module/spec/error.h"
+
+namespace binpick::grasp {
+namespace {
+
+using spec::SpecError;
+
+// Points bucketed in cubes of `cell`.
+class Grid {
+ public:
+  Grid() = default;
+  Grid(std::vector<Eigen::Vector3f> points, float cell) : points_(std::move(points)), cell_(cell) {
+    for (std::size_t i = 0; i < points_.size(); ++i) buckets_[Key(Cell(points_[i]))].push_back(static_cast<int>(i));
+  }
+  // Calls fn(point) for every point in the cells overlapping the box [lo, hi].
+  template <class Fn>
+  void ForEachNear(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi, Fn&& fn) const {
+    const Eigen::Vector3i a = Cell(lo), b = Cell(hi);
+    for (int x = a.x(); x <= b.x(); ++x) {
+      for (int y = a.y(); y <= b.y(); ++y) {
+        for (int z = a.z(); z <= b.z(); ++z) {
+          const auto it = buckets_.find(Key({x, y, z}));
+          if (it == buckets_.end()) continue;
+          for (int i : it->second) fn(points_[static_cast<std::size_t>(i)]);
+        }
+      }
+    }
+  }
+  [[nodiscard]] float cell() const { return cell_; }
+
+ private:
+  [[nodiscard]] Eigen::Vector3i Cell(const Eigen::Vector3f& p) const {
+    return {static_cast<int>(std::floor(p.x() / cell_)), static_cast<int>(std::floor(p.y() / cell_)),
+            static_cast<int>(std::floor(p.z() / cell_))};
+  }
+  static std::int64_t Key(const Eigen::Vector3i& c) {
+    return ((static_cast<std::int64_t>(c.x()) & 0x1FFFFF) << 42) | ((static_cast<std::int64_t>(c.y()) & 0x1FFFFF) << 21) |
+           (static_cast<std::int64_t>(c.z()) & 0x1FFFFF);
+  }
+  std::vector<Eigen::Vector3f> points_;
+  float cell_ = 0.01f;
+  std::unordered_map<std::int64_t, std::vector<int>> buckets_;
+};
+
+// An oriented box: centre and axes in S, half sizes.
+struct Obb {
+  Eigen::Isometry3f X_SB;
+  Eigen::Vector3f half;
+};
+
+// Distance from p to the box (0 inside).
+float Distance(const Obb& box, const Eigen::Vector3f& p_S) {
+  const Eigen::Vector3f q = (box.X_SB.inverse() * p_S).cwiseAbs() - box.half;
+  return q.cwiseMax(0.0f).norm();
+}
+
+std::vector<Obb> OpenGripperBoxes(const ParallelGripper& g, const Eigen::Isometry3d& X_SG, double opening) {
+  const double tip = 0.5 * g.pad_length_m;
+  std::vector<Obb> boxes;
+  const auto add = [&](const Eigen::Vector3d& centre_G, const Eigen::Vector3d& size) {
+    Eigen::Isometry3d X = X_SG;
+    X.translation() = X_SG * centre_G;
+    boxes.push_back({X.cast<float>(), (0.5 * size).cast<float>()});
+  };
+  const Eigen::Vector3d finger(g.finger_thickness_m, g.finger_width_m, g.finger_length_m);
+  for (const double side : {-1.0, 1.0}) {
+    add({side * (0.5 * opening + 0.5 * g.finger_thickness_m), 0, tip - 0.5 * g.finger_length_m}, finger);
+  }
+  add({0, 0, tip - g.finger_length_m - 0.5 * g.palm_size_m.z()}, g.palm_size_m);
+  // What the closing fingers sweep: between them, over their footprint. Only the target may be
+  // there (anything else would be squeezed with it, or stop a finger).
+  add({0, 0, tip - 0.5 * g.finger_length_m}, {opening, g.finger_width_m, g.finger_length_m});
+  return boxes;
+}
+
+}  // namespace
+
+struct GraspChecker::Impl {
+  GraspCheckParams params;
+  Eigen::Vector3d opening_S;
+  Grid scene;
+};
+
+void GraspCheckParams::Validate() const {
+  const auto bad = [](const char* field, const std::string& what) { throw SpecError(field, what); };
+  if (!(pre_grasp_m >= 0 && std::isfinite(pre_grasp_m))) bad("pre_grasp_m", "must be >= 0");
+  if (!(approach_cone_deg > 0 && approach_cone_deg <= 180)) bad("approach_cone_deg", "must be in (0, 180]");
+  if (!(own_surface_m >= 0 && std::isfinite(own_surface_m))) bad("own_surface_m", "must be >= 0");
+  if (!(margin_m >= 0 && std::isfinite(margin_m))) bad("margin_m", "must be >= 0");
+  if (!(clearance_full_m > 0 && std::isfinite(clearance_full_m))) bad("clearance_full_m", "must be positive");
+}
+
+std::vector<RegisteredGrasp> WithSymmetries(const std::vector<RegisteredGrasp>& grasps,
+                                            const std::vector<Eigen::Isometry3d>& symmetries) {
+  std::vector<RegisteredGrasp> out = grasps;
+  for (const auto& S : symmetries) {
+    for (const auto& g : grasps) out.push_back({S * g.X_OG, g.opening_m, g.quality});
+  }
+  return out;
+}
+
+GraspChecker::GraspChecker(const geometry::PointCloud& scene_S, const Eigen::Vector3d& opening_S,
+                           const GraspCheckParams& params)
+    : impl_(std::make_unique<Impl>()) {
+  params.Validate();
+  if (!(opening_S.allFinite() && opening_S.norm() > 1e-9)) throw SpecError("opening_S", "must be a non-zero direction");
+  impl_->params = params;
+  impl_->opening_S = opening_S.normalized();
+  std::vector<Eigen::Vector3f> points;
+  for (const auto& p : scene_S.points) {
+    if (p.allFinite()) points.push_back(p);
+  }
+  impl_->scene = Grid(std::move(points), 0.01f);
+}
+
+GraspChecker::~GraspChecker() = default;
+
+std::vector<CheckedGrasp> GraspChecker::Check(const geometry::TriangleMesh& part, const Eigen::Isometry3d& X_SO,
+                                              double confidence, const std::vector<RegisteredGrasp>& grasps,
+                                              const ParallelGripper& gripper) const {
+  gripper.Validate();
+  if (!(confidence >= 0 && confidence <= 1)) throw SpecError("confidence", "must be in [0, 1]");
+  const GraspCheckParams& p = impl_->params;
+  std::vector<CheckedGrasp> out;
+  if (grasps.empty() || part.triangles.empty()) return out;
+  // The target's surface, densely enough that its own points are within own_surface of a sample.
+  const double spacing = std::max(0.5 * p.own_surface_m, 1e-4);
+  const auto count = static_cast<std::size_t>(std::clamp(part.SurfaceArea() / (spacing * spacing), 500.0, 60000.0));
+  const geometry::PointCloud surface = geometry::SampleSurface(part, count, 7);
+  std::vector<Eigen::Vector3f> own;
+  for (const auto& q : surface.points) own.push_back((X_SO.cast<float>() * q));
+  const float own_cell = static_cast<float>(std::max(p.own_surface_m, 1e-3));
+  const Grid own_grid(std::move(own), own_cell);
+  const auto is_own = [&](const Eigen::Vector3f& q) {
+    bool found = false;
+    const Eigen::Vector3f r = Eigen::Vector3f::Constant(static_cast<float>(p.own_surface_m));
+    own_grid.ForEachNear(q - r, q + r, [&](const Eigen::Vector3f& s) {
+      found = found || (s - q).norm() <= static_cast<float>(p.own_surface_m);
+    });
+    return found;
+  };
+  const double cos_cone = std::cos(p.approach_cone_deg * M_PI / 180.0);
+  const float margin = static_cast<float>(p.margin_m);
+  const float look = static_cast<float>(p.clearance_full_m);
+  for (const RegisteredGrasp& r : grasps) {
+    const Eigen::Isometry3d X_SG = X_SO * r.X_OG;
+    const Eigen::Vector3d approach = X_SG.linear().col(2);
+    if (approach.dot(impl_->opening_S) < cos_cone) continue;  // Not through the bin's opening.
+    Eigen::Isometry3d X_pre = X_SG;
+    X_pre.translation() -= p.pre_grasp_m * approach;
+    std::vector<Obb> boxes = OpenGripperBoxes(gripper, X_SG, r.opening_m);
+    for (const Obb& b : OpenGripperBoxes(gripper, X_pre, r.opening_m)) boxes.push_back(b);
+    float clearance = look;
+    bool hit = false;
+    for (const Obb& box : boxes) {
+      // The box's bounds in S, grown by the look-out distance.
+      const Eigen::Vector3f reach = box.X_SB.linear().cwiseAbs() * box.half + Eigen::Vector3f::Constant(look);
+      impl_->scene.ForEachNear(box.X_SB.translation() - reach, box.X_SB.translation() + reach, [&](const Eigen::Vector3f& q) {
+        if (hit) return;
+        const float d = Distance(box, q);
+        if (d >= clearance && d > margin) return;
+        if (is_own(q)) return;
+        if (d <= margin) hit = true;
+        clearance = std::min(clearance, d);
+      });
+      if (hit) break;
+    }
+    if (hit) continue;
+    CheckedGrasp c;
+    c.X_SG = X_SG;
+    c.X_OG = r.X_OG;
+    c.opening_m = r.opening_m;
+    c.clearance_m = clearance;
+    c.graspability = confidence * std::min(1.0, static_cast<double>(clearance) / p.clearance_full_m) * 0.5 * (r.quality + 1);
+    out.push_back(c);
+  }
+  std::stable_sort(out.begin(), out.end(), [](const CheckedGrasp& a, const CheckedGrasp& b) { return a.graspability > b.graspability; });
+  return out;
+}
+
+}  // namespace binpick::grasp

@@ -1,0 +1,76 @@
+#pragma once
+/// @file
+/// Model-based grasps for detected parts: the registered grasps X_OG of a work type (and their
+/// symmetric copies) placed at a detection's pose, kept when the open gripper clears the
+/// measured scene at the grasp and at the pre-grasp above it, when nothing but the target lies
+/// where the closing fingers sweep, and when the approach comes from the bin's opening. Each kept grasp carries its clearance and a graspability in [0, 1].
+///
+/// The scene is the measured cloud in the sensor frame. The target's own points (within
+/// `own_surface_m` of its model surface at the detected pose) are not obstacles: the pads touch
+/// them by design. Every other point inside a finger or palm box (grown by `margin_m`) is a
+/// collision; the clearance is the smallest distance from any other point to those boxes. The
+/// test is exact for points, so no octree is built per part (FCL's collision geometry for
+/// clouds, an OcTree, would need one per target to leave its own points out).
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "grasp/grasp_generation.h"
+#include "grasp/gripper.h"
+#include "perception/geometry/mesh.h"
+#include "perception/geometry/point_cloud.h"
+
+namespace binpick::grasp {
+
+struct GraspCheckParams {
+  double pre_grasp_m = 0.05;        ///< The pre-grasp: this far back along the approach.
+  double approach_cone_deg = 45.0;  ///< Largest angle between the approach and `opening_S`.
+  double own_surface_m = 0.004;     ///< Points this near the target's surface are the target.
+  double margin_m = 0.002;          ///< Boxes grown by this for the collision test.
+  double clearance_full_m = 0.010;  ///< Clearance at which the clearance term reaches 1.
+  /// Throws spec::SpecError naming the bad field.
+  void Validate() const;
+};
+
+struct CheckedGrasp {
+  Eigen::Isometry3d X_SG = Eigen::Isometry3d::Identity();  ///< Gripper in the sensor frame.
+  Eigen::Isometry3d X_OG = Eigen::Isometry3d::Identity();  ///< The registered grasp used.
+  double opening_m = 0;
+  double clearance_m = 0;  ///< Nearest obstacle point to the open gripper (grasp or pre-grasp).
+  /// confidence x min(1, clearance / clearance_full) x (the registered grasp's quality + 1) / 2.
+  double graspability = 0;
+};
+
+/// The grasps with each discrete symmetry S of the part applied (S * X_OG): a symmetric part
+/// seen in one pose is also in the pose S, so its grasps are too.
+std::vector<RegisteredGrasp> WithSymmetries(const std::vector<RegisteredGrasp>& grasps,
+                                            const std::vector<Eigen::Isometry3d>& symmetries);
+
+/// Checks one detected part's grasps against a scene. Built once per frame (the scene's
+/// spatial index), then asked per detection. Thread-compatible.
+class GraspChecker {
+ public:
+  /// `scene_S`: measured points in the sensor frame (non-finite points are skipped);
+  /// `opening_S`: unit direction into the bin through its opening (for a camera above the bin,
+  /// the optical axis (0, 0, 1)). Throws spec::SpecError for bad parameters or a zero direction.
+  GraspChecker(const geometry::PointCloud& scene_S, const Eigen::Vector3d& opening_S,
+               const GraspCheckParams& params = {});
+  ~GraspChecker();
+  GraspChecker(const GraspChecker&) = delete;
+  GraspChecker& operator=(const GraspChecker&) = delete;
+
+  /// The grasps of `part` at X_SO that pass, best graspability first. `confidence` is the
+  /// detection's, in [0, 1]. Throws spec::SpecError for a bad gripper or confidence.
+  [[nodiscard]] std::vector<CheckedGrasp> Check(const geometry::TriangleMesh& part, const Eigen::Isometry3d& X_SO,
+                                                double confidence, const std::vector<RegisteredGrasp>& grasps,
+                                                const ParallelGripper& gripper) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace binpick::grasp

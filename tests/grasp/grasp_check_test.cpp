@@ -1,0 +1,128 @@
+#include "grasp/grasp_check.h"
+
+#include <cmath>
+#include <limits>
+
+#include <gtest/gtest.h>
+
+#include "module/spec/error.h"
+#include "tests/grasp/test_meshes.h"
+
+namespace binpick::grasp {
+namespace {
+
+using test::Box;
+
+// A camera looking down +z at a floor 0.8 m away; the box lies on the floor, its top at 0.78 m.
+// In the sensor frame the part's z points at the camera (-z_S): X_SO is a half turn about x.
+struct Scene {
+  geometry::TriangleMesh part = Box({0.06, 0.03, 0.02});
+  Eigen::Isometry3d X_SO = Eigen::Isometry3d::Identity();
+  geometry::PointCloud cloud;
+
+  Scene() {
+    X_SO.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    X_SO.translation() = Eigen::Vector3d(0, 0, 0.79);
+    for (double x = -0.15; x <= 0.15; x += 0.002) {
+      for (double y = -0.15; y <= 0.15; y += 0.002) {
+        if (std::abs(x) <= 0.03 && std::abs(y) <= 0.015) continue;  // Under the box.
+        cloud.points.emplace_back(x, y, 0.8);
+      }
+    }
+    // The box's surface as the camera sees it: everything but the bottom.
+    const geometry::PointCloud s = geometry::SampleSurface(part, 4000, 5);
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      if (s.normals[i].z() < -0.5f) continue;
+      cloud.points.push_back((X_SO.cast<float>() * s.points[i]));
+    }
+  }
+  void AddPlane(double x0, double x1, double y0, double y1, double z0, double z1) {
+    for (double x = x0; x <= x1 + 1e-9; x += 0.002) {
+      for (double y = y0; y <= y1 + 1e-9; y += 0.002) {
+        for (double z = z0; z <= z1 + 1e-9; z += 0.002) cloud.points.emplace_back(x, y, z);
+      }
+    }
+  }
+};
+
+const Eigen::Vector3d kDown = Eigen::Vector3d::UnitZ();  // Into the bin, seen from the camera.
+
+std::vector<RegisteredGrasp> Grasps(const Scene& s) { return GenerateGrasps(s.part, ParallelGripper{}); }
+
+TEST(GraspCheck, AFreePartIsGraspedFromAboveOnly) {
+  const Scene s;
+  const GraspChecker checker(s.cloud, kDown);
+  const auto checked = checker.Check(s.part, s.X_SO, 0.9, Grasps(s), ParallelGripper{});
+  ASSERT_FALSE(checked.empty());
+  for (const auto& c : checked) {
+    EXPECT_GE(c.X_SG.linear().col(2).dot(kDown), std::cos(M_PI / 4) - 1e-9);
+    EXPECT_GT(c.clearance_m, 0.002);
+    EXPECT_GT(c.graspability, 0.0);
+    EXPECT_LE(c.graspability, 0.9 + 1e-12);
+  }
+  for (std::size_t i = 1; i < checked.size(); ++i) EXPECT_GE(checked[i - 1].graspability, checked[i].graspability);
+}
+
+TEST(GraspCheck, ATallWallAgainstThePartBlocksEveryGrasp) {
+  Scene s;
+  s.AddPlane(-0.15, 0.15, 0.016, 0.016, 0.70, 0.80);  // 100 mm tall, touching the long side.
+  const GraspChecker checker(s.cloud, kDown);
+  EXPECT_TRUE(checker.Check(s.part, s.X_SO, 0.9, Grasps(s), ParallelGripper{}).empty());
+}
+
+TEST(GraspCheck, ALowWallLeavesOnlyTheGraspsClosingAlongIt) {
+  Scene s;
+  // 15 mm tall, 6 mm from the box's long side: the 10 mm finger does not fit between them
+  // (nearer than the 4 mm own-surface distance, a wall could not be told from the part), but a
+  // grasp that closes along the box's length keeps its fingers and palm off it.
+  s.AddPlane(-0.15, 0.15, 0.021, 0.021, 0.785, 0.80);
+  const GraspChecker checker(s.cloud, kDown);
+  const auto checked = checker.Check(s.part, s.X_SO, 0.9, Grasps(s), ParallelGripper{});
+  ASSERT_FALSE(checked.empty());
+  for (const auto& c : checked) EXPECT_LT(std::abs(c.X_SG.linear().col(0).y()), 0.5) << c.X_SG.linear();
+  // Without the wall, grasps closing across the box (along y) pass too.
+  const Scene free;
+  const auto all = GraspChecker(free.cloud, kDown).Check(free.part, free.X_SO, 0.9, Grasps(free), ParallelGripper{});
+  EXPECT_TRUE(std::any_of(all.begin(), all.end(), [](const CheckedGrasp& c) { return std::abs(c.X_SG.linear().col(0).y()) > 0.9; }));
+}
+
+TEST(GraspCheck, ACoveredPartGetsNoGrasp) {
+  Scene s;
+  s.AddPlane(-0.1, 0.1, -0.1, 0.1, 0.75, 0.75);  // A plate 30 mm above the box's top.
+  const GraspChecker checker(s.cloud, kDown);
+  EXPECT_TRUE(checker.Check(s.part, s.X_SO, 0.9, Grasps(s), ParallelGripper{}).empty());
+}
+
+TEST(GraspCheck, TheTargetsOwnPointsAreNotObstacles) {
+  const Scene s;
+  GraspCheckParams blind;
+  blind.own_surface_m = 0;  // Every point an obstacle: the part's own surface limits the clearance.
+  const auto with = GraspChecker(s.cloud, kDown).Check(s.part, s.X_SO, 0.9, Grasps(s), ParallelGripper{});
+  const auto without = GraspChecker(s.cloud, kDown, blind).Check(s.part, s.X_SO, 0.9, Grasps(s), ParallelGripper{});
+  ASSERT_FALSE(with.empty());
+  double best_with = 0, best_without = 0;
+  for (const auto& c : with) best_with = std::max(best_with, c.clearance_m);
+  for (const auto& c : without) best_without = std::max(best_without, c.clearance_m);
+  EXPECT_LE(best_without, ParallelGripper{}.clearance_m + 0.001);
+  EXPECT_GT(best_with, best_without + 0.002);
+}
+
+TEST(GraspCheck, SymmetriesAddTheirGraspsAndBadInputIsRefused) {
+  const Scene s;
+  const auto grasps = Grasps(s);
+  Eigen::Isometry3d half_turn = Eigen::Isometry3d::Identity();
+  half_turn.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const auto both = WithSymmetries(grasps, {half_turn});
+  ASSERT_EQ(both.size(), 2 * grasps.size());
+  EXPECT_TRUE(both[grasps.size()].X_OG.isApprox(half_turn * grasps[0].X_OG));
+  EXPECT_THROW(GraspChecker(s.cloud, Eigen::Vector3d::Zero()), spec::SpecError);
+  const GraspChecker checker(s.cloud, kDown);
+  EXPECT_THROW((void)checker.Check(s.part, s.X_SO, 1.5, grasps, ParallelGripper{}), spec::SpecError);
+  geometry::PointCloud nan = s.cloud;
+  nan.points.emplace_back(std::numeric_limits<float>::quiet_NaN(), 0.0f, 0.0f);
+  EXPECT_FALSE(GraspChecker(nan, kDown).Check(s.part, s.X_SO, 0.9, grasps, ParallelGripper{}).empty());
+  EXPECT_TRUE(GraspChecker(geometry::PointCloud{}, kDown).Check(s.part, s.X_SO, 0.9, {}, ParallelGripper{}).empty());
+}
+
+}  // namespace
+}  // namespace binpick::grasp
