@@ -7,7 +7,12 @@
 // - BM_GraspabilitySuction/<part>: the suction map (bin interior as the region).
 // - BM_GraspabilityMapBin/<part>: the parallel map with the bin's interior as the region of
 //   interest (its floor projected into the image): candidates from the pile, not the rim.
-// Counters: candidates per frame and the median ms per frame.
+// - BM_GraspCheck/<part>: the model-based check of the ten most visible parts per frame (their
+//   true poses standing in for detections; the part's generated grasps, 200), the scene index
+//   built per frame, against
+//   BM_GraspCheck_Baseline/<part>: the same check testing every scene point against every box.
+// Counters: candidates per frame (maps), grasps kept per part and parts with a grasp (checks),
+// the median ms per frame.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -16,6 +21,7 @@
 
 #include "datasets/generate.h"
 #include "datasets/scenes.h"
+#include "grasp/grasp_check.h"
 #include "grasp/graspability.h"
 
 namespace {
@@ -97,11 +103,67 @@ void BM_GraspabilitySuction(benchmark::State& state) {
   Run(state, [](const Frame& f) { return grasp::EvaluateGraspability(f.image.depth, f.image.K, grasp::SuctionGripper{}, f.bin); });
 }
 
+struct CheckData {
+  geometry::TriangleMesh mesh;
+  std::vector<grasp::RegisteredGrasp> grasps;
+};
+
+const CheckData& Checks(int part) {
+  static std::map<int, CheckData> cache;
+  auto it = cache.find(part);
+  if (it != cache.end()) return it->second;
+  CheckData d;
+  d.mesh = geometry::LoadMesh(std::string(BINPICK_SOURCE_DIR) + "/data/parts/tless/" + kParts[part] + ".stl",
+                              geometry::LengthUnit::kMillimetre);
+  d.grasps = grasp::GenerateGrasps(d.mesh, grasp::ParallelGripper{});
+  return cache.emplace(part, std::move(d)).first->second;
+}
+
+template <bool kBaseline>
+void CheckTop10(benchmark::State& state) {
+  const int part = static_cast<int>(state.range(0));
+  const auto& frames = Frames(part);
+  const CheckData& data = Checks(part);
+  std::vector<double> ms;
+  double kept = 0, with_grasp = 0, parts = 0;
+  for (auto _ : state) {
+    for (const Frame& f : frames) {
+      // The ten most visible parts.
+      std::vector<std::size_t> order(f.image.gt.size());
+      for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+      std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+        return f.image.gt_info[a].visib_fract > f.image.gt_info[b].visib_fract;
+      });
+      order.resize(std::min<std::size_t>(10, order.size()));
+      const auto t0 = std::chrono::steady_clock::now();
+      const grasp::GraspChecker checker(geometry::DepthToCloud(f.image.depth, f.image.K), Eigen::Vector3d::UnitZ());
+      for (std::size_t i : order) {
+        const auto checked = kBaseline ? checker.CheckBaseline(data.mesh, f.image.gt[i].X_CO, 1.0, data.grasps, {})
+                                       : checker.Check(data.mesh, f.image.gt[i].X_CO, 1.0, data.grasps, {});
+        kept += static_cast<double>(checked.size());
+        with_grasp += checked.empty() ? 0 : 1;
+        parts += 1;
+      }
+      ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    }
+  }
+  std::sort(ms.begin(), ms.end());
+  state.counters["median_ms"] = ms[ms.size() / 2];
+  state.counters["grasps_per_part"] = kept / parts;
+  state.counters["parts_with_grasp"] = with_grasp / parts;
+}
+
+void BM_GraspCheck(benchmark::State& state) { CheckTop10<false>(state); }
+void BM_GraspCheck_Baseline(benchmark::State& state) { CheckTop10<true>(state); }
+
 BENCHMARK(BM_GraspabilityMap)->DenseRange(0, 2)->Iterations(5)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_GraspabilityMap_Baseline)->DenseRange(0, 2)->Iterations(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_GraspabilityMapBin)->DenseRange(0, 2)->Iterations(5)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_GraspabilitySuction)->DenseRange(0, 2)->Iterations(5)->Unit(benchmark::kMillisecond);
 
 }  // namespace
+
+BENCHMARK(BM_GraspCheck)->DenseRange(0, 2)->Iterations(3)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_GraspCheck_Baseline)->DenseRange(0, 2)->Iterations(1)->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

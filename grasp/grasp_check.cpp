@@ -35,6 +35,7 @@ class Grid {
     }
   }
   [[nodiscard]] float cell() const { return cell_; }
+  [[nodiscard]] const std::vector<Eigen::Vector3f>& points() const { return points_; }
 
  private:
   [[nodiscard]] Eigen::Vector3i Cell(const Eigen::Vector3f& p) const {
@@ -96,6 +97,7 @@ void GraspCheckParams::Validate() const {
   if (!(own_surface_m >= 0 && std::isfinite(own_surface_m))) bad("own_surface_m", "must be >= 0");
   if (!(margin_m >= 0 && std::isfinite(margin_m))) bad("margin_m", "must be >= 0");
   if (!(clearance_full_m > 0 && std::isfinite(clearance_full_m))) bad("clearance_full_m", "must be positive");
+  if (!(scene_voxel_m >= 0 && scene_voxel_m <= 0.02)) bad("scene_voxel_m", "must be in [0, 0.02]");
 }
 
 std::vector<RegisteredGrasp> WithSymmetries(const std::vector<RegisteredGrasp>& grasps,
@@ -115,8 +117,15 @@ GraspChecker::GraspChecker(const geometry::PointCloud& scene_S, const Eigen::Vec
   impl_->params = params;
   impl_->opening_S = opening_S.normalized();
   std::vector<Eigen::Vector3f> points;
+  std::unordered_map<std::int64_t, bool> taken;
+  const float voxel = static_cast<float>(params.scene_voxel_m);
   for (const auto& p : scene_S.points) {
-    if (p.allFinite()) points.push_back(p);
+    if (!p.allFinite()) continue;
+    if (voxel > 0) {
+      const auto q = [&](float v) { return static_cast<std::int64_t>(std::floor(v / voxel)) & 0x1FFFFF; };
+      if (!taken.emplace((q(p.x()) << 42) | (q(p.y()) << 21) | q(p.z()), true).second) continue;
+    }
+    points.push_back(p);
   }
   impl_->scene = Grid(std::move(points), 0.01f);
 }
@@ -126,6 +135,18 @@ GraspChecker::~GraspChecker() = default;
 std::vector<CheckedGrasp> GraspChecker::Check(const geometry::TriangleMesh& part, const Eigen::Isometry3d& X_SO,
                                               double confidence, const std::vector<RegisteredGrasp>& grasps,
                                               const ParallelGripper& gripper) const {
+  return Run(part, X_SO, confidence, grasps, gripper, true);
+}
+
+std::vector<CheckedGrasp> GraspChecker::CheckBaseline(const geometry::TriangleMesh& part, const Eigen::Isometry3d& X_SO,
+                                                      double confidence, const std::vector<RegisteredGrasp>& grasps,
+                                                      const ParallelGripper& gripper) const {
+  return Run(part, X_SO, confidence, grasps, gripper, false);
+}
+
+std::vector<CheckedGrasp> GraspChecker::Run(const geometry::TriangleMesh& part, const Eigen::Isometry3d& X_SO,
+                                            double confidence, const std::vector<RegisteredGrasp>& grasps,
+                                            const ParallelGripper& gripper, bool indexed) const {
   gripper.Validate();
   if (!(confidence >= 0 && confidence <= 1)) throw SpecError("confidence", "must be in [0, 1]");
   const GraspCheckParams& p = impl_->params;
@@ -151,36 +172,50 @@ std::vector<CheckedGrasp> GraspChecker::Check(const geometry::TriangleMesh& part
   const float margin = static_cast<float>(p.margin_m);
   const float look = static_cast<float>(p.clearance_full_m);
   for (const RegisteredGrasp& r : grasps) {
-    const Eigen::Isometry3d X_SG = X_SO * r.X_OG;
-    const Eigen::Vector3d approach = X_SG.linear().col(2);
+    const Eigen::Isometry3d X_registered = X_SO * r.X_OG;
+    const Eigen::Vector3d approach = X_registered.linear().col(2);
     if (approach.dot(impl_->opening_S) < cos_cone) continue;  // Not through the bin's opening.
-    Eigen::Isometry3d X_pre = X_SG;
-    X_pre.translation() -= p.pre_grasp_m * approach;
-    std::vector<Obb> boxes = OpenGripperBoxes(gripper, X_SG, r.opening_m);
-    for (const Obb& b : OpenGripperBoxes(gripper, X_pre, r.opening_m)) boxes.push_back(b);
-    float clearance = look;
-    bool hit = false;
-    for (const Obb& box : boxes) {
-      // The box's bounds in S, grown by the look-out distance.
-      const Eigen::Vector3f reach = box.X_SB.linear().cwiseAbs() * box.half + Eigen::Vector3f::Constant(look);
-      impl_->scene.ForEachNear(box.X_SB.translation() - reach, box.X_SB.translation() + reach, [&](const Eigen::Vector3f& q) {
-        if (hit) return;
-        const float d = Distance(box, q);
-        if (d >= clearance && d > margin) return;
-        if (is_own(q)) return;
-        if (d <= margin) hit = true;
-        clearance = std::min(clearance, d);
-      });
-      if (hit) break;
+    // The contacts may lie off the pads' centre: the gripper may stop a quarter pad short of
+    // the registered TCP (the contacts stay on the inner three quarters of the pads), which
+    // keeps the fingertips off what the part lies on.
+    for (const double back : {0.0, 0.25 * gripper.pad_length_m}) {
+      Eigen::Isometry3d X_SG = X_registered;
+      X_SG.translation() -= back * approach;
+      Eigen::Isometry3d X_pre = X_SG;
+      X_pre.translation() -= p.pre_grasp_m * approach;
+      std::vector<Obb> boxes = OpenGripperBoxes(gripper, X_SG, r.opening_m);
+      for (const Obb& b : OpenGripperBoxes(gripper, X_pre, r.opening_m)) boxes.push_back(b);
+      float clearance = look;
+      bool hit = false;
+      for (const Obb& box : boxes) {
+        const auto visit = [&](const Eigen::Vector3f& q) {
+          if (hit) return;
+          const float d = Distance(box, q);
+          if (d >= clearance && d > margin) return;
+          if (is_own(q)) return;
+          if (d <= margin) hit = true;
+          clearance = std::min(clearance, d);
+        };
+        if (indexed) {
+          // The box's bounds in S, grown by the look-out distance.
+          const Eigen::Vector3f reach = box.X_SB.linear().cwiseAbs() * box.half + Eigen::Vector3f::Constant(look);
+          impl_->scene.ForEachNear(box.X_SB.translation() - reach, box.X_SB.translation() + reach, visit);
+        } else {
+          for (const Eigen::Vector3f& q : impl_->scene.points()) visit(q);
+        }
+        if (hit) break;
+      }
+      if (hit) continue;
+      CheckedGrasp c;
+      c.X_SG = X_SG;
+      c.X_OG = r.X_OG;
+      c.X_OG.translation() -= back * r.X_OG.linear().col(2);
+      c.opening_m = r.opening_m;
+      c.clearance_m = clearance;
+      c.graspability = confidence * std::min(1.0, static_cast<double>(clearance) / p.clearance_full_m) * 0.5 * (r.quality + 1);
+      out.push_back(c);
+      break;
     }
-    if (hit) continue;
-    CheckedGrasp c;
-    c.X_SG = X_SG;
-    c.X_OG = r.X_OG;
-    c.opening_m = r.opening_m;
-    c.clearance_m = clearance;
-    c.graspability = confidence * std::min(1.0, static_cast<double>(clearance) / p.clearance_full_m) * 0.5 * (r.quality + 1);
-    out.push_back(c);
   }
   std::stable_sort(out.begin(), out.end(), [](const CheckedGrasp& a, const CheckedGrasp& b) { return a.graspability > b.graspability; });
   return out;

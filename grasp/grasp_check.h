@@ -31,13 +31,17 @@ struct GraspCheckParams {
   double own_surface_m = 0.004;     ///< Points this near the target's surface are the target.
   double margin_m = 0.002;          ///< Boxes grown by this for the collision test.
   double clearance_full_m = 0.010;  ///< Clearance at which the clearance term reaches 1.
+  /// The scene is thinned to one point per cube of this size (0: every point); the collision
+  /// test then errs by at most this, well inside `margin_m` plus the gripper's clearance.
+  double scene_voxel_m = 0.002;
   /// Throws spec::SpecError naming the bad field.
   void Validate() const;
 };
 
 struct CheckedGrasp {
   Eigen::Isometry3d X_SG = Eigen::Isometry3d::Identity();  ///< Gripper in the sensor frame.
-  Eigen::Isometry3d X_OG = Eigen::Isometry3d::Identity();  ///< The registered grasp used.
+  /// The registered grasp used, moved back along its approach when the gripper stops short.
+  Eigen::Isometry3d X_OG = Eigen::Isometry3d::Identity();
   double opening_m = 0;
   double clearance_m = 0;  ///< Nearest obstacle point to the open gripper (grasp or pre-grasp).
   /// confidence x min(1, clearance / clearance_full) x (the registered grasp's quality + 1) / 2.
@@ -68,7 +72,16 @@ class GraspChecker {
                                                 double confidence, const std::vector<RegisteredGrasp>& grasps,
                                                 const ParallelGripper& gripper) const;
 
+  /// The benchmark's baseline and the tests' reference: the same check with every scene point
+  /// tested against every box of every grasp (no spatial index).
+  [[nodiscard]] std::vector<CheckedGrasp> CheckBaseline(const geometry::TriangleMesh& part, const Eigen::Isometry3d& X_SO,
+                                                        double confidence, const std::vector<RegisteredGrasp>& grasps,
+                                                        const ParallelGripper& gripper) const;
+
  private:
+  [[nodiscard]] std::vector<CheckedGrasp> Run(const geometry::TriangleMesh& part, const Eigen::Isometry3d& X_SO,
+                                              double confidence, const std::vector<RegisteredGrasp>& grasps,
+                                              const ParallelGripper& gripper, bool indexed) const;
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

@@ -63,27 +63,55 @@ TEST(GraspCheck, AFreePartIsGraspedFromAboveOnly) {
   for (std::size_t i = 1; i < checked.size(); ++i) EXPECT_GE(checked[i - 1].graspability, checked[i].graspability);
 }
 
-TEST(GraspCheck, ATallWallAgainstThePartBlocksEveryGrasp) {
+TEST(GraspCheck, ATallWallAgainstThePartLeavesOnlyGraspsClosingAlongIt) {
   Scene s;
   s.AddPlane(-0.15, 0.15, 0.016, 0.016, 0.70, 0.80);  // 100 mm tall, touching the long side.
-  const GraspChecker checker(s.cloud, kDown);
-  EXPECT_TRUE(checker.Check(s.part, s.X_SO, 0.9, Grasps(s), ParallelGripper{}).empty());
+  const auto checked = GraspChecker(s.cloud, kDown).Check(s.part, s.X_SO, 0.9, Grasps(s), ParallelGripper{});
+  // Closing along the box's length with the palm away from the wall still works.
+  for (const auto& c : checked) {
+    EXPECT_LT(std::abs(c.X_SG.linear().col(0).y()), 0.5);
+    EXPECT_GE(c.X_SG.linear().col(2).y(), -0.1);  // Never approaching from over the wall.
+  }
+}
+
+TEST(GraspCheck, APartBoxedInByWallsGetsNoGrasp) {
+  Scene s;
+  // Tall walls along the long side and at both ends, 1 mm off: no finger fits anywhere, and
+  // closing across the 20 mm height needs a sideways approach.
+  s.AddPlane(-0.15, 0.15, 0.016, 0.016, 0.70, 0.80);
+  s.AddPlane(-0.031, -0.031, -0.15, 0.016, 0.70, 0.80);
+  s.AddPlane(0.031, 0.031, -0.15, 0.016, 0.70, 0.80);
+  EXPECT_TRUE(GraspChecker(s.cloud, kDown).Check(s.part, s.X_SO, 0.9, Grasps(s), ParallelGripper{}).empty());
 }
 
 TEST(GraspCheck, ALowWallLeavesOnlyTheGraspsClosingAlongIt) {
   Scene s;
-  // 15 mm tall, 6 mm from the box's long side: the 10 mm finger does not fit between them
-  // (nearer than the 4 mm own-surface distance, a wall could not be told from the part), but a
-  // grasp that closes along the box's length keeps its fingers and palm off it.
-  s.AddPlane(-0.15, 0.15, 0.021, 0.021, 0.785, 0.80);
+  // 18 mm tall (2 mm below the box's top), 6 mm from its long side: the 10 mm finger does not
+  // fit between them (nearer than the 4 mm own-surface distance, a wall could not be told from
+  // the part), but a grasp that closes along the box's length keeps its fingers and palm off it.
+  s.AddPlane(-0.15, 0.15, 0.021, 0.021, 0.782, 0.80);
   const GraspChecker checker(s.cloud, kDown);
   const auto checked = checker.Check(s.part, s.X_SO, 0.9, Grasps(s), ParallelGripper{});
   ASSERT_FALSE(checked.empty());
-  for (const auto& c : checked) EXPECT_LT(std::abs(c.X_SG.linear().col(0).y()), 0.5) << c.X_SG.linear();
+  for (const auto& c : checked) EXPECT_LT(std::abs(c.X_SG.linear().col(0).y()), 0.5) << c.X_SG.matrix() << " open " << c.opening_m;
   // Without the wall, grasps closing across the box (along y) pass too.
   const Scene free;
   const auto all = GraspChecker(free.cloud, kDown).Check(free.part, free.X_SO, 0.9, Grasps(free), ParallelGripper{});
   EXPECT_TRUE(std::any_of(all.begin(), all.end(), [](const CheckedGrasp& c) { return std::abs(c.X_SG.linear().col(0).y()) > 0.9; }));
+}
+
+TEST(GraspCheck, TheIndexedCheckEqualsTestingEveryPoint) {
+  Scene s;
+  s.AddPlane(-0.15, 0.15, 0.021, 0.021, 0.785, 0.80);
+  const GraspChecker checker(s.cloud, kDown);
+  const auto fast = checker.Check(s.part, s.X_SO, 0.9, Grasps(s), ParallelGripper{});
+  const auto slow = checker.CheckBaseline(s.part, s.X_SO, 0.9, Grasps(s), ParallelGripper{});
+  ASSERT_EQ(fast.size(), slow.size());
+  ASSERT_FALSE(fast.empty());
+  for (std::size_t i = 0; i < fast.size(); ++i) {
+    EXPECT_TRUE(fast[i].X_SG.isApprox(slow[i].X_SG));
+    EXPECT_EQ(fast[i].clearance_m, slow[i].clearance_m);
+  }
 }
 
 TEST(GraspCheck, ACoveredPartGetsNoGrasp) {
