@@ -51,15 +51,16 @@ class Grid {
   std::unordered_map<std::int64_t, std::vector<int>> buckets_;
 };
 
-// An oriented box: centre and axes in S, half sizes.
+// An oriented box: centre and axes in S (and the inverse, for the distance test), half sizes.
 struct Obb {
   Eigen::Isometry3f X_SB;
   Eigen::Vector3f half;
+  Eigen::Isometry3f X_BS;
 };
 
 // Distance from p to the box (0 inside).
 float Distance(const Obb& box, const Eigen::Vector3f& p_S) {
-  const Eigen::Vector3f q = (box.X_SB.inverse() * p_S).cwiseAbs() - box.half;
+  const Eigen::Vector3f q = (box.X_BS * p_S).cwiseAbs() - box.half;
   return q.cwiseMax(0.0f).norm();
 }
 
@@ -69,7 +70,8 @@ std::vector<Obb> OpenGripperBoxes(const ParallelGripper& g, const Eigen::Isometr
   const auto add = [&](const Eigen::Vector3d& centre_G, const Eigen::Vector3d& size) {
     Eigen::Isometry3d X = X_SG;
     X.translation() = X_SG * centre_G;
-    boxes.push_back({X.cast<float>(), (0.5 * size).cast<float>()});
+    const Eigen::Isometry3f X_SB = X.cast<float>();
+    boxes.push_back({X_SB, (0.5 * size).cast<float>(), X_SB.inverse()});
   };
   const Eigen::Vector3d finger(g.finger_thickness_m, g.finger_width_m, g.finger_length_m);
   for (const double side : {-1.0, 1.0}) {
@@ -117,15 +119,27 @@ GraspChecker::GraspChecker(const geometry::PointCloud& scene_S, const Eigen::Vec
   impl_->params = params;
   impl_->opening_S = opening_S.normalized();
   std::vector<Eigen::Vector3f> points;
-  std::unordered_map<std::int64_t, bool> taken;
   const float voxel = static_cast<float>(params.scene_voxel_m);
-  for (const auto& p : scene_S.points) {
-    if (!p.allFinite()) continue;
-    if (voxel > 0) {
-      const auto q = [&](float v) { return static_cast<std::int64_t>(std::floor(v / voxel)) & 0x1FFFFF; };
-      if (!taken.emplace((q(p.x()) << 42) | (q(p.y()) << 21) | q(p.z()), true).second) continue;
+  const bool organised = scene_S.height > 1 && static_cast<std::size_t>(scene_S.width) * scene_S.height == scene_S.size();
+  if (voxel > 0 && organised) {
+    // An organised cloud (a depth image's): every second pixel of every second row, about
+    // 2 mm apart at a VGA camera's working distance, without hashing every point.
+    for (int v = 0; v < scene_S.height; v += 2) {
+      for (int u = 0; u < scene_S.width; u += 2) {
+        const Eigen::Vector3f& p = scene_S.points[static_cast<std::size_t>(v) * scene_S.width + u];
+        if (p.allFinite()) points.push_back(p);
+      }
     }
-    points.push_back(p);
+  } else {
+    std::unordered_map<std::int64_t, bool> taken;
+    for (const auto& p : scene_S.points) {
+      if (!p.allFinite()) continue;
+      if (voxel > 0) {
+        const auto q = [&](float x) { return static_cast<std::int64_t>(std::floor(x / voxel)) & 0x1FFFFF; };
+        if (!taken.emplace((q(p.x()) << 42) | (q(p.y()) << 21) | q(p.z()), true).second) continue;
+      }
+      points.push_back(p);
+    }
   }
   impl_->scene = Grid(std::move(points), 0.01f);
 }
@@ -187,18 +201,23 @@ std::vector<CheckedGrasp> GraspChecker::Run(const geometry::TriangleMesh& part, 
       for (const Obb& b : OpenGripperBoxes(gripper, X_pre, r.opening_m)) boxes.push_back(b);
       float clearance = look;
       bool hit = false;
-      for (const Obb& box : boxes) {
+      for (std::size_t k = 0; k < boxes.size(); ++k) {
+        const Obb& box = boxes[k];
+        // The clearance is measured around the fingers and what they sweep at the grasp (boxes
+        // 0, 1, 3), where pose errors bite; the palm and the pre-grasp are only tested.
+        const bool measure = k == 0 || k == 1 || k == 3;
+        const float box_look = measure ? look : margin;
         const auto visit = [&](const Eigen::Vector3f& q) {
           if (hit) return;
           const float d = Distance(box, q);
-          if (d >= clearance && d > margin) return;
+          if (d > margin && (!measure || d >= clearance)) return;
           if (is_own(q)) return;
           if (d <= margin) hit = true;
-          clearance = std::min(clearance, d);
+          if (measure) clearance = std::min(clearance, d);
         };
         if (indexed) {
           // The box's bounds in S, grown by the look-out distance.
-          const Eigen::Vector3f reach = box.X_SB.linear().cwiseAbs() * box.half + Eigen::Vector3f::Constant(look);
+          const Eigen::Vector3f reach = box.X_SB.linear().cwiseAbs() * box.half + Eigen::Vector3f::Constant(box_look);
           impl_->scene.ForEachNear(box.X_SB.translation() - reach, box.X_SB.translation() + reach, visit);
         } else {
           for (const Eigen::Vector3f& q : impl_->scene.points()) visit(q);

@@ -8,7 +8,8 @@
 /// The scene is the measured cloud in the sensor frame. The target's own points (within
 /// `own_surface_m` of its model surface at the detected pose) are not obstacles: the pads touch
 /// them by design. Every other point inside a finger or palm box (grown by `margin_m`) is a
-/// collision; the clearance is the smallest distance from any other point to those boxes. The
+/// collision; the clearance is the smallest distance from any other point to the fingers and
+/// the region they sweep at the grasp (the palm and the pre-grasp are only tested). The
 /// test is exact for points, so no octree is built per part (FCL's collision geometry for
 /// clouds, an OcTree, would need one per target to leave its own points out).
 
@@ -32,7 +33,8 @@ struct GraspCheckParams {
   double margin_m = 0.002;          ///< Boxes grown by this for the collision test.
   double clearance_full_m = 0.010;  ///< Clearance at which the clearance term reaches 1.
   /// The scene is thinned to one point per cube of this size (0: every point); the collision
-  /// test then errs by at most this, well inside `margin_m` plus the gripper's clearance.
+  /// test then errs by at most this, well inside `margin_m` plus the gripper's clearance. An
+  /// organised cloud (a depth image's) is thinned to every second pixel of every second row.
   double scene_voxel_m = 0.002;
   /// Throws spec::SpecError naming the bad field.
   void Validate() const;
@@ -43,7 +45,7 @@ struct CheckedGrasp {
   /// The registered grasp used, moved back along its approach when the gripper stops short.
   Eigen::Isometry3d X_OG = Eigen::Isometry3d::Identity();
   double opening_m = 0;
-  double clearance_m = 0;  ///< Nearest obstacle point to the open gripper (grasp or pre-grasp).
+  double clearance_m = 0;  ///< Nearest obstacle point to the open fingers and their sweep at the grasp.
   /// confidence x min(1, clearance / clearance_full) x (the registered grasp's quality + 1) / 2.
   double graspability = 0;
 };
