@@ -64,23 +64,12 @@ float Distance(const Obb& box, const Eigen::Vector3f& p_S) {
   return q.cwiseMax(0.0f).norm();
 }
 
-std::vector<Obb> OpenGripperBoxes(const ParallelGripper& g, const Eigen::Isometry3d& X_SG, double opening) {
-  const double tip = 0.5 * g.pad_length_m;
+std::vector<Obb> Boxes(const ParallelGripper& g, const Eigen::Isometry3d& X_SG, double opening) {
   std::vector<Obb> boxes;
-  const auto add = [&](const Eigen::Vector3d& centre_G, const Eigen::Vector3d& size) {
-    Eigen::Isometry3d X = X_SG;
-    X.translation() = X_SG * centre_G;
-    const Eigen::Isometry3f X_SB = X.cast<float>();
-    boxes.push_back({X_SB, (0.5 * size).cast<float>(), X_SB.inverse()});
-  };
-  const Eigen::Vector3d finger(g.finger_thickness_m, g.finger_width_m, g.finger_length_m);
-  for (const double side : {-1.0, 1.0}) {
-    add({side * (0.5 * opening + 0.5 * g.finger_thickness_m), 0, tip - 0.5 * g.finger_length_m}, finger);
+  for (const GripperBox& b : OpenGripperBoxes(g, X_SG, opening, true)) {
+    const Eigen::Isometry3f X_SB = b.X_AB.cast<float>();
+    boxes.push_back({X_SB, (0.5 * b.size).cast<float>(), X_SB.inverse()});
   }
-  add({0, 0, tip - g.finger_length_m - 0.5 * g.palm_size_m.z()}, g.palm_size_m);
-  // What the closing fingers sweep: between them, over their footprint. Only the target may be
-  // there (anything else would be squeezed with it, or stop a finger).
-  add({0, 0, tip - 0.5 * g.finger_length_m}, {opening, g.finger_width_m, g.finger_length_m});
   return boxes;
 }
 
@@ -197,8 +186,8 @@ std::vector<CheckedGrasp> GraspChecker::Run(const geometry::TriangleMesh& part, 
       X_SG.translation() -= back * approach;
       Eigen::Isometry3d X_pre = X_SG;
       X_pre.translation() -= p.pre_grasp_m * approach;
-      std::vector<Obb> boxes = OpenGripperBoxes(gripper, X_SG, r.opening_m);
-      for (const Obb& b : OpenGripperBoxes(gripper, X_pre, r.opening_m)) boxes.push_back(b);
+      std::vector<Obb> boxes = Boxes(gripper, X_SG, r.opening_m);
+      for (const Obb& b : Boxes(gripper, X_pre, r.opening_m)) boxes.push_back(b);
       float clearance = look;
       bool hit = false;
       for (std::size_t k = 0; k < boxes.size(); ++k) {

@@ -49,22 +49,11 @@ class PartCollider {
   std::unique_ptr<fcl::CollisionObjectd> object_;
 };
 
-Eigen::Isometry3d Offset(const Eigen::Isometry3d& X_OG, const Eigen::Vector3d& p_G) {
-  Eigen::Isometry3d X = X_OG;
-  X.translation() = X_OG * p_G;
-  return X;
-}
-
 bool OpenTouches(const PartCollider& part, const ParallelGripper& g, const Eigen::Isometry3d& X_OG, double opening) {
-  // In G: tips at z = +pad/2 (the TCP is half a pad in from them), fingers up to the palm.
-  const double tip = 0.5 * g.pad_length_m;
-  const Eigen::Vector3d finger(g.finger_thickness_m, g.finger_width_m, g.finger_length_m);
-  for (const double side : {-1.0, 1.0}) {
-    const Eigen::Vector3d centre(side * (0.5 * opening + 0.5 * g.finger_thickness_m), 0, tip - 0.5 * g.finger_length_m);
-    if (part.Touches(finger, Offset(X_OG, centre))) return true;
+  for (const GripperBox& box : OpenGripperBoxes(g, X_OG, opening)) {
+    if (part.Touches(box.size, box.X_AB)) return true;
   }
-  const Eigen::Vector3d palm_centre(0, 0, tip - g.finger_length_m - 0.5 * g.palm_size_m.z());
-  return part.Touches(g.palm_size_m, Offset(X_OG, palm_centre));
+  return false;
 }
 
 // A frame with z = approach and x = closing (or any direction normal to z for suction).
@@ -204,7 +193,6 @@ std::vector<RegisteredGrasp> GenerateGrasps(const geometry::TriangleMesh& part, 
   std::stable_sort(patches.begin(), patches.end(), [](const Patch& a, const Patch& b) { return a.quality > b.quality; });
   const PartCollider collider(part);
   std::vector<RegisteredGrasp> out;
-  const double body_length = 0.05;
   for (const Patch& patch : patches) {
     if (static_cast<int>(out.size()) >= p.max_grasps) break;
     const Eigen::Vector3d z = -s.normals[patch.i].cast<double>();  // Approach against the normal.
@@ -213,8 +201,8 @@ std::vector<RegisteredGrasp> GenerateGrasps(const geometry::TriangleMesh& part, 
     X_OG.translation() = s.points[patch.i].cast<double>();
     if (NearKept(out, X_OG, p.min_spacing_m)) continue;
     // The body above the bellows (z < 0 in G) must clear the part.
-    const Eigen::Vector3d body(g.body_diameter_m, g.body_diameter_m, body_length);
-    if (collider.Touches(body, Offset(X_OG, Eigen::Vector3d(0, 0, -g.bellows_length_m - 0.5 * body_length)))) continue;
+    const GripperBox body = SuctionBodyBox(g, X_OG);
+    if (collider.Touches(body.size, body.X_AB)) continue;
     out.push_back({X_OG, 0.0, patch.quality});
   }
   return out;

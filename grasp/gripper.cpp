@@ -54,6 +54,35 @@ void SuctionGripper::Validate() const {
   CheckPose(X_FG, "X_FG");
 }
 
+std::vector<GripperBox> OpenGripperBoxes(const ParallelGripper& g, const Eigen::Isometry3d& X_AG, double opening,
+                                         bool sweep) {
+  const double tip = 0.5 * g.pad_length_m;
+  std::vector<GripperBox> boxes;
+  const auto add = [&](const Eigen::Vector3d& centre_G, const Eigen::Vector3d& size) {
+    GripperBox b;
+    b.X_AB = X_AG;
+    b.X_AB.translation() = X_AG * centre_G;
+    b.size = size;
+    boxes.push_back(b);
+  };
+  const Eigen::Vector3d finger(g.finger_thickness_m, g.finger_width_m, g.finger_length_m);
+  for (const double side : {-1.0, 1.0}) {
+    add({side * (0.5 * opening + 0.5 * g.finger_thickness_m), 0, tip - 0.5 * g.finger_length_m}, finger);
+  }
+  add({0, 0, tip - g.finger_length_m - 0.5 * g.palm_size_m.z()}, g.palm_size_m);
+  if (sweep) add({0, 0, tip - 0.5 * g.finger_length_m}, {opening, g.finger_width_m, g.finger_length_m});
+  return boxes;
+}
+
+GripperBox SuctionBodyBox(const SuctionGripper& g, const Eigen::Isometry3d& X_AG) {
+  constexpr double kBodyLength = 0.05;
+  GripperBox b;
+  b.X_AB = X_AG;
+  b.X_AB.translation() = X_AG * Eigen::Vector3d(0, 0, -g.bellows_length_m - 0.5 * kBodyLength);
+  b.size = Eigen::Vector3d(g.body_diameter_m, g.body_diameter_m, kBodyLength);
+  return b;
+}
+
 std::vector<Gripper> GrippersFromCellFile(const std::string& file) {
   using spec::cell::Fail;
   using spec::cell::Number;

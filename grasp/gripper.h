@@ -58,6 +58,23 @@ struct Gripper {
   SuctionGripper suction;    ///< Used when kind is kSuction.
 };
 
+/// A box of a gripper's collision geometry: its pose (centre and axes) and full size.
+struct GripperBox {
+  Eigen::Isometry3d X_AB = Eigen::Isometry3d::Identity();  ///< In the frame X_AG was given in.
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();
+};
+
+/// The open parallel gripper at X_AG (its TCP in some frame A) with the fingers `opening_m`
+/// apart: [0] and [1] the fingers (at -x and +x), [2] the palm; with `sweep`, [3] the region the
+/// closing fingers sweep (between them, over their footprint). The tips are half a pad beyond
+/// the TCP along z.
+std::vector<GripperBox> OpenGripperBoxes(const ParallelGripper& gripper, const Eigen::Isometry3d& X_AG,
+                                         double opening_m, bool sweep = false);
+
+/// The suction gripper's body above the bellows (50 mm of it) at X_AG: what must clear
+/// everything when the lip is on the part.
+GripperBox SuctionBodyBox(const SuctionGripper& gripper, const Eigen::Isometry3d& X_AG);
+
 /// The grippers of a cell file's "grippers" array (empty when the file has none):
 ///   {"name": "2f85", "type": "parallel", "stroke_m": 0.085, ..., "X_FG": [12 numbers]}
 ///   {"name": "cup20", "type": "suction", "cup_diameter_m": 0.02, ...}
