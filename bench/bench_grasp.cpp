@@ -8,11 +8,12 @@
 // - BM_GraspabilityMapBin/<part>: the parallel map with the bin's interior as the region of
 //   interest (its floor projected into the image): candidates from the pile, not the rim.
 // - BM_GraspCheck/<part>: the model-based check of the ten most visible parts per frame (their
-//   true poses standing in for detections; the part's generated grasps, 200), the scene index
-//   built per frame, against
+//   true poses standing in for detections; the part's generated grasps, 200; the bin as a known
+//   obstacle), the scene index built per frame, against
 //   BM_GraspCheck_Baseline/<part>: the same check testing every scene point against every box.
 // Counters: candidates per frame (maps), grasps kept per part and parts with a grasp (checks),
-// the median ms per frame.
+// frames with a grasp and top1_success (the frame's best grasp judged on the true meshes by
+// datasets::GraspEvaluator), the median ms per frame.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -20,6 +21,7 @@
 #include <map>
 
 #include "datasets/generate.h"
+#include "datasets/grasp_evaluation.h"
 #include "datasets/scenes.h"
 #include "grasp/grasp_check.h"
 #include "grasp/graspability.h"
@@ -34,6 +36,8 @@ const char* const kParts[] = {"obj_04", "obj_19", "obj_25"};
 struct Frame {
   datasets::BopImage image;
   grasp::GraspabilityParams bin;  // Defaults, with the bin's interior as the region.
+  std::vector<datasets::SceneObject> objects;  // True meshes in the world frame (parts first).
+  Eigen::Isometry3d X_WS = Eigen::Isometry3d::Identity();
 };
 
 const std::vector<Frame>& Frames(int part) {
@@ -50,7 +54,7 @@ const std::vector<Frame>& Frames(int part) {
   std::vector<Frame> frames;
   for (int s = 0; s < kScenes; ++s) {
     const datasets::SyntheticScene scene = datasets::MakeScene(mesh, model, options, s);
-    Frame f{scene.image, {}};
+    Frame f{scene.image, {}, scene.objects, scene.camera.X_WS};
     // The bin floor's corners in the image, four pixels in: the pile lies over it, the walls' inner
     // faces (high, near the rim) around it.
     Eigen::AlignedBox2d roi;
@@ -125,7 +129,7 @@ void CheckTop10(benchmark::State& state) {
   const auto& frames = Frames(part);
   const CheckData& data = Checks(part);
   std::vector<double> ms;
-  double kept = 0, with_grasp = 0, parts = 0;
+  double kept = 0, with_grasp = 0, parts = 0, frames_with_grasp = 0, top1_held = 0;
   for (auto _ : state) {
     for (const Frame& f : frames) {
       // The ten most visible parts.
@@ -136,21 +140,39 @@ void CheckTop10(benchmark::State& state) {
       });
       order.resize(std::min<std::size_t>(10, order.size()));
       const auto t0 = std::chrono::steady_clock::now();
-      const grasp::GraspChecker checker(geometry::DepthToCloud(f.image.depth, f.image.K), Eigen::Vector3d::UnitZ());
+      grasp::GraspChecker checker(geometry::DepthToCloud(f.image.depth, f.image.K), Eigen::Vector3d::UnitZ());
+      // The bin from the cell (its true mesh: a cell file knows its bins).
+      for (const auto& o : f.objects) {
+        if (o.label < 0) checker.AddObstacle(*o.mesh, f.X_WS.inverse() * o.X_WO);
+      }
+      grasp::CheckedGrasp best;
+      std::size_t best_part = 0;
       for (std::size_t i : order) {
         const auto checked = kBaseline ? checker.CheckBaseline(data.mesh, f.image.gt[i].X_CO, 1.0, data.grasps, {})
                                        : checker.Check(data.mesh, f.image.gt[i].X_CO, 1.0, data.grasps, {});
         kept += static_cast<double>(checked.size());
         with_grasp += checked.empty() ? 0 : 1;
         parts += 1;
+        if (!checked.empty() && checked.front().graspability > best.graspability) {
+          best = checked.front();
+          best_part = i;
+        }
       }
       ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      // The frame's best grasp, judged on the true meshes (part i of the GT is object i).
+      if (best.graspability > 0) {
+        frames_with_grasp += 1;
+        const datasets::GraspEvaluator truth(f.objects);
+        top1_held += truth.Parallel(best_part, f.X_WS * best.X_SG, best.opening_m, {}).success ? 1 : 0;
+      }
     }
   }
   std::sort(ms.begin(), ms.end());
   state.counters["median_ms"] = ms[ms.size() / 2];
   state.counters["grasps_per_part"] = kept / parts;
   state.counters["parts_with_grasp"] = with_grasp / parts;
+  state.counters["frames_with_grasp"] = frames_with_grasp / static_cast<double>(ms.size());
+  state.counters["top1_success"] = frames_with_grasp > 0 ? top1_held / frames_with_grasp : 0.0;
 }
 
 void BM_GraspCheck(benchmark::State& state) { CheckTop10<false>(state); }

@@ -6,7 +6,10 @@
 #include <limits>
 #include <unordered_map>
 
+
+#include "grasp/internal/fcl_mesh.h"
 #include "module/spec/error.h"
+#include "perception/geometry/errors.h"
 
 namespace binpick::grasp {
 namespace {
@@ -79,7 +82,20 @@ struct GraspChecker::Impl {
   GraspCheckParams params;
   Eigen::Vector3d opening_S;
   Grid scene;
+  std::vector<std::unique_ptr<fcl::CollisionObjectd>> obstacles;
+
+  [[nodiscard]] bool HitsObstacle(const Obb& box) const {
+    const Eigen::Vector3d size = (2 * box.half).cast<double>() + Eigen::Vector3d::Constant(2 * params.margin_m);
+    const Eigen::Isometry3d X_SB = box.X_SB.cast<double>();
+    return std::any_of(obstacles.begin(), obstacles.end(),
+                       [&](const auto& o) { return internal::BoxTouches(*o, size, X_SB); });
+  }
 };
+
+void GraspChecker::AddObstacle(const geometry::TriangleMesh& mesh, const Eigen::Isometry3d& X_SM) {
+  if (mesh.triangles.empty()) throw geometry::GeometryError("grasp check: an obstacle mesh is empty");
+  impl_->obstacles.push_back(internal::MeshObject(mesh, X_SM));
+}
 
 void GraspCheckParams::Validate() const {
   const auto bad = [](const char* field, const std::string& what) { throw SpecError(field, what); };
@@ -89,6 +105,7 @@ void GraspCheckParams::Validate() const {
   if (!(margin_m >= 0 && std::isfinite(margin_m))) bad("margin_m", "must be >= 0");
   if (!(clearance_full_m > 0 && std::isfinite(clearance_full_m))) bad("clearance_full_m", "must be positive");
   if (!(scene_voxel_m >= 0 && scene_voxel_m <= 0.02)) bad("scene_voxel_m", "must be in [0, 0.02]");
+  if (!(friction > 0 && std::isfinite(friction))) bad("friction", "must be positive");
 }
 
 std::vector<RegisteredGrasp> WithSymmetries(const std::vector<RegisteredGrasp>& grasps,
@@ -192,6 +209,10 @@ std::vector<CheckedGrasp> GraspChecker::Run(const geometry::TriangleMesh& part, 
       bool hit = false;
       for (std::size_t k = 0; k < boxes.size(); ++k) {
         const Obb& box = boxes[k];
+        if (impl_->HitsObstacle(box)) {
+          hit = true;
+          break;
+        }
         // The clearance is measured around the fingers and what they sweep at the grasp (boxes
         // 0, 1, 3), where pose errors bite; the palm and the pre-grasp are only tested.
         const bool measure = k == 0 || k == 1 || k == 3;
@@ -218,6 +239,8 @@ std::vector<CheckedGrasp> GraspChecker::Run(const geometry::TriangleMesh& part, 
       c.X_SG = X_SG;
       c.X_OG = r.X_OG;
       c.X_OG.translation() -= back * r.X_OG.linear().col(2);
+      // Stopped short, the pads meet the part elsewhere: their first contacts must still hold.
+      if (back > 0 && !ContactsHold(ClosingContacts(part, gripper, c.X_OG, r.opening_m), c.X_OG, p.friction)) continue;
       c.opening_m = r.opening_m;
       c.clearance_m = clearance;
       c.graspability = confidence * std::min(1.0, static_cast<double>(clearance) / p.clearance_full_m) * 0.5 * (r.quality + 1);

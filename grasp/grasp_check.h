@@ -2,8 +2,9 @@
 /// @file
 /// Model-based grasps for detected parts: the registered grasps X_OG of a work type (and their
 /// symmetric copies) placed at a detection's pose, kept when the open gripper clears the
-/// measured scene at the grasp and at the pre-grasp above it, when nothing but the target lies
-/// where the closing fingers sweep, and when the approach comes from the bin's opening. Each kept grasp carries its clearance and a graspability in [0, 1].
+/// measured scene and the cell's known obstacles (the bin) at the grasp and at the pre-grasp
+/// above it, when nothing but the target lies where the closing fingers sweep, and when the
+/// approach comes from the bin's opening. Each kept grasp carries its clearance and a graspability in [0, 1].
 ///
 /// The scene is the measured cloud in the sensor frame. The target's own points (within
 /// `own_surface_m` of its model surface at the detected pose) are not obstacles: the pads touch
@@ -32,6 +33,7 @@ struct GraspCheckParams {
   double own_surface_m = 0.004;     ///< Points this near the target's surface are the target.
   double margin_m = 0.002;          ///< Boxes grown by this for the collision test.
   double clearance_full_m = 0.010;  ///< Clearance at which the clearance term reaches 1.
+  double friction = 0.5;            ///< Coulomb mu, for contacts re-checked after a stop short.
   /// The scene is thinned to one point per cube of this size (0: every point); the collision
   /// test then errs by at most this, well inside `margin_m` plus the gripper's clearance. An
   /// organised cloud (a depth image's) is thinned to every second pixel of every second row.
@@ -66,6 +68,12 @@ class GraspChecker {
                const GraspCheckParams& params = {});
   ~GraspChecker();
   GraspChecker(const GraspChecker&) = delete;
+
+  /// A known obstacle of the cell, the bin's walls and floor above all (their faces are seen
+  /// at grazing angles, where sensors measure nothing): `mesh` at X_SM in the sensor frame,
+  /// tested against every gripper box with FCL. Throws geometry::GeometryError for an empty
+  /// mesh.
+  void AddObstacle(const geometry::TriangleMesh& mesh, const Eigen::Isometry3d& X_SM);
   GraspChecker& operator=(const GraspChecker&) = delete;
 
   /// The grasps of `part` at X_SO that pass, best graspability first. `confidence` is the

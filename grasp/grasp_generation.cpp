@@ -2,13 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 
-#include <fcl/geometry/bvh/BVH_model.h>
-#include <fcl/geometry/shape/box.h>
-#include <fcl/narrowphase/collision.h>
-#include <fcl/narrowphase/collision_object.h>
 
+#include "grasp/internal/fcl_mesh.h"
 #include "module/spec/error.h"
 
 namespace binpick::grasp {
@@ -19,30 +17,10 @@ using spec::SpecError;
 // The part as an FCL BVH, built once per generation.
 class PartCollider {
  public:
-  explicit PartCollider(const geometry::TriangleMesh& part) {
-    auto model = std::make_shared<fcl::BVHModel<fcl::OBBRSSd>>();
-    std::vector<fcl::Vector3d> vertices(part.vertices.begin(), part.vertices.end());
-    std::vector<fcl::Triangle> triangles;
-    for (const auto& t : part.triangles) {
-      triangles.emplace_back(static_cast<std::size_t>(t[0]), static_cast<std::size_t>(t[1]), static_cast<std::size_t>(t[2]));
-    }
-    model->beginModel();
-    model->addSubModel(vertices, triangles);
-    model->endModel();
-    object_ = std::make_unique<fcl::CollisionObjectd>(model, fcl::Transform3d::Identity());
-  }
-
+  explicit PartCollider(const geometry::TriangleMesh& part) : object_(internal::MeshObject(part, Eigen::Isometry3d::Identity())) {}
   // Whether a box of `size` centred at X_OB (box frame in the part frame) touches the part.
   [[nodiscard]] bool Touches(const Eigen::Vector3d& size, const Eigen::Isometry3d& X_OB) const {
-    auto box = std::make_shared<fcl::Boxd>(size.x(), size.y(), size.z());
-    fcl::Transform3d T = fcl::Transform3d::Identity();
-    T.linear() = X_OB.linear();
-    T.translation() = X_OB.translation();
-    const fcl::CollisionObjectd other(box, T);
-    fcl::CollisionRequestd request;
-    fcl::CollisionResultd result;
-    fcl::collide(object_.get(), &other, request, result);
-    return result.isCollision();
+    return internal::BoxTouches(*object_, size, X_OB);
   }
 
  private:
@@ -81,6 +59,68 @@ bool NearKept(const std::vector<RegisteredGrasp>& kept, const Eigen::Isometry3d&
 }
 
 }  // namespace
+
+// Moller-Trumbore over every triangle: parts have thousands, and a grasp asks for 18 rays.
+std::pair<double, Eigen::Vector3d> RayCast(const geometry::TriangleMesh& mesh, const Eigen::Vector3d& o,
+                                        const Eigen::Vector3d& d, double max_t) {
+  double best = std::numeric_limits<double>::infinity();
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+  for (const auto& t : mesh.triangles) {
+    const Eigen::Vector3d& a = mesh.vertices[static_cast<std::size_t>(t[0])];
+    const Eigen::Vector3d e1 = mesh.vertices[static_cast<std::size_t>(t[1])] - a;
+    const Eigen::Vector3d e2 = mesh.vertices[static_cast<std::size_t>(t[2])] - a;
+    const Eigen::Vector3d p = d.cross(e2);
+    const double det = e1.dot(p);
+    if (std::abs(det) < 1e-15) continue;
+    const Eigen::Vector3d s = o - a;
+    const double u = s.dot(p) / det;
+    if (u < 0 || u > 1) continue;
+    const Eigen::Vector3d q = s.cross(e1);
+    const double v = d.dot(q) / det;
+    if (v < 0 || u + v > 1) continue;
+    const double hit = e2.dot(q) / det;
+    if (hit > 1e-9 && hit <= max_t && hit < best) {
+      best = hit;
+      normal = e1.cross(e2).normalized();
+    }
+  }
+  return {best, normal};
+}
+
+std::array<FingerContact, 2> ClosingContacts(const geometry::TriangleMesh& part, const ParallelGripper& g,
+                                             const Eigen::Isometry3d& X_OG, double opening) {
+  std::array<FingerContact, 2> out;
+  const Eigen::Vector3d x = X_OG.linear().col(0), y = X_OG.linear().col(1), z = X_OG.linear().col(2);
+  for (int f = 0; f < 2; ++f) {
+    const double side = f == 0 ? -1.0 : 1.0;
+    const Eigen::Vector3d push = -side * x;
+    double first = std::numeric_limits<double>::infinity();
+    for (const double dy : {-0.4, 0.0, 0.4}) {
+      for (const double dz : {-0.4, 0.0, 0.4}) {
+        const Eigen::Vector3d start = X_OG.translation() + side * 0.5 * opening * x + dy * g.finger_width_m * y +
+                                      dz * g.pad_length_m * z;
+        const auto [t, n] = RayCast(part, start, push, opening - g.min_opening_m);
+        if (t < first) {
+          first = t;
+          out[static_cast<std::size_t>(f)] = {true, start + t * push, n, t};
+        }
+      }
+    }
+  }
+  return out;
+}
+
+bool ContactsHold(const std::array<FingerContact, 2>& contacts, const Eigen::Isometry3d& X_OG, double friction) {
+  const double cos_cone = std::cos(std::atan(friction));
+  for (int f = 0; f < 2; ++f) {
+    const FingerContact& c = contacts[static_cast<std::size_t>(f)];
+    if (!c.touched) return false;
+    const Eigen::Vector3d push = (f == 0 ? 1.0 : -1.0) * X_OG.linear().col(0);
+    // The finger pushes against the surface, inside the cone about its inward normal.
+    if (std::abs(c.normal_O.dot(push)) < cos_cone) return false;
+  }
+  return true;
+}
 
 void GraspGenerationParams::Validate() const {
   const auto bad = [](const char* field, const std::string& what) { throw SpecError(field, what); };
@@ -149,7 +189,9 @@ std::vector<RegisteredGrasp> GenerateGrasps(const geometry::TriangleMesh& part, 
       // Opened just enough, else as wide as it goes.
       for (const double opening : {fit, g.stroke_m}) {
         if (!OpenTouches(collider, g, X_OG, opening)) {
-          out.push_back({X_OG, opening, pair.quality});
+          if (ContactsHold(ClosingContacts(part, g, X_OG, opening), X_OG, p.friction)) {
+            out.push_back({X_OG, opening, pair.quality});
+          }
           break;
         }
       }

@@ -8,12 +8,15 @@
 /// (Coulomb, mu; the line within atan(mu) of each inward normal) and fits the stroke less the
 /// clearance on both sides. Around each such closing line, approach directions at even angles;
 /// a grasp is kept when the open gripper (finger boxes at the opening, the palm box) does not
-/// touch the part (FCL, the part's mesh as a BVH): the fingers then close on p and q and nothing
-/// else. Suction: samples whose neighbourhood within the patch radius is flat (every neighbour
+/// touch the part (FCL, the part's mesh as a BVH) and the pads, closing, first touch the part
+/// inside the friction cones (rays over the pads: a feature nearer than p or q would take the
+/// contact). Suction: samples whose neighbourhood within the patch radius is flat (every neighbour
 /// within the flatness of the tangent plane, normals within 10 degrees), approached against the
 /// normal, the cup body clear of the part.
 
+#include <array>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Geometry>
@@ -48,6 +51,25 @@ std::vector<RegisteredGrasp> GenerateGrasps(const geometry::TriangleMesh& part, 
                                             const GraspGenerationParams& params = {});
 std::vector<RegisteredGrasp> GenerateGrasps(const geometry::TriangleMesh& part, const SuctionGripper& gripper,
                                             const GraspGenerationParams& params = {});
+
+/// The first hit of the ray o + t d, t in (0, max_t], on a mesh (both faces, in the mesh's
+/// frame): t (infinity when none) and the hit triangle's unit normal.
+std::pair<double, Eigen::Vector3d> RayCast(const geometry::TriangleMesh& mesh, const Eigen::Vector3d& o,
+                                           const Eigen::Vector3d& d, double max_t);
+
+/// Where a parallel gripper at X_OG, closing from `opening_m`, first touches the part: per finger
+/// (0: the one at -x, 1: at +x), the first hit of rays from a 3 x 3 grid over its pad along its
+/// motion, within the travel to the minimum opening.
+struct FingerContact {
+  bool touched = false;
+  Eigen::Vector3d p_O = Eigen::Vector3d::Zero();       ///< Contact point, part frame.
+  Eigen::Vector3d normal_O = Eigen::Vector3d::Zero();  ///< The surface's normal there (unit).
+  double travel_m = 0;                                 ///< How far the finger moved.
+};
+std::array<FingerContact, 2> ClosingContacts(const geometry::TriangleMesh& part, const ParallelGripper& gripper,
+                                             const Eigen::Isometry3d& X_OG, double opening_m);
+/// Whether both fingers touch the part and push inside the friction cones (mu) there.
+bool ContactsHold(const std::array<FingerContact, 2>& contacts, const Eigen::Isometry3d& X_OG, double friction);
 
 /// Whether the open parallel gripper at X_OG with `opening_m` touches the part (FCL): the check
 /// GenerateGrasps keeps grasps by, for tests and evaluators.

@@ -37,7 +37,7 @@ binpick_test(NAME geometry_test LABEL unit
 
 binpick_test(NAME datasets_test LABEL unit
   SOURCES datasets/depth_sensor_test.cpp datasets/bop_test.cpp datasets/metrics_test.cpp
-          datasets/evaluation_test.cpp
+          datasets/evaluation_test.cpp datasets/grasp_evaluation_test.cpp
   LIBS binpick::datasets)
 binpick_test(NAME pile_accuracy_test LABEL accuracy
   SOURCES datasets/pile_accuracy_test.cpp

@@ -114,6 +114,32 @@ TEST(GraspCheck, TheIndexedCheckEqualsTestingEveryPoint) {
   }
 }
 
+TEST(GraspCheck, KnownObstaclesBlockWhatTheSensorMissed) {
+  // The cloud without the floor (as if unmeasured), the floor given as the cell's mesh: a grasp
+  // whose fingertips go below the floor's top passes the cloud test and fails the obstacle.
+  Scene s;
+  geometry::PointCloud part_only;
+  for (const auto& q : s.cloud.points) {
+    if (q.z() < 0.7995f) part_only.points.push_back(q);
+  }
+  const geometry::TriangleMesh floor = Box({0.3, 0.3, 0.01});
+  Eigen::Isometry3d X_SF = Eigen::Isometry3d::Identity();
+  X_SF.translation() = Eigen::Vector3d(0, 0, 0.805);  // Its top at z = 0.8.
+  // A registered grasp with its TCP 2 mm above the part's bottom: tips 8 mm into the floor.
+  RegisteredGrasp low;
+  low.X_OG.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix() *
+                      Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  low.X_OG.translation() = Eigen::Vector3d(0, 0, -0.008);
+  low.opening_m = 0.04;
+  low.quality = 1;
+  GraspChecker blind(part_only, kDown);
+  ASSERT_EQ(blind.Check(s.part, s.X_SO, 0.9, {low}, ParallelGripper{}).size(), 1u);
+  GraspChecker known(part_only, kDown);
+  known.AddObstacle(floor, X_SF);
+  EXPECT_TRUE(known.Check(s.part, s.X_SO, 0.9, {low}, ParallelGripper{}).empty());
+  EXPECT_THROW(known.AddObstacle(geometry::TriangleMesh{}, X_SF), std::exception);
+}
+
 TEST(GraspCheck, ACoveredPartGetsNoGrasp) {
   Scene s;
   s.AddPlane(-0.1, 0.1, -0.1, 0.1, 0.75, 0.75);  // A plate 30 mm above the box's top.
