@@ -2,4 +2,4 @@
 # recognition and discharge detection.
 binpick_library(NAME perception
   SOURCES pose_estimation.cpp symmetry.cpp work_types.cpp work_detector.cpp normals.cpp
-  PUBLIC_DEPS binpick::geometry Threads::Threads)
+  PUBLIC_DEPS binpick::geometry binpick::grasp Threads::Threads)

@@ -1,15 +1,26 @@
 #include "perception/work_detector.h"
 
+#include <algorithm>
 #include <ctime>
+#include <memory>
 
 #include "module/spec/error.h"
 #include "module/spec/validation.h"
+#include "perception/geometry/depth_image.h"
 
 namespace binpick::perception {
 
 void WorkDetectorOptions::Validate() const {
   if (max_results < 1) throw spec::SpecError("max_results", "must be at least 1");
   if (!(min_confidence >= 0 && min_confidence <= 1)) throw spec::SpecError("min_confidence", "must be in [0, 1]");
+  if (gripper) {
+    try {
+      gripper->Validate();
+    } catch (const spec::SpecError& e) {
+      throw spec::SpecError("gripper." + e.issues().front().path, e.issues().front().message);
+    }
+  }
+  grasp_check.Validate();
   const spec::CrsLayout* layout = spec::FindCrs(pose_crs);
   if (layout == nullptr) throw spec::SpecError("pose_crs", "unknown crsId " + std::to_string(pose_crs));
 }
@@ -25,6 +36,15 @@ std::string Iso8601Utc(std::chrono::system_clock::time_point t) {
   std::snprintf(text, sizeof text, "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ", tm.tm_year + 1900, tm.tm_mon + 1,
                 tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec, static_cast<int>(millis));
   return text;
+}
+
+const std::vector<grasp::RegisteredGrasp>& ModelBasedWorkDetector::GraspsOf(const WorkType& type) {
+  auto it = grasps_.find(type.id);
+  if (it != grasps_.end()) return it->second;
+  std::vector<grasp::RegisteredGrasp> base;
+  for (const Eigen::Isometry3d& X_OG : type.grasps_X_OG) base.push_back({X_OG, options_.gripper->stroke_m, 1.0});
+  if (base.empty()) base = grasp::GenerateGrasps(type.mesh, *options_.gripper);
+  return grasps_.emplace(type.id, grasp::WithSymmetries(base, type.symmetries.discrete)).first->second;
 }
 
 ModelBasedWorkDetector::ModelBasedWorkDetector(const WorkTypeDatabase& types, DepthSource& source,
@@ -48,6 +68,16 @@ spec::WorkRecognitionResultList ModelBasedWorkDetector::Recognize(const spec::Wo
   const std::vector<Detection> detections = estimator.Detect(input, options_.max_results, stop, &stats_);
   spec::WorkRecognitionResultList out;
   const std::string stamp = Iso8601Utc(frame.stamp);
+  std::unique_ptr<grasp::GraspChecker> checker;
+  const std::vector<grasp::RegisteredGrasp>* grasps = nullptr;
+  const WorkType& type = types_.Get(request.work_type_id);
+  if (options_.gripper && !type.mesh.triangles.empty()) {
+    grasps = &GraspsOf(type);
+    // Into the bin: down in the world (the cell's z is up), seen from the sensor.
+    const Eigen::Vector3d into_bin_S = frame.X_WS.linear().transpose() * Eigen::Vector3d(0, 0, -1);
+    checker = std::make_unique<grasp::GraspChecker>(geometry::DepthToCloud(frame.depth, frame.K), into_bin_S,
+                                                    options_.grasp_check);
+  }
   for (const Detection& d : detections) {
     if (d.confidence < options_.min_confidence) continue;
     spec::WorkRecognitionResult r;
@@ -55,7 +85,17 @@ spec::WorkRecognitionResultList ModelBasedWorkDetector::Recognize(const spec::Wo
     r.measurement_time = stamp;
     r.pose = spec::FromIsometryAs<spec::SensorPose>(d.X_SO, options_.pose_crs);
     r.confidence = d.confidence;
+    if (checker) {
+      const auto checked = checker->Check(type.mesh, d.X_SO, std::min(1.0, d.confidence), *grasps, *options_.gripper);
+      r.graspability = checked.empty() ? 0.0 : checked.front().graspability;
+      if (!checked.empty()) r.grasp_pose = spec::FromIsometryAs<spec::WorkPose>(checked.front().X_OG, options_.pose_crs);
+    }
     out.works.push_back(std::move(r));
+  }
+  if (checker) {
+    std::stable_sort(out.works.begin(), out.works.end(), [](const spec::WorkRecognitionResult& a, const spec::WorkRecognitionResult& b) {
+      return *a.graspability > *b.graspability;
+    });
   }
   return out;
 }

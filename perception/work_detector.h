@@ -4,6 +4,8 @@
 /// work type inside the command's area, on the latest frame of a depth source.
 
 #include <chrono>
+#include <map>
+#include <optional>
 #include <memory>
 #include <string>
 
@@ -12,6 +14,7 @@
 #include "module/spec/crs.h"
 #include "module/spec/interfaces.h"
 #include "perception/geometry/depth_image.h"
+#include "grasp/grasp_check.h"
 #include "perception/work_types.h"
 
 namespace binpick::perception {
@@ -47,13 +50,19 @@ struct WorkDetectorOptions {
   int max_results = 10;           ///< At most this many works per call.
   double min_confidence = 0.15;   ///< Detections below are not reported (Detection::confidence).
   spec::CrsId pose_crs = spec::crs::kDefaultPose;  ///< Layout of the reported poses.
+  /// With a gripper, every result gets its best grasp (grasp_pose, X_OG in the work frame) and
+  /// graspability (grasp_check.h; 0 and no grasp pose when none is collision-free), and the
+  /// results are sorted by graspability. The work type's registered grasps are used (opened to
+  /// the stroke), else grasps generated from its mesh once per type.
+  std::optional<grasp::ParallelGripper> gripper;
+  grasp::GraspCheckParams grasp_check;
   void Validate() const;
 };
 
 /// Finds the parts with the database's pose models. Each result carries the work type id, the
 /// frame's measurement time (ISO 8601, UTC, ms), the pose X_SO of the part in the sensor frame
-/// in `pose_crs`, and the confidence (see Detection::confidence); best first. Grasp pose and
-/// graspability are left empty (the grasp stage fills them).
+/// in `pose_crs`, and the confidence (see Detection::confidence); best first. With a gripper in
+/// the options, also the grasp pose and graspability, best graspability first.
 class ModelBasedWorkDetector final : public spec::WorkDetector {
  public:
   /// Both must outlive the detector.
@@ -68,10 +77,13 @@ class ModelBasedWorkDetector final : public spec::WorkDetector {
   [[nodiscard]] const DetectStats& last_stats() const { return stats_; }
 
  private:
+  const std::vector<grasp::RegisteredGrasp>& GraspsOf(const WorkType& type);
+
   const WorkTypeDatabase& types_;
   DepthSource& source_;
   WorkDetectorOptions options_;
   DetectStats stats_;
+  std::map<spec::WorkTypeId, std::vector<grasp::RegisteredGrasp>> grasps_;  // Per type, with symmetries.
 };
 
 /// "2026-12-13T08:10:12.345Z".

@@ -93,6 +93,36 @@ TEST(WorkDetector, ReportsThePartInTheSensorFrameWithTimeAndConfidence) {
   EXPECT_EQ(source.captures, 1);
 }
 
+TEST(WorkDetector, WithAGripperEveryResultHasItsGraspAndGraspability) {
+  Cell c = MakeCell();
+  CountingSource source(c.frame);
+  WorkDetectorOptions options;
+  options.gripper = grasp::ParallelGripper{};
+  ModelBasedWorkDetector detector(c.db, source, options);
+  const auto results = detector.Recognize(Request(19, {-0.2, -0.2, -0.05}, {0.2, 0.2, 0.2}), {});
+  ASSERT_FALSE(results.works.empty());
+  for (std::size_t i = 0; i < results.works.size(); ++i) {
+    const auto& w = results.works[i];
+    ASSERT_TRUE(w.graspability.has_value());
+    EXPECT_GE(*w.graspability, 0.0);
+    EXPECT_LE(*w.graspability, 1.0);
+    EXPECT_EQ(w.grasp_pose.has_value(), *w.graspability > 0);
+    if (i > 0) {
+      EXPECT_GE(*results.works[i - 1].graspability, *w.graspability);
+    }
+  }
+  // The lone part on the floor is graspable, its grasp a rigid transform in the work frame that
+  // approaches it from above (towards the floor, -z in the world).
+  const auto& best = results.works.front();
+  ASSERT_TRUE(best.grasp_pose.has_value());
+  EXPECT_GT(*best.graspability, 0.3);
+  const Eigen::Isometry3d X_WG = c.frame.X_WS * spec::ToIsometry(best.pose) * spec::ToIsometry(*best.grasp_pose);
+  EXPECT_LT(X_WG.linear().col(2).z(), -std::cos(M_PI / 4) + 1e-6);
+  // A gripper with a bad field is refused up front.
+  options.gripper->stroke_m = -1;
+  EXPECT_THROW(ModelBasedWorkDetector(c.db, source, options), spec::SpecError);
+}
+
 TEST(WorkDetector, AnAreaWithoutThePartYieldsNothing) {
   Cell c = MakeCell();
   CountingSource source(c.frame);
