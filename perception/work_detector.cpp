@@ -21,6 +21,7 @@ void WorkDetectorOptions::Validate() const {
     }
   }
   grasp_check.Validate();
+  if (!(into_bin_W.allFinite() && into_bin_W.norm() > 1e-9)) throw spec::SpecError("into_bin_W", "must be a non-zero direction");
   const spec::CrsLayout* layout = spec::FindCrs(pose_crs);
   if (layout == nullptr) throw spec::SpecError("pose_crs", "unknown crsId " + std::to_string(pose_crs));
 }
@@ -73,8 +74,7 @@ spec::WorkRecognitionResultList ModelBasedWorkDetector::Recognize(const spec::Wo
   const WorkType& type = types_.Get(request.work_type_id);
   if (options_.gripper && !type.mesh.triangles.empty()) {
     grasps = &GraspsOf(type);
-    // Into the bin: down in the world (the cell's z is up), seen from the sensor.
-    const Eigen::Vector3d into_bin_S = frame.X_WS.linear().transpose() * Eigen::Vector3d(0, 0, -1);
+    const Eigen::Vector3d into_bin_S = frame.X_WS.linear().transpose() * options_.into_bin_W;
     checker = std::make_unique<grasp::GraspChecker>(geometry::DepthToCloud(frame.depth, frame.K), into_bin_S,
                                                     options_.grasp_check);
   }

@@ -56,6 +56,8 @@ struct WorkDetectorOptions {
   /// the stroke), else grasps generated from its mesh once per type.
   std::optional<grasp::ParallelGripper> gripper;
   grasp::GraspCheckParams grasp_check;
+  /// The direction into the bin through its opening, in the world frame (a cell's z is up).
+  Eigen::Vector3d into_bin_W{0, 0, -1};
   void Validate() const;
 };
 

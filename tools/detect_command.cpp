@@ -13,6 +13,7 @@
 #include "perception/geometry/depth_image.h"
 #include "perception/geometry/errors.h"
 #include "perception/geometry/point_cloud.h"
+#include "grasp/gripper.h"
 #include "perception/work_detector.h"
 #include "perception/work_types.h"
 #include "tools/commands.h"
@@ -40,6 +41,7 @@ struct DetectArgs {
   double timeout = 0;
   std::string cache = perception::DefaultCacheDir();
   bool no_cache = false;
+  bool grasps = false;
 };
 
 // What the command works on, whatever the input.
@@ -144,6 +146,20 @@ int RunDetect(const DetectArgs& args) {
     perception::WorkDetectorOptions options;
     options.max_results = args.top;
     options.min_confidence = args.min_confidence;
+    if (args.grasps) {
+      options.gripper = grasp::ParallelGripper{};
+      if (!args.cell.empty()) {
+        for (const grasp::Gripper& g : grasp::GrippersFromCellFile(args.cell)) {
+          if (g.kind == grasp::GripperKind::kParallel) {
+            options.gripper = g.parallel;
+            break;
+          }
+        }
+      }
+      // A cloud or a BOP image without the camera's pose: its frame is the world, and the
+      // camera looks into the bin along its optical axis.
+      if (input.frame.X_WS.isApprox(Eigen::Isometry3d::Identity())) options.into_bin_W = Eigen::Vector3d::UnitZ();
+    }
     perception::ModelBasedWorkDetector detector(db, source, options);
     spec::WorkRecognitionRequest request;
     request.work_command_id = 1;
@@ -171,9 +187,11 @@ int RunDetect(const DetectArgs& args) {
         const auto& w = results.works[k];
         const Eigen::Isometry3d X = spec::ToIsometry(w.pose);
         const Eigen::Quaterniond q(X.linear());
-        std::printf("%2zu  confidence %.3f  position (%.4f, %.4f, %.4f) m  quaternion xyzw (%.4f, %.4f, %.4f, %.4f)\n",
+        std::printf("%2zu  confidence %.3f  position (%.4f, %.4f, %.4f) m  quaternion xyzw (%.4f, %.4f, %.4f, %.4f)",
                     k + 1, w.confidence.value_or(0), X.translation().x(), X.translation().y(),
                     X.translation().z(), q.x(), q.y(), q.z(), q.w());
+        if (w.graspability) std::printf("  graspability %.3f%s", *w.graspability, w.grasp_pose ? "" : " (no free grasp)");
+        std::printf("\n");
       }
     }
     if (!args.overlay.empty()) {
@@ -227,6 +245,10 @@ void AddDetectCommand(CLI::App& app) {
   cmd->add_option("--top", args->top, "at most this many parts (default 10)");
   cmd->add_option("--min-confidence", args->min_confidence, "report parts at least this confident (default 0.15)");
   cmd->add_flag("--json", args->json, "print the work recognition result list as JSON (spec 3.2.1.16)");
+  cmd->add_flag("--grasps", args->grasps,
+                "also give each part its best collision-free grasp and graspability, best first (the cell's first "
+                "parallel gripper with --cell, else a Robotiq 2F-85-class gripper; grasps generated from the mesh "
+                "when the work type registers none)");
   cmd->add_option("--overlay", args->overlay, "write the depth image with each part's outline and rank (PNG)");
   cmd->add_option("--timeout", args->timeout, "stop the search after this many seconds (0: none)");
   AddModelCacheOptions(cmd, args->cache, args->no_cache);

@@ -180,6 +180,18 @@ TEST(Cli, DetectRejectsBadArguments) {
   EXPECT_NE(unknown_type.output.find("unknown work type id 3 (known: 4, 19, 25)"), std::string::npos) << unknown_type.output;
 }
 
+TEST(Cli, DetectWithGraspsGivesEveryPartItsGraspability) {
+  const binpick::testing::ScratchDir scratch("cli_grasps");
+  const CliRun run = Binpick("detect --model " + kObj19 + " --unit mm --bop " + SmallDataset() +
+                             " --scene 1 --image 0 --top 3 --json --grasps --cache " + scratch.str());
+  EXPECT_EQ(run.exit_code, 0) << run.output;
+  std::size_t results = 0, graspability = 0;
+  for (std::size_t at = run.output.find("\"work_type_id\""); at != std::string::npos; at = run.output.find("\"work_type_id\"", at + 1)) ++results;
+  for (std::size_t at = run.output.find("\"graspability\""); at != std::string::npos; at = run.output.find("\"graspability\"", at + 1)) ++graspability;
+  EXPECT_GT(results, 0u) << run.output;
+  EXPECT_EQ(graspability, results) << run.output;
+}
+
 TEST(Cli, DatasetEvalScoresEveryImageAndWritesBopResults) {
   const binpick::testing::ScratchDir scratch("cli_eval");
   const std::string csv = scratch.str() + "/results.csv";
