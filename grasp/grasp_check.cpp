@@ -1,9 +1,12 @@
 #include "grasp/grasp_check.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <optional>
+#include <thread>
 #include <unordered_map>
 
 
@@ -191,62 +194,77 @@ std::vector<CheckedGrasp> GraspChecker::Run(const geometry::TriangleMesh& part, 
   const double cos_cone = std::cos(p.approach_cone_deg * M_PI / 180.0);
   const float margin = static_cast<float>(p.margin_m);
   const float look = static_cast<float>(p.clearance_full_m);
-  for (const RegisteredGrasp& r : grasps) {
-    const Eigen::Isometry3d X_registered = X_SO * r.X_OG;
-    const Eigen::Vector3d approach = X_registered.linear().col(2);
-    if (approach.dot(impl_->opening_S) < cos_cone) continue;  // Not through the bin's opening.
-    // The contacts may lie off the pads' centre: the gripper may stop a quarter pad short of
-    // the registered TCP (the contacts stay on the inner three quarters of the pads), which
-    // keeps the fingertips off what the part lies on.
-    for (const double back : {0.0, 0.25 * gripper.pad_length_m}) {
-      Eigen::Isometry3d X_SG = X_registered;
-      X_SG.translation() -= back * approach;
-      Eigen::Isometry3d X_pre = X_SG;
-      X_pre.translation() -= p.pre_grasp_m * approach;
-      std::vector<Obb> boxes = Boxes(gripper, X_SG, r.opening_m);
-      for (const Obb& b : Boxes(gripper, X_pre, r.opening_m)) boxes.push_back(b);
-      float clearance = look;
-      bool hit = false;
-      for (std::size_t k = 0; k < boxes.size(); ++k) {
-        const Obb& box = boxes[k];
-        if (impl_->HitsObstacle(box)) {
-          hit = true;
-          break;
+  // Each grasp on its own (both cores share them); the result of grasp i goes to slot i, so the
+  // outcome does not depend on the threads' interleaving. Shared state is only read: the scene
+  // and own-surface grids, the part mesh, and FCL's obstacles (FCL's collide copies what it
+  // mutates, and its dispatch table is a function-local static, initialised once; FCL #224, #253).
+  std::vector<std::optional<CheckedGrasp>> slots(grasps.size());
+  std::atomic<std::size_t> next{0};
+  const auto work = [&] {
+    for (std::size_t gi = next++; gi < grasps.size(); gi = next++) {
+      const RegisteredGrasp& r = grasps[gi];
+      const Eigen::Isometry3d X_registered = X_SO * r.X_OG;
+      const Eigen::Vector3d approach = X_registered.linear().col(2);
+      if (approach.dot(impl_->opening_S) < cos_cone) continue;  // Not through the bin's opening.
+      // The contacts may lie off the pads' centre: the gripper may stop a quarter pad short of
+      // the registered TCP (the contacts stay on the inner three quarters of the pads), which
+      // keeps the fingertips off what the part lies on.
+      for (const double back : {0.0, 0.25 * gripper.pad_length_m}) {
+        Eigen::Isometry3d X_SG = X_registered;
+        X_SG.translation() -= back * approach;
+        Eigen::Isometry3d X_pre = X_SG;
+        X_pre.translation() -= p.pre_grasp_m * approach;
+        std::vector<Obb> boxes = Boxes(gripper, X_SG, r.opening_m);
+        for (const Obb& b : Boxes(gripper, X_pre, r.opening_m)) boxes.push_back(b);
+        float clearance = look;
+        bool hit = false;
+        for (std::size_t k = 0; k < boxes.size(); ++k) {
+          const Obb& box = boxes[k];
+          if (impl_->HitsObstacle(box)) {
+            hit = true;
+            break;
+          }
+          // The clearance is measured around the fingers and what they sweep at the grasp (boxes
+          // 0, 1, 3), where pose errors bite; the palm and the pre-grasp are only tested.
+          const bool measure = k == 0 || k == 1 || k == 3;
+          const float box_look = measure ? look : margin;
+          const auto visit = [&](const Eigen::Vector3f& q) {
+            if (hit) return;
+            const float d = Distance(box, q);
+            if (d > margin && (!measure || d >= clearance)) return;
+            if (is_own(q)) return;
+            if (d <= margin) hit = true;
+            if (measure) clearance = std::min(clearance, d);
+          };
+          if (indexed) {
+            // The box's bounds in S, grown by the look-out distance.
+            const Eigen::Vector3f reach = box.X_SB.linear().cwiseAbs() * box.half + Eigen::Vector3f::Constant(box_look);
+            impl_->scene.ForEachNear(box.X_SB.translation() - reach, box.X_SB.translation() + reach, visit);
+          } else {
+            for (const Eigen::Vector3f& q : impl_->scene.points()) visit(q);
+          }
+          if (hit) break;
         }
-        // The clearance is measured around the fingers and what they sweep at the grasp (boxes
-        // 0, 1, 3), where pose errors bite; the palm and the pre-grasp are only tested.
-        const bool measure = k == 0 || k == 1 || k == 3;
-        const float box_look = measure ? look : margin;
-        const auto visit = [&](const Eigen::Vector3f& q) {
-          if (hit) return;
-          const float d = Distance(box, q);
-          if (d > margin && (!measure || d >= clearance)) return;
-          if (is_own(q)) return;
-          if (d <= margin) hit = true;
-          if (measure) clearance = std::min(clearance, d);
-        };
-        if (indexed) {
-          // The box's bounds in S, grown by the look-out distance.
-          const Eigen::Vector3f reach = box.X_SB.linear().cwiseAbs() * box.half + Eigen::Vector3f::Constant(box_look);
-          impl_->scene.ForEachNear(box.X_SB.translation() - reach, box.X_SB.translation() + reach, visit);
-        } else {
-          for (const Eigen::Vector3f& q : impl_->scene.points()) visit(q);
-        }
-        if (hit) break;
+        if (hit) continue;
+        CheckedGrasp c;
+        c.X_SG = X_SG;
+        c.X_OG = r.X_OG;
+        c.X_OG.translation() -= back * r.X_OG.linear().col(2);
+        // Stopped short, the pads meet the part elsewhere: their first contacts must still hold.
+        if (back > 0 && !ContactsHold(ClosingContacts(part, gripper, c.X_OG, r.opening_m), c.X_OG, p.friction)) continue;
+        c.opening_m = r.opening_m;
+        c.clearance_m = clearance;
+        c.graspability = confidence * std::min(1.0, static_cast<double>(clearance) / p.clearance_full_m) * 0.5 * (r.quality + 1);
+        slots[gi] = c;
+        break;
       }
-      if (hit) continue;
-      CheckedGrasp c;
-      c.X_SG = X_SG;
-      c.X_OG = r.X_OG;
-      c.X_OG.translation() -= back * r.X_OG.linear().col(2);
-      // Stopped short, the pads meet the part elsewhere: their first contacts must still hold.
-      if (back > 0 && !ContactsHold(ClosingContacts(part, gripper, c.X_OG, r.opening_m), c.X_OG, p.friction)) continue;
-      c.opening_m = r.opening_m;
-      c.clearance_m = clearance;
-      c.graspability = confidence * std::min(1.0, static_cast<double>(clearance) / p.clearance_full_m) * 0.5 * (r.quality + 1);
-      out.push_back(c);
-      break;
     }
+  };
+  std::thread second(work);
+  work();
+  second.join();
+  for (const auto& slot : slots) {
+    if (slot) out.push_back(*slot);
   }
   std::stable_sort(out.begin(), out.end(), [](const CheckedGrasp& a, const CheckedGrasp& b) { return a.graspability > b.graspability; });
   return out;
