@@ -19,6 +19,7 @@
 #include <algorithm>
 #include <chrono>
 #include <map>
+#include <optional>
 
 #include "datasets/generate.h"
 #include "datasets/grasp_evaluation.h"
@@ -110,6 +111,7 @@ void BM_GraspabilitySuction(benchmark::State& state) {
 struct CheckData {
   geometry::TriangleMesh mesh;
   std::vector<grasp::RegisteredGrasp> grasps;
+  std::optional<grasp::PartSurface> surface;
 };
 
 const CheckData& Checks(int part) {
@@ -120,6 +122,7 @@ const CheckData& Checks(int part) {
   d.mesh = geometry::LoadMesh(std::string(BINPICK_SOURCE_DIR) + "/data/parts/tless/" + kParts[part] + ".stl",
                               geometry::LengthUnit::kMillimetre);
   d.grasps = grasp::GenerateGrasps(d.mesh, grasp::ParallelGripper{});
+  d.surface.emplace(d.mesh, grasp::GraspCheckParams{}.own_surface_m);
   return cache.emplace(part, std::move(d)).first->second;
 }
 
@@ -148,8 +151,9 @@ void CheckTop10(benchmark::State& state) {
       grasp::CheckedGrasp best;
       std::size_t best_part = 0;
       for (std::size_t i : order) {
-        const auto checked = kBaseline ? checker.CheckBaseline(data.mesh, f.image.gt[i].X_CO, 1.0, data.grasps, {})
-                                       : checker.Check(data.mesh, f.image.gt[i].X_CO, 1.0, data.grasps, {});
+        const grasp::PartSurface* surface = &*data.surface;
+        const auto checked = kBaseline ? checker.CheckBaseline(data.mesh, f.image.gt[i].X_CO, 1.0, data.grasps, {}, surface)
+                                       : checker.Check(data.mesh, f.image.gt[i].X_CO, 1.0, data.grasps, {}, surface);
         kept += static_cast<double>(checked.size());
         with_grasp += checked.empty() ? 0 : 1;
         parts += 1;

@@ -40,7 +40,6 @@ class Grid {
       }
     }
   }
-  [[nodiscard]] float cell() const { return cell_; }
   [[nodiscard]] const std::vector<Eigen::Vector3f>& points() const { return points_; }
 
  private:
@@ -111,6 +110,13 @@ void GraspCheckParams::Validate() const {
   if (!(friction > 0 && std::isfinite(friction))) bad("friction", "must be positive");
 }
 
+PartSurface::PartSurface(const geometry::TriangleMesh& part, double own_surface) : own_surface_m(own_surface) {
+  // Dense enough that the part's own points are within own_surface of a sample.
+  const double spacing = std::max(0.5 * own_surface, 1e-4);
+  const auto count = static_cast<std::size_t>(std::clamp(part.SurfaceArea() / (spacing * spacing), 500.0, 60000.0));
+  points_O = geometry::SampleSurface(part, count, 7).points;
+}
+
 std::vector<RegisteredGrasp> WithSymmetries(const std::vector<RegisteredGrasp>& grasps,
                                             const std::vector<Eigen::Isometry3d>& symmetries) {
   std::vector<RegisteredGrasp> out = grasps;
@@ -157,30 +163,35 @@ GraspChecker::~GraspChecker() = default;
 
 std::vector<CheckedGrasp> GraspChecker::Check(const geometry::TriangleMesh& part, const Eigen::Isometry3d& X_SO,
                                               double confidence, const std::vector<RegisteredGrasp>& grasps,
-                                              const ParallelGripper& gripper) const {
-  return Run(part, X_SO, confidence, grasps, gripper, true);
+                                              const ParallelGripper& gripper, const PartSurface* surface) const {
+  return Run(part, X_SO, confidence, grasps, gripper, surface, true);
 }
 
 std::vector<CheckedGrasp> GraspChecker::CheckBaseline(const geometry::TriangleMesh& part, const Eigen::Isometry3d& X_SO,
                                                       double confidence, const std::vector<RegisteredGrasp>& grasps,
-                                                      const ParallelGripper& gripper) const {
-  return Run(part, X_SO, confidence, grasps, gripper, false);
+                                                      const ParallelGripper& gripper, const PartSurface* surface) const {
+  return Run(part, X_SO, confidence, grasps, gripper, surface, false);
 }
 
 std::vector<CheckedGrasp> GraspChecker::Run(const geometry::TriangleMesh& part, const Eigen::Isometry3d& X_SO,
                                             double confidence, const std::vector<RegisteredGrasp>& grasps,
-                                            const ParallelGripper& gripper, bool indexed) const {
+                                            const ParallelGripper& gripper, const PartSurface* surface,
+                                            bool indexed) const {
   gripper.Validate();
   if (!(confidence >= 0 && confidence <= 1)) throw SpecError("confidence", "must be in [0, 1]");
   const GraspCheckParams& p = impl_->params;
   std::vector<CheckedGrasp> out;
   if (grasps.empty() || part.triangles.empty()) return out;
-  // The target's surface, densely enough that its own points are within own_surface of a sample.
-  const double spacing = std::max(0.5 * p.own_surface_m, 1e-4);
-  const auto count = static_cast<std::size_t>(std::clamp(part.SurfaceArea() / (spacing * spacing), 500.0, 60000.0));
-  const geometry::PointCloud surface = geometry::SampleSurface(part, count, 7);
+  if (surface != nullptr && surface->own_surface_m != p.own_surface_m) {
+    throw SpecError("surface", "drawn for own_surface_m " + std::to_string(surface->own_surface_m) + ", the check uses " +
+                                   std::to_string(p.own_surface_m));
+  }
+  const std::optional<PartSurface> drawn = surface == nullptr ? std::optional<PartSurface>(PartSurface(part, p.own_surface_m))
+                                                              : std::nullopt;
+  const PartSurface& samples = surface != nullptr ? *surface : *drawn;
   std::vector<Eigen::Vector3f> own;
-  for (const auto& q : surface.points) own.push_back((X_SO.cast<float>() * q));
+  own.reserve(samples.points_O.size());
+  for (const auto& q : samples.points_O) own.push_back((X_SO.cast<float>() * q));
   const float own_cell = static_cast<float>(std::max(p.own_surface_m, 1e-3));
   const Grid own_grid(std::move(own), own_cell);
   const auto is_own = [&](const Eigen::Vector3f& q) {

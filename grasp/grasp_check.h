@@ -57,6 +57,15 @@ struct CheckedGrasp {
 std::vector<RegisteredGrasp> WithSymmetries(const std::vector<RegisteredGrasp>& grasps,
                                             const std::vector<Eigen::Isometry3d>& symmetries);
 
+/// A part's surface samples (its frame), dense enough to tell its own measured points from
+/// others' at `own_surface_m` (GraspCheckParams). Drawn once per part and handed to every check
+/// of it; without them, each check draws its own.
+struct PartSurface {
+  PartSurface(const geometry::TriangleMesh& part, double own_surface_m);
+  double own_surface_m = 0;
+  std::vector<Eigen::Vector3f> points_O;
+};
+
 /// Checks one detected part's grasps against a scene. Built once per frame (the scene's
 /// spatial index), then asked per detection. Thread-compatible.
 class GraspChecker {
@@ -68,30 +77,34 @@ class GraspChecker {
                const GraspCheckParams& params = {});
   ~GraspChecker();
   GraspChecker(const GraspChecker&) = delete;
+  GraspChecker& operator=(const GraspChecker&) = delete;
 
   /// A known obstacle of the cell, the bin's walls and floor above all (their faces are seen
   /// at grazing angles, where sensors measure nothing): `mesh` at X_SM in the sensor frame,
   /// tested against every gripper box with FCL. Throws geometry::GeometryError for an empty
   /// mesh.
   void AddObstacle(const geometry::TriangleMesh& mesh, const Eigen::Isometry3d& X_SM);
-  GraspChecker& operator=(const GraspChecker&) = delete;
 
   /// The grasps of `part` at X_SO that pass, best graspability first. `confidence` is the
-  /// detection's, in [0, 1]. Throws spec::SpecError for a bad gripper or confidence.
+  /// detection's, in [0, 1]; `surface`, the part's (optional). Throws spec::SpecError for a bad
+  /// gripper or confidence, or a surface drawn for another own_surface_m.
   [[nodiscard]] std::vector<CheckedGrasp> Check(const geometry::TriangleMesh& part, const Eigen::Isometry3d& X_SO,
                                                 double confidence, const std::vector<RegisteredGrasp>& grasps,
-                                                const ParallelGripper& gripper) const;
+                                                const ParallelGripper& gripper,
+                                                const PartSurface* surface = nullptr) const;
 
   /// The benchmark's baseline and the tests' reference: the same check with every scene point
   /// tested against every box of every grasp (no spatial index).
   [[nodiscard]] std::vector<CheckedGrasp> CheckBaseline(const geometry::TriangleMesh& part, const Eigen::Isometry3d& X_SO,
                                                         double confidence, const std::vector<RegisteredGrasp>& grasps,
-                                                        const ParallelGripper& gripper) const;
+                                                        const ParallelGripper& gripper,
+                                                        const PartSurface* surface = nullptr) const;
 
  private:
   [[nodiscard]] std::vector<CheckedGrasp> Run(const geometry::TriangleMesh& part, const Eigen::Isometry3d& X_SO,
                                               double confidence, const std::vector<RegisteredGrasp>& grasps,
-                                              const ParallelGripper& gripper, bool indexed) const;
+                                              const ParallelGripper& gripper, const PartSurface* surface,
+                                              bool indexed) const;
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

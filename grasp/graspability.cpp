@@ -44,7 +44,7 @@ void CheckInputs(const geometry::DepthImage& depth, const geometry::PinholeIntri
   try {
     g.Validate();
   } catch (const SpecError& e) {
-    throw SpecError("gripper." + e.issues().front().path, e.issues().front().message);
+    throw e.Under("gripper");
   }
   CheckInput(depth, K);
 }

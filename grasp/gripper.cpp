@@ -125,11 +125,6 @@ std::vector<Gripper> GrippersFromCellFile(const std::string& file) {
         p.palm_size_m = Eigen::Vector3d(v[0], v[1], v[2]);
       }
       if (j.contains("X_FG")) p.X_FG = spec::cell::Rigid(j["X_FG"], file, path + ".X_FG");
-      try {
-        p.Validate();
-      } catch (const SpecError& e) {
-        Fail(file, path + "." + e.issues().front().path, e.issues().front().message);
-      }
     } else if (type == "suction") {
       spec::cell::CheckKeys(j, file, path,
                             {"name", "type", "cup_diameter_m", "bellows_length_m", "body_diameter_m",
@@ -143,13 +138,13 @@ std::vector<Gripper> GrippersFromCellFile(const std::string& file) {
       real("flatness_m", s.flatness_m);
       real("max_tilt_deg", s.max_tilt_deg);
       if (j.contains("X_FG")) s.X_FG = spec::cell::Rigid(j["X_FG"], file, path + ".X_FG");
-      try {
-        s.Validate();
-      } catch (const SpecError& e) {
-        Fail(file, path + "." + e.issues().front().path, e.issues().front().message);
-      }
     } else {
       Fail(file, path + ".type", "must be \"parallel\" or \"suction\", is \"" + type + "\"");
+    }
+    try {
+      g.kind == GripperKind::kParallel ? g.parallel.Validate() : g.suction.Validate();
+    } catch (const SpecError& e) {
+      throw e.Under(file + ": " + path);
     }
     out.push_back(std::move(g));
   }

@@ -17,7 +17,7 @@ void WorkDetectorOptions::Validate() const {
     try {
       gripper->Validate();
     } catch (const spec::SpecError& e) {
-      throw spec::SpecError("gripper." + e.issues().front().path, e.issues().front().message);
+      throw e.Under("gripper");
     }
   }
   grasp_check.Validate();
@@ -39,13 +39,15 @@ std::string Iso8601Utc(std::chrono::system_clock::time_point t) {
   return text;
 }
 
-const std::vector<grasp::RegisteredGrasp>& ModelBasedWorkDetector::GraspsOf(const WorkType& type) {
+const ModelBasedWorkDetector::TypeGrasps& ModelBasedWorkDetector::GraspsOf(const WorkType& type) {
   auto it = grasps_.find(type.id);
   if (it != grasps_.end()) return it->second;
   std::vector<grasp::RegisteredGrasp> base;
   for (const Eigen::Isometry3d& X_OG : type.grasps_X_OG) base.push_back({X_OG, options_.gripper->stroke_m, 1.0});
   if (base.empty()) base = grasp::GenerateGrasps(type.mesh, *options_.gripper);
-  return grasps_.emplace(type.id, grasp::WithSymmetries(base, type.symmetries.discrete)).first->second;
+  TypeGrasps made{grasp::WithSymmetries(base, type.symmetries.discrete),
+                  grasp::PartSurface(type.mesh, options_.grasp_check.own_surface_m)};
+  return grasps_.emplace(type.id, std::move(made)).first->second;
 }
 
 ModelBasedWorkDetector::ModelBasedWorkDetector(const WorkTypeDatabase& types, DepthSource& source,
@@ -70,7 +72,7 @@ spec::WorkRecognitionResultList ModelBasedWorkDetector::Recognize(const spec::Wo
   spec::WorkRecognitionResultList out;
   const std::string stamp = Iso8601Utc(frame.stamp);
   std::unique_ptr<grasp::GraspChecker> checker;
-  const std::vector<grasp::RegisteredGrasp>* grasps = nullptr;
+  const TypeGrasps* grasps = nullptr;
   const WorkType& type = types_.Get(request.work_type_id);
   if (options_.gripper && !type.mesh.triangles.empty()) {
     grasps = &GraspsOf(type);
@@ -86,7 +88,8 @@ spec::WorkRecognitionResultList ModelBasedWorkDetector::Recognize(const spec::Wo
     r.pose = spec::FromIsometryAs<spec::SensorPose>(d.X_SO, options_.pose_crs);
     r.confidence = d.confidence;
     if (checker) {
-      const auto checked = checker->Check(type.mesh, d.X_SO, std::min(1.0, d.confidence), *grasps, *options_.gripper);
+      const auto checked = checker->Check(type.mesh, d.X_SO, std::min(1.0, d.confidence), grasps->grasps,
+                                          *options_.gripper, &grasps->surface);
       r.graspability = checked.empty() ? 0.0 : checked.front().graspability;
       if (!checked.empty()) r.grasp_pose = spec::FromIsometryAs<spec::WorkPose>(checked.front().X_OG, options_.pose_crs);
     }

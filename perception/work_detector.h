@@ -79,13 +79,18 @@ class ModelBasedWorkDetector final : public spec::WorkDetector {
   [[nodiscard]] const DetectStats& last_stats() const { return stats_; }
 
  private:
-  const std::vector<grasp::RegisteredGrasp>& GraspsOf(const WorkType& type);
+  // A work type's grasps (with its symmetries) and surface samples, made on first use.
+  struct TypeGrasps {
+    std::vector<grasp::RegisteredGrasp> grasps;
+    grasp::PartSurface surface;
+  };
+  const TypeGrasps& GraspsOf(const WorkType& type);
 
   const WorkTypeDatabase& types_;
   DepthSource& source_;
   WorkDetectorOptions options_;
   DetectStats stats_;
-  std::map<spec::WorkTypeId, std::vector<grasp::RegisteredGrasp>> grasps_;  // Per type, with symmetries.
+  std::map<spec::WorkTypeId, TypeGrasps> grasps_;
 };
 
 /// "2026-12-13T08:10:12.345Z".

@@ -29,6 +29,9 @@ class SpecError : public std::runtime_error {
   SpecError(std::string path, std::string message);
 
   [[nodiscard]] const std::vector<Issue>& issues() const { return issues_; }
+  /// The same issues, each path put under `prefix` ("prefix.path", or `prefix` for an empty
+  /// path): a nested value's error reported where the value sits.
+  [[nodiscard]] SpecError Under(const std::string& prefix) const;
 
  private:
   std::vector<Issue> issues_;

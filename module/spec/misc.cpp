@@ -25,6 +25,12 @@ SpecError::SpecError(std::vector<Issue> issues)
 SpecError::SpecError(std::string path, std::string message)
     : SpecError(std::vector<Issue>{{std::move(path), std::move(message)}}) {}
 
+SpecError SpecError::Under(const std::string& prefix) const {
+  std::vector<Issue> moved;
+  for (const Issue& issue : issues_) moved.push_back({issue.path.empty() ? prefix : prefix + "." + issue.path, issue.message});
+  return SpecError(std::move(moved));
+}
+
 template <>
 const std::vector<EnumEntry<AreaCategory>>& EnumEntries<AreaCategory>() {
   static const std::vector<EnumEntry<AreaCategory>> entries = {

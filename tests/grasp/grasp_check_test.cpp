@@ -172,6 +172,15 @@ TEST(GraspCheck, SymmetriesAddTheirGraspsAndBadInputIsRefused) {
   EXPECT_THROW(GraspChecker(s.cloud, Eigen::Vector3d::Zero()), spec::SpecError);
   const GraspChecker checker(s.cloud, kDown);
   EXPECT_THROW((void)checker.Check(s.part, s.X_SO, 1.5, grasps, ParallelGripper{}), spec::SpecError);
+  // Surface samples drawn once give what each check draws itself; drawn for another own-point
+  // distance, they are refused.
+  const PartSurface surface(s.part, GraspCheckParams{}.own_surface_m);
+  const auto drawn = checker.Check(s.part, s.X_SO, 0.9, grasps, ParallelGripper{});
+  const auto shared = checker.Check(s.part, s.X_SO, 0.9, grasps, ParallelGripper{}, &surface);
+  ASSERT_EQ(drawn.size(), shared.size());
+  for (std::size_t i = 0; i < drawn.size(); ++i) EXPECT_EQ(drawn[i].clearance_m, shared[i].clearance_m);
+  const PartSurface other(s.part, 0.01);
+  EXPECT_THROW((void)checker.Check(s.part, s.X_SO, 0.9, grasps, ParallelGripper{}, &other), spec::SpecError);
   geometry::PointCloud nan = s.cloud;
   nan.points.emplace_back(std::numeric_limits<float>::quiet_NaN(), 0.0f, 0.0f);
   EXPECT_FALSE(GraspChecker(nan, kDown).Check(s.part, s.X_SO, 0.9, grasps, ParallelGripper{}).empty());
