@@ -1,7 +1,6 @@
 #include "datasets/grasp_evaluation.h"
 
 #include <cmath>
-#include <limits>
 #include <map>
 
 #include <fcl/geometry/bvh/BVH_model.h>

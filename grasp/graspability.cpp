@@ -4,8 +4,6 @@
 #include <atomic>
 #include <cmath>
 #include <functional>
-#include <limits>
-#include <mutex>
 #include <thread>
 
 #include <opencv2/imgproc.hpp>
