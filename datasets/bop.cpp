@@ -180,6 +180,55 @@ void WriteBopModel(const std::string& dir, const geometry::TriangleMesh& mesh,
   WriteJson(info_path, all);
 }
 
+void WriteBopScenery(const std::string& dir, const BopScenery& scenery) {
+  MakeDirs(dir);
+  Json j;
+  j["name"] = scenery.name;
+  j["boxes"] = Json::array();
+  for (const auto& b : scenery.boxes) {
+    if (!(b.centre_m.allFinite() && b.size_m.allFinite() && b.size_m.minCoeff() > 0)) {
+      throw GeometryError(dir + "/scenery.json", "a box needs a finite centre and positive sizes");
+    }
+    j["boxes"].push_back({{"centre", Millimetres(b.centre_m)}, {"size", Millimetres(b.size_m)}});
+  }
+  if (scenery.bin_interior_m) {
+    j["bin_interior"] = {{"min", Millimetres(scenery.bin_interior_m->min())},
+                         {"max", Millimetres(scenery.bin_interior_m->max())}};
+  }
+  WriteJson(fs::path(dir) / "scenery.json", j);
+}
+
+std::optional<BopScenery> ReadBopScenery(const std::string& dir) {
+  const fs::path path = fs::path(dir) / "scenery.json";
+  if (!fs::exists(path)) return std::nullopt;
+  const Json j = ReadJson(path);
+  const auto vec = [&](const Json& v, const std::string& where) -> Eigen::Vector3d {
+    const auto n = Numbers(v, 3, path, where);
+    return Eigen::Vector3d(n[0], n[1], n[2]) / 1000.0;
+  };
+  BopScenery scenery;
+  const Json& name = Field(j, "name", path, "scenery");
+  if (!name.is_string()) throw GeometryError(path.string(), "name: not a string");
+  scenery.name = name.get<std::string>();
+  const Json& boxes = Field(j, "boxes", path, "scenery");
+  if (!boxes.is_array()) throw GeometryError(path.string(), "boxes: not an array");
+  for (std::size_t i = 0; i < boxes.size(); ++i) {
+    const std::string where = "boxes[" + std::to_string(i) + "]";
+    BopScenery::Box b{vec(Field(boxes[i], "centre", path, where), where + ".centre"),
+                      vec(Field(boxes[i], "size", path, where), where + ".size")};
+    if (!(b.size_m.minCoeff() > 0)) throw GeometryError(path.string(), where + ".size: must be positive");
+    scenery.boxes.push_back(b);
+  }
+  if (j.contains("bin_interior")) {
+    const Json& in = j["bin_interior"];
+    const Eigen::Vector3d lo = vec(Field(in, "min", path, "bin_interior"), "bin_interior.min");
+    const Eigen::Vector3d hi = vec(Field(in, "max", path, "bin_interior"), "bin_interior.max");
+    if (!(lo.array() < hi.array()).all()) throw GeometryError(path.string(), "bin_interior: min must be below max");
+    scenery.bin_interior_m = Eigen::AlignedBox3d(lo, hi);
+  }
+  return scenery;
+}
+
 std::vector<BopModelInfo> ReadBopModelsInfo(const std::string& dir) {
   const fs::path path = fs::path(dir) / "models" / "models_info.json";
   const Json all = ReadJson(path);

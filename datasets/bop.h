@@ -12,10 +12,13 @@
 ///   DIR/<split>/SSSSSS/scene_gt_info.json bbox_obj, bbox_visib, px_count_*, visib_fract
 ///   DIR/<split>/SSSSSS/depth/IIIIII.png   16-bit, depth in mm = value * depth_scale
 ///   DIR/<split>/SSSSSS/mask/IIIIII_GGGGGG.png, mask_visib/IIIIII_GGGGGG.png (0 / 255)
+///   DIR/scenery.json                    binpick's extension: the fixed surroundings (bin or
+///                                       pallet) as boxes in the world frame (mm), for grasps
 /// Poses in memory are in metres as Eigen isometries; the files hold mm.
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -89,6 +92,25 @@ void WriteBopScene(const std::string& dir, const std::string& split, const BopSc
 BopScene ReadBopScene(const std::string& dir, const std::string& split, int scene_id);
 /// The scene ids present under DIR/<split>, ascending.
 std::vector<int> ListBopScenes(const std::string& dir, const std::string& split);
+
+/// The scene's fixed surroundings, the same in every scene of a dataset (binpick's extension
+/// of the layout, DIR/scenery.json): what a grasp must not touch besides the parts.
+struct BopScenery {
+  struct Box {
+    Eigen::Vector3d centre_m = Eigen::Vector3d::Zero();  ///< World frame; the box is axis-aligned.
+    Eigen::Vector3d size_m = Eigen::Vector3d::Zero();
+  };
+  std::string name;  ///< "KLT 3214", "pallet", ...
+  std::vector<Box> boxes;
+  /// A bin's free volume (world frame), where its parts are; empty for a pallet.
+  std::optional<Eigen::AlignedBox3d> bin_interior_m;
+};
+
+/// Writes DIR/scenery.json.
+void WriteBopScenery(const std::string& dir, const BopScenery& scenery);
+/// Reads DIR/scenery.json; nullopt when the dataset has none (one not made by binpick). Throws
+/// geometry::GeometryError naming the file and field for a malformed one.
+std::optional<BopScenery> ReadBopScenery(const std::string& dir);
 
 /// One line of the BOP19 results CSV (scene_id,im_id,obj_id,score,R,t,time).
 struct BopResult {

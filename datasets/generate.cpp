@@ -100,6 +100,37 @@ void GenerateOptions::Validate() const {
   CameraPreset(camera);  // Throws for an unknown preset.
 }
 
+BopScenery SceneryFor(const geometry::TriangleMesh& part, const GenerateOptions& options) {
+  BopScenery scenery;
+  std::vector<SceneObject> objects;
+  if (options.scenario == Scenario::kBin) {
+    const BinSpec bin = BinSpec::ForParts(part, options.parts_per_scene);
+    objects = BinObjects(bin);
+    scenery.name = bin.Name();
+    scenery.bin_interior_m = bin.Inner();
+  } else {
+    objects = PalletObjects({1.2, 0.8});
+    scenery.name = "pallet";
+  }
+  for (const auto& o : objects) {
+    const Eigen::AlignedBox3d box = o.mesh->Transformed(o.X_WO).BoundingBox();
+    scenery.boxes.push_back({box.center(), box.sizes()});
+  }
+  return scenery;
+}
+
+std::vector<SceneObject> SceneryObjects(const BopScenery& scenery) {
+  std::vector<SceneObject> objects;
+  for (const auto& b : scenery.boxes) {
+    SceneObject o;
+    o.mesh = std::make_shared<geometry::TriangleMesh>(BoxMesh(b.size_m));
+    o.X_WO.translation() = b.centre_m;
+    o.label = -2;
+    objects.push_back(o);
+  }
+  return objects;
+}
+
 SyntheticScene MakeScene(const geometry::TriangleMesh& part, const PartCollisionModel& model,
                          const GenerateOptions& options, int index) {
   const std::uint64_t seed = options.seed * 1000003ull + static_cast<std::uint64_t>(index);
@@ -162,6 +193,7 @@ GenerateSummary GenerateDataset(const GenerateOptions& options) {
   model_info.symmetries_discrete = options.symmetries_discrete;
   model_info.symmetries_continuous = options.symmetries_continuous;
   WriteBopModel(options.out, part, model_info);
+  WriteBopScenery(options.out, SceneryFor(part, options));
   GenerateSummary summary;
   if (options.scenario == Scenario::kBin) summary.bin = BinSpec::ForParts(part, options.parts_per_scene).Name();
   double visib_sum = 0;

@@ -70,6 +70,12 @@ struct GenerateSummary {
   std::string bin;  ///< Name of the bin used (bin scenario).
 };
 
+/// The fixed surroundings every scene of these options stands in (the bin for the part and
+/// its count, or the pallet), as written to DIR/scenery.json.
+BopScenery SceneryFor(const geometry::TriangleMesh& part, const GenerateOptions& options);
+/// Scenery boxes as scene objects (box meshes, label -2), e.g. for a GraspEvaluator.
+std::vector<SceneObject> SceneryObjects(const BopScenery& scenery);
+
 /// Makes scene `index` of a dataset (deterministic for options.seed and index).
 SyntheticScene MakeScene(const geometry::TriangleMesh& part, const PartCollisionModel& model,
                          const GenerateOptions& options, int index);

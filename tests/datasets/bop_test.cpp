@@ -94,6 +94,24 @@ TEST(Bop, GeneratedDatasetRoundTripsExactly) {
                                         geometry::LengthUnit::kMillimetre);
   EXPECT_EQ(model.triangles.size(), part.triangles.size());
   EXPECT_NEAR(model.Diameter(), part.Diameter(), 1e-6);
+  // The bin the parts lie in is in scenery.json, as the scenes hold it.
+  const std::optional<BopScenery> scenery = ReadBopScenery(dir);
+  ASSERT_TRUE(scenery.has_value());
+  const BopScenery expected = SceneryFor(part, options);
+  EXPECT_EQ(scenery->name, expected.name);
+  ASSERT_EQ(scenery->boxes.size(), 5u);
+  ASSERT_TRUE(scenery->bin_interior_m.has_value());
+  EXPECT_TRUE(scenery->bin_interior_m->min().isApprox(expected.bin_interior_m->min(), 1e-12));
+  const std::vector<SceneObject> boxes = SceneryObjects(*scenery);
+  int compared = 0;
+  for (const auto& o : scene0.objects) {
+    if (o.label >= 0) continue;
+    const auto a = o.mesh->Transformed(o.X_WO).BoundingBox();
+    const auto b = boxes[static_cast<std::size_t>(compared++)];
+    const auto bb = b.mesh->Transformed(b.X_WO).BoundingBox();
+    EXPECT_TRUE(a.min().isApprox(bb.min(), 1e-9) && a.max().isApprox(bb.max(), 1e-9));
+  }
+  EXPECT_EQ(compared, 5);
 }
 
 TEST(Bop, SymmetriesRoundTrip) {
@@ -112,6 +130,28 @@ TEST(Bop, SymmetriesRoundTrip) {
   EXPECT_TRUE(back[0].symmetries_discrete[0].isApprox(flip, 1e-12));
   EXPECT_TRUE(back[0].symmetries_continuous[0].offset_m.isApprox(Eigen::Vector3d(0, 0, 0.002)));
   EXPECT_NEAR(back[0].size_m.x(), 0.1, 1e-15);
+}
+
+TEST(Bop, MissingSceneryIsNoneAndBadSceneryNamesTheField) {
+  const std::string dir = Dir("scenery");
+  fs::create_directories(dir);
+  EXPECT_FALSE(ReadBopScenery(dir).has_value());
+  const auto expect_error = [&](const std::string& text, const std::string& says) {
+    std::ofstream(fs::path(dir) / "scenery.json") << text;
+    try {
+      (void)ReadBopScenery(dir);
+      ADD_FAILURE() << "no error for " << text;
+    } catch (const geometry::GeometryError& e) {
+      EXPECT_NE(std::string(e.what()).find(says), std::string::npos) << e.what();
+    }
+  };
+  expect_error("{", "not valid JSON");
+  expect_error(R"({"boxes": []})", "missing \"name\"");
+  expect_error(R"({"name": "b", "boxes": [{"centre": [0, 0], "size": [1, 1, 1]}]})", "boxes[0].centre");
+  expect_error(R"({"name": "b", "boxes": [{"centre": [0, 0, 0], "size": [1, 0, 1]}]})", "boxes[0].size");
+  expect_error(R"({"name": "b", "boxes": [], "bin_interior": {"min": [0, 0, 0], "max": [1, -1, 1]}})",
+               "min must be below max");
+  fs::remove_all(dir);
 }
 
 TEST(Bop, ResultsCsvRoundTripsExactly) {
