@@ -4,6 +4,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <thread>
 #include <unordered_map>
@@ -55,6 +56,10 @@ class Grid {
   std::unordered_map<std::int64_t, std::vector<int>> buckets_;
 };
 
+}  // namespace
+
+namespace detail {  // Not anonymous: GraspChecker::Shape holds boxes.
+
 // An oriented box: centre and axes in S (and the inverse, for the distance test), half sizes.
 struct Obb {
   Eigen::Isometry3f X_SB;
@@ -63,21 +68,31 @@ struct Obb {
 };
 
 // Distance from p to the box (0 inside).
-float Distance(const Obb& box, const Eigen::Vector3f& p_S) {
+static float Distance(const Obb& box, const Eigen::Vector3f& p_S) {
   const Eigen::Vector3f q = (box.X_BS * p_S).cwiseAbs() - box.half;
   return q.cwiseMax(0.0f).norm();
 }
 
-std::vector<Obb> Boxes(const ParallelGripper& g, const Eigen::Isometry3d& X_SG, double opening) {
-  std::vector<Obb> boxes;
-  for (const GripperBox& b : OpenGripperBoxes(g, X_SG, opening, true)) {
-    const Eigen::Isometry3f X_SB = b.X_AB.cast<float>();
-    boxes.push_back({X_SB, (0.5 * b.size).cast<float>(), X_SB.inverse()});
-  }
-  return boxes;
+static Obb ToObb(const GripperBox& b) {
+  const Eigen::Isometry3f X_SB = b.X_AB.cast<float>();
+  return {X_SB, (0.5 * b.size).cast<float>(), X_SB.inverse()};
 }
 
-}  // namespace
+}  // namespace detail
+
+using detail::Distance;
+using detail::Obb;
+using detail::ToObb;
+
+// What the check needs of a gripper kind: its collision boxes at a pose (the first `measured`
+// of them are where the clearance is measured), how far it may stop short of the registered
+// TCP, and whether the grasp still holds when it does.
+struct GraspChecker::Shape {
+  std::function<std::vector<Obb>(const Eigen::Isometry3d& X_SG, double opening)> boxes;
+  std::size_t measured = 0;
+  std::vector<double> backs{0.0};
+  std::function<bool(const Eigen::Isometry3d& X_OG, double opening)> holds_after_back;
+};
 
 struct GraspChecker::Impl {
   GraspCheckParams params;
@@ -160,23 +175,75 @@ GraspChecker::GraspChecker(const geometry::PointCloud& scene_S, const Eigen::Vec
 
 GraspChecker::~GraspChecker() = default;
 
+namespace {
+
+GraspChecker::Shape ParallelShape(const ParallelGripper& gripper, const geometry::TriangleMesh& part, double friction) {
+  gripper.Validate();
+  GraspChecker::Shape shape;
+  // Boxes 0, 1: the fingers, 2: the palm, 3: what the closing fingers sweep. The clearance is
+  // measured around the fingers and the sweep, where pose errors bite; the palm is only tested.
+  shape.boxes = [&gripper](const Eigen::Isometry3d& X_SG, double opening) {
+    std::vector<Obb> boxes;
+    for (const GripperBox& b : OpenGripperBoxes(gripper, X_SG, opening, true)) boxes.push_back(ToObb(b));
+    std::swap(boxes[2], boxes[3]);
+    return boxes;
+  };
+  shape.measured = 3;
+  // The contacts may lie off the pads' centre: the gripper may stop a quarter pad short of
+  // the registered TCP (the contacts stay on the inner three quarters of the pads), which
+  // keeps the fingertips off what the part lies on. Stopped short, the pads meet the part
+  // elsewhere: their first contacts must still hold.
+  shape.backs = {0.0, 0.25 * gripper.pad_length_m};
+  shape.holds_after_back = [&gripper, &part, friction](const Eigen::Isometry3d& X_OG, double opening) {
+    return ContactsHold(ClosingContacts(part, gripper, X_OG, opening), X_OG, friction);
+  };
+  return shape;
+}
+
+GraspChecker::Shape SuctionShape(const SuctionGripper& gripper) {
+  gripper.Validate();
+  GraspChecker::Shape shape;
+  // Box 0: the cup and bellows, from the lip back to the body (square, a little larger than
+  // the round cup); 1: the body.
+  shape.boxes = [&gripper](const Eigen::Isometry3d& X_SG, double) {
+    GripperBox cup;
+    cup.X_AB = X_SG * Eigen::Translation3d(0, 0, -0.5 * gripper.bellows_length_m);
+    cup.size = Eigen::Vector3d(gripper.cup_diameter_m, gripper.cup_diameter_m, gripper.bellows_length_m);
+    return std::vector<Obb>{ToObb(cup), ToObb(SuctionBodyBox(gripper, X_SG))};
+  };
+  shape.measured = 1;
+  return shape;
+}
+
+}  // namespace
+
 std::vector<CheckedGrasp> GraspChecker::Check(const geometry::TriangleMesh& part, const Eigen::Isometry3d& X_SO,
                                               double confidence, const std::vector<RegisteredGrasp>& grasps,
                                               const ParallelGripper& gripper, const PartSurface* surface) const {
-  return Run(part, X_SO, confidence, grasps, gripper, surface, true);
+  return Run(part, X_SO, confidence, grasps, ParallelShape(gripper, part, impl_->params.friction), surface, true);
 }
 
 std::vector<CheckedGrasp> GraspChecker::CheckBaseline(const geometry::TriangleMesh& part, const Eigen::Isometry3d& X_SO,
                                                       double confidence, const std::vector<RegisteredGrasp>& grasps,
                                                       const ParallelGripper& gripper, const PartSurface* surface) const {
-  return Run(part, X_SO, confidence, grasps, gripper, surface, false);
+  return Run(part, X_SO, confidence, grasps, ParallelShape(gripper, part, impl_->params.friction), surface, false);
+}
+
+std::vector<CheckedGrasp> GraspChecker::Check(const geometry::TriangleMesh& part, const Eigen::Isometry3d& X_SO,
+                                              double confidence, const std::vector<RegisteredGrasp>& grasps,
+                                              const SuctionGripper& gripper, const PartSurface* surface) const {
+  return Run(part, X_SO, confidence, grasps, SuctionShape(gripper), surface, true);
+}
+
+std::vector<CheckedGrasp> GraspChecker::CheckBaseline(const geometry::TriangleMesh& part, const Eigen::Isometry3d& X_SO,
+                                                      double confidence, const std::vector<RegisteredGrasp>& grasps,
+                                                      const SuctionGripper& gripper, const PartSurface* surface) const {
+  return Run(part, X_SO, confidence, grasps, SuctionShape(gripper), surface, false);
 }
 
 std::vector<CheckedGrasp> GraspChecker::Run(const geometry::TriangleMesh& part, const Eigen::Isometry3d& X_SO,
                                             double confidence, const std::vector<RegisteredGrasp>& grasps,
-                                            const ParallelGripper& gripper, const PartSurface* surface,
-                                            bool indexed) const {
-  gripper.Validate();
+                                            const Shape& shape, const PartSurface* surface, bool indexed) const {
   if (!(confidence >= 0 && confidence <= 1)) throw SpecError("confidence", "must be in [0, 1]");
   const GraspCheckParams& p = impl_->params;
   std::vector<CheckedGrasp> out;
@@ -216,16 +283,13 @@ std::vector<CheckedGrasp> GraspChecker::Run(const geometry::TriangleMesh& part, 
       const Eigen::Isometry3d X_registered = X_SO * r.X_OG;
       const Eigen::Vector3d approach = X_registered.linear().col(2);
       if (approach.dot(impl_->opening_S) < cos_cone) continue;  // Not through the bin's opening.
-      // The contacts may lie off the pads' centre: the gripper may stop a quarter pad short of
-      // the registered TCP (the contacts stay on the inner three quarters of the pads), which
-      // keeps the fingertips off what the part lies on.
-      for (const double back : {0.0, 0.25 * gripper.pad_length_m}) {
+      for (const double back : shape.backs) {
         Eigen::Isometry3d X_SG = X_registered;
         X_SG.translation() -= back * approach;
         Eigen::Isometry3d X_pre = X_SG;
         X_pre.translation() -= p.pre_grasp_m * approach;
-        std::vector<Obb> boxes = Boxes(gripper, X_SG, r.opening_m);
-        for (const Obb& b : Boxes(gripper, X_pre, r.opening_m)) boxes.push_back(b);
+        std::vector<Obb> boxes = shape.boxes(X_SG, r.opening_m);
+        for (const Obb& b : shape.boxes(X_pre, r.opening_m)) boxes.push_back(b);
         float clearance = look;
         bool hit = false;
         for (std::size_t k = 0; k < boxes.size(); ++k) {
@@ -234,9 +298,9 @@ std::vector<CheckedGrasp> GraspChecker::Run(const geometry::TriangleMesh& part, 
             hit = true;
             break;
           }
-          // The clearance is measured around the fingers and what they sweep at the grasp (boxes
-          // 0, 1, 3), where pose errors bite; the palm and the pre-grasp are only tested.
-          const bool measure = k == 0 || k == 1 || k == 3;
+          // The clearance is measured around the shape's first boxes at the grasp; the others
+          // and the pre-grasp are only tested.
+          const bool measure = k < shape.measured;
           const float box_look = measure ? look : margin;
           const auto visit = [&](const Eigen::Vector3f& q) {
             if (hit) return;
@@ -260,8 +324,7 @@ std::vector<CheckedGrasp> GraspChecker::Run(const geometry::TriangleMesh& part, 
         c.X_SG = X_SG;
         c.X_OG = r.X_OG;
         c.X_OG.translation() -= back * r.X_OG.linear().col(2);
-        // Stopped short, the pads meet the part elsewhere: their first contacts must still hold.
-        if (back > 0 && !ContactsHold(ClosingContacts(part, gripper, c.X_OG, r.opening_m), c.X_OG, p.friction)) continue;
+        if (back > 0 && !shape.holds_after_back(c.X_OG, r.opening_m)) continue;
         c.opening_m = r.opening_m;
         c.clearance_m = clearance;
         c.graspability = confidence * std::min(1.0, static_cast<double>(clearance) / p.clearance_full_m) * 0.5 * (r.quality + 1);

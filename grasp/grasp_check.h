@@ -93,18 +93,32 @@ class GraspChecker {
                                                 const ParallelGripper& gripper,
                                                 const PartSurface* surface = nullptr) const;
 
+  /// A suction cup's grasps (the lip's centre at X_SO * X_OG): the cup and bellows (a square of
+  /// the cup's diameter from the lip to the body) and the body, at the grasp and the pre-grasp,
+  /// hold no scene point but the target's and touch no known obstacle; the clearance is measured
+  /// around the cup.
+  [[nodiscard]] std::vector<CheckedGrasp> Check(const geometry::TriangleMesh& part, const Eigen::Isometry3d& X_SO,
+                                                double confidence, const std::vector<RegisteredGrasp>& grasps,
+                                                const SuctionGripper& gripper,
+                                                const PartSurface* surface = nullptr) const;
+
   /// The benchmark's baseline and the tests' reference: the same check with every scene point
   /// tested against every box of every grasp (no spatial index).
   [[nodiscard]] std::vector<CheckedGrasp> CheckBaseline(const geometry::TriangleMesh& part, const Eigen::Isometry3d& X_SO,
                                                         double confidence, const std::vector<RegisteredGrasp>& grasps,
                                                         const ParallelGripper& gripper,
                                                         const PartSurface* surface = nullptr) const;
+  [[nodiscard]] std::vector<CheckedGrasp> CheckBaseline(const geometry::TriangleMesh& part, const Eigen::Isometry3d& X_SO,
+                                                        double confidence, const std::vector<RegisteredGrasp>& grasps,
+                                                        const SuctionGripper& gripper,
+                                                        const PartSurface* surface = nullptr) const;
+
+  struct Shape;  // A gripper kind's boxes and rules (grasp_check.cpp).
 
  private:
   [[nodiscard]] std::vector<CheckedGrasp> Run(const geometry::TriangleMesh& part, const Eigen::Isometry3d& X_SO,
                                               double confidence, const std::vector<RegisteredGrasp>& grasps,
-                                              const ParallelGripper& gripper, const PartSurface* surface,
-                                              bool indexed) const;
+                                              const Shape& shape, const PartSurface* surface, bool indexed) const;
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

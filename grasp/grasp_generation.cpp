@@ -200,6 +200,28 @@ std::vector<RegisteredGrasp> GenerateGrasps(const geometry::TriangleMesh& part, 
   return out;
 }
 
+namespace {
+
+bool PatchOnFace(const geometry::TriangleMesh& part, const SuctionGripper& g, const Eigen::Isometry3d& X_OG,
+                 double radius) {
+  const Eigen::Vector3d x = X_OG.linear().col(0), y = X_OG.linear().col(1), z = X_OG.linear().col(2);
+  const double back = 0.005;
+  const double cos_normal = std::cos(10 * M_PI / 180);
+  for (int ring = 0; ring <= 2; ++ring) {
+    const int n = ring == 0 ? 1 : 16;
+    for (int k = 0; k < n; ++k) {
+      const double a = 2 * M_PI * k / n;
+      const Eigen::Vector3d start =
+          X_OG.translation() + 0.5 * ring * radius * (std::cos(a) * x + std::sin(a) * y) - back * z;
+      const auto [t, normal] = RayCast(part, start, z, back + 2 * g.flatness_m);
+      if (!std::isfinite(t) || std::abs(t - back) > g.flatness_m || std::abs(normal.dot(z)) < cos_normal) return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
 std::vector<RegisteredGrasp> GenerateGrasps(const geometry::TriangleMesh& part, const SuctionGripper& g,
                                             const GraspGenerationParams& p) {
   p.Validate();
@@ -222,7 +244,9 @@ std::vector<RegisteredGrasp> GenerateGrasps(const geometry::TriangleMesh& part, 
     for (std::size_t j = 0; j < s.size() && flat; ++j) {
       const Eigen::Vector3d d = s.points[j].cast<double>() - pi;
       if (d.norm() > radius) continue;
-      const double off = std::abs(d.dot(ni));
+      const double signed_off = d.dot(ni);
+      if (signed_off < -g.flatness_m) continue;  // Behind the patch (the part's far side): no obstacle.
+      const double off = std::abs(signed_off);
       if (off > g.flatness_m || s.normals[j].cast<double>().dot(ni) < same_normal) {
         flat = false;
         break;
@@ -242,6 +266,11 @@ std::vector<RegisteredGrasp> GenerateGrasps(const geometry::TriangleMesh& part, 
     X_OG.linear() = Frame(AnyNormal(z), z);
     X_OG.translation() = s.points[patch.i].cast<double>();
     if (NearKept(out, X_OG, p.min_spacing_m)) continue;
+    // The whole patch on the face: rays along the approach from just in front of it, over the
+    // centre and two rings (the patch's rim and half of it), each meeting the part within the
+    // flatness of the lip's plane on a face turned to the cup. This catches a patch hanging over
+    // an edge, which the samples' count alone lets through by up to a fifth of its area.
+    if (!PatchOnFace(part, g, X_OG, radius)) continue;
     // The body above the bellows (z < 0 in G) must clear the part.
     const GripperBox body = SuctionBodyBox(g, X_OG);
     if (collider.Touches(body.size, body.X_AB)) continue;

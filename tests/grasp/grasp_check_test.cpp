@@ -147,6 +147,45 @@ TEST(GraspCheck, ACoveredPartGetsNoGrasp) {
   EXPECT_TRUE(checker.Check(s.part, s.X_SO, 0.9, Grasps(s), ParallelGripper{}).empty());
 }
 
+std::vector<RegisteredGrasp> SuctionGrasps(const Scene& s) { return GenerateGrasps(s.part, SuctionGripper{}); }
+
+TEST(GraspCheck, SuctionTakesTheFreeTopFaceOnly) {
+  const Scene s;
+  const GraspChecker checker(s.cloud, kDown);
+  const auto grasps = SuctionGrasps(s);
+  ASSERT_FALSE(grasps.empty());
+  const auto checked = checker.Check(s.part, s.X_SO, 0.8, grasps, SuctionGripper{});
+  ASSERT_FALSE(checked.empty());
+  for (const auto& c : checked) {
+    // On the top face (z = 0.78 in S), approached straight down.
+    EXPECT_NEAR(c.X_SG.translation().z(), 0.78, 1e-6);
+    EXPECT_GT(c.X_SG.linear().col(2).dot(kDown), 0.999);
+    EXPECT_GT(c.graspability, 0.0);
+    EXPECT_LE(c.graspability, 0.8 + 1e-12);
+  }
+  // The indexed check is the every-point one.
+  const auto slow = checker.CheckBaseline(s.part, s.X_SO, 0.8, grasps, SuctionGripper{});
+  ASSERT_EQ(slow.size(), checked.size());
+  for (std::size_t i = 0; i < slow.size(); ++i) EXPECT_EQ(slow[i].clearance_m, checked[i].clearance_m);
+}
+
+TEST(GraspCheck, SuctionIsRefusedUnderACoverAndBesideATallNeighbour) {
+  Scene covered;
+  covered.AddPlane(-0.1, 0.1, -0.1, 0.1, 0.75, 0.75);  // A plate 30 mm above the top.
+  EXPECT_TRUE(GraspChecker(covered.cloud, kDown).Check(covered.part, covered.X_SO, 0.9, SuctionGrasps(covered),
+                                                       SuctionGripper{}).empty());
+  // A wall 3 mm off the box's long side: rising 60 mm above the top, the 40 mm body (above the
+  // 20 mm bellows) hits it wherever the cup sits on the 30 mm face; rising 15 mm, it stays below
+  // the body and beside the 20 mm cup, and the grasps stay too.
+  Scene tall, low;
+  tall.AddPlane(-0.05, 0.05, 0.018, 0.018, 0.72, 0.80);
+  low.AddPlane(-0.05, 0.05, 0.018, 0.018, 0.765, 0.80);
+  EXPECT_TRUE(GraspChecker(tall.cloud, kDown).Check(tall.part, tall.X_SO, 0.9, SuctionGrasps(tall), SuctionGripper{}).empty());
+  const auto beside = GraspChecker(low.cloud, kDown).Check(low.part, low.X_SO, 0.9, SuctionGrasps(low), SuctionGripper{});
+  EXPECT_FALSE(beside.empty());
+  for (const auto& c : beside) EXPECT_LT(c.clearance_m, 0.01);  // The wall is near the cup.
+}
+
 TEST(GraspCheck, TheTargetsOwnPointsAreNotObstacles) {
   const Scene s;
   GraspCheckParams blind;
