@@ -152,8 +152,8 @@ void CheckTop10(benchmark::State& state) {
       std::size_t best_part = 0;
       for (std::size_t i : order) {
         const grasp::PartSurface* surface = &*data.surface;
-        const auto checked = kBaseline ? checker.CheckBaseline(data.mesh, f.image.gt[i].X_CO, 1.0, data.grasps, {}, surface)
-                                       : checker.Check(data.mesh, f.image.gt[i].X_CO, 1.0, data.grasps, {}, surface);
+        const auto checked = kBaseline ? checker.CheckBaseline(data.mesh, f.image.gt[i].X_CO, 1.0, data.grasps, grasp::ParallelGripper{}, surface)
+                                       : checker.Check(data.mesh, f.image.gt[i].X_CO, 1.0, data.grasps, grasp::ParallelGripper{}, surface);
         kept += static_cast<double>(checked.size());
         with_grasp += checked.empty() ? 0 : 1;
         parts += 1;

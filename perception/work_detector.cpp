@@ -15,9 +15,18 @@ void WorkDetectorOptions::Validate() const {
   if (!(min_confidence >= 0 && min_confidence <= 1)) throw spec::SpecError("min_confidence", "must be in [0, 1]");
   if (gripper) {
     try {
-      gripper->Validate();
+      if (gripper->kind == grasp::GripperKind::kParallel) {
+        gripper->parallel.Validate();
+      } else {
+        gripper->suction.Validate();
+      }
     } catch (const spec::SpecError& e) {
       throw e.Under("gripper");
+    }
+  }
+  for (std::size_t i = 0; i < obstacles.size(); ++i) {
+    if (obstacles[i].mesh.triangles.empty()) {
+      throw spec::SpecError("obstacles[" + std::to_string(i) + "]", "the mesh is empty");
     }
   }
   grasp_check.Validate();
@@ -42,9 +51,18 @@ std::string Iso8601Utc(std::chrono::system_clock::time_point t) {
 const ModelBasedWorkDetector::TypeGrasps& ModelBasedWorkDetector::GraspsOf(const WorkType& type) {
   auto it = grasps_.find(type.id);
   if (it != grasps_.end()) return it->second;
+  const grasp::Gripper& g = *options_.gripper;
+  const bool parallel = g.kind == grasp::GripperKind::kParallel;
   std::vector<grasp::RegisteredGrasp> base;
-  for (const Eigen::Isometry3d& X_OG : type.grasps_X_OG) base.push_back({X_OG, options_.gripper->stroke_m, 1.0});
-  if (base.empty()) base = grasp::GenerateGrasps(type.mesh, *options_.gripper);
+  const auto registered = type.grasps.find(g.name);
+  if (registered != type.grasps.end()) {
+    base = registered->second;
+    for (auto& r : base) {
+      if (parallel && r.opening_m <= 0) r.opening_m = g.parallel.stroke_m;
+    }
+  } else {
+    base = parallel ? grasp::GenerateGrasps(type.mesh, g.parallel) : grasp::GenerateGrasps(type.mesh, g.suction);
+  }
   TypeGrasps made{grasp::WithSymmetries(base, type.symmetries.discrete),
                   grasp::PartSurface(type.mesh, options_.grasp_check.own_surface_m)};
   return grasps_.emplace(type.id, std::move(made)).first->second;
@@ -79,6 +97,8 @@ spec::WorkRecognitionResultList ModelBasedWorkDetector::Recognize(const spec::Wo
     const Eigen::Vector3d into_bin_S = frame.X_WS.linear().transpose() * options_.into_bin_W;
     checker = std::make_unique<grasp::GraspChecker>(geometry::DepthToCloud(frame.depth, frame.K), into_bin_S,
                                                     options_.grasp_check);
+    const Eigen::Isometry3d X_SW = frame.X_WS.inverse();
+    for (const auto& o : options_.obstacles) checker->AddObstacle(o.mesh, X_SW * o.X_WM);
   }
   for (const Detection& d : detections) {
     if (d.confidence < options_.min_confidence) continue;
@@ -88,8 +108,12 @@ spec::WorkRecognitionResultList ModelBasedWorkDetector::Recognize(const spec::Wo
     r.pose = spec::FromIsometryAs<spec::SensorPose>(d.X_SO, options_.pose_crs);
     r.confidence = d.confidence;
     if (checker) {
-      const auto checked = checker->Check(type.mesh, d.X_SO, std::min(1.0, d.confidence), grasps->grasps,
-                                          *options_.gripper, &grasps->surface);
+      const grasp::Gripper& g = *options_.gripper;
+      const double confidence = std::min(1.0, d.confidence);
+      const auto checked =
+          g.kind == grasp::GripperKind::kParallel
+              ? checker->Check(type.mesh, d.X_SO, confidence, grasps->grasps, g.parallel, &grasps->surface)
+              : checker->Check(type.mesh, d.X_SO, confidence, grasps->grasps, g.suction, &grasps->surface);
       r.graspability = checked.empty() ? 0.0 : checked.front().graspability;
       if (!checked.empty()) r.grasp_pose = spec::FromIsometryAs<spec::WorkPose>(checked.front().X_OG, options_.pose_crs);
     }

@@ -50,14 +50,22 @@ struct WorkDetectorOptions {
   int max_results = 10;           ///< At most this many works per call.
   double min_confidence = 0.15;   ///< Detections below are not reported (Detection::confidence).
   spec::CrsId pose_crs = spec::crs::kDefaultPose;  ///< Layout of the reported poses.
-  /// With a gripper, every result gets its best grasp (grasp_pose, X_OG in the work frame) and
-  /// graspability (grasp_check.h; 0 and no grasp pose when none is collision-free), and the
-  /// results are sorted by graspability. The work type's registered grasps are used (opened to
-  /// the stroke), else grasps generated from its mesh once per type.
-  std::optional<grasp::ParallelGripper> gripper;
+  /// With a gripper (parallel or suction), every result gets its best grasp (grasp_pose, X_OG
+  /// in the work frame) and graspability (grasp_check.h; 0 and no grasp pose when none is
+  /// collision-free), and the results are sorted by graspability. The work type's registered
+  /// grasps for the gripper's name are used (an opening of 0: the stroke), else grasps
+  /// generated from its mesh once per type.
+  std::optional<grasp::Gripper> gripper;
   grasp::GraspCheckParams grasp_check;
   /// The direction into the bin through its opening, in the world frame (a cell's z is up).
   Eigen::Vector3d into_bin_W{0, 0, -1};
+  /// The cell's fixed obstacles (the bin's walls and floor), world frame: no grasp may touch
+  /// them (the sensor misses walls it sees at grazing angles).
+  struct Obstacle {
+    geometry::TriangleMesh mesh;
+    Eigen::Isometry3d X_WM = Eigen::Isometry3d::Identity();
+  };
+  std::vector<Obstacle> obstacles;
   void Validate() const;
 };
 

@@ -1,8 +1,11 @@
 #include "perception/work_types.h"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -181,6 +184,85 @@ void ReadDetection(const json& j, const std::string& file, const std::string& pa
 
 }  // namespace
 
+namespace {
+
+// JSON as people write cell files: objects indented, arrays of numbers (and short arrays) on
+// one line.
+template <class Json>
+void WriteReadable(std::ostream& out, const Json& j, int indent) {
+  const std::string pad(static_cast<std::size_t>(indent), ' ');
+  const std::string inner(static_cast<std::size_t>(indent + 2), ' ');
+  if (j.is_object() && !j.empty()) {
+    out << "{\n";
+    std::size_t i = 0;
+    for (auto it = j.begin(); it != j.end(); ++it, ++i) {
+      out << inner << Json(it.key()).dump() << ": ";
+      WriteReadable(out, it.value(), indent + 2);
+      out << (i + 1 < j.size() ? ",\n" : "\n");
+    }
+    out << pad << "}";
+  } else if (j.is_array() && !j.empty() &&
+             !std::all_of(j.begin(), j.end(), [](const Json& e) { return e.is_primitive(); })) {
+    out << "[\n";
+    for (std::size_t i = 0; i < j.size(); ++i) {
+      out << inner;
+      WriteReadable(out, j[i], indent + 2);
+      out << (i + 1 < j.size() ? ",\n" : "\n");
+    }
+    out << pad << "]";
+  } else {
+    out << j.dump();
+  }
+}
+
+nlohmann::ordered_json RigidJson(const Eigen::Isometry3d& X) {
+  nlohmann::ordered_json a = nlohmann::ordered_json::array();
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 4; ++c) a.push_back(c < 3 ? X.linear()(r, c) : X.translation()[r]);
+  }
+  return a;
+}
+
+}  // namespace
+
+void WriteRegisteredGrasps(const std::string& file, spec::WorkTypeId id, const std::string& gripper_name,
+                           const std::vector<grasp::RegisteredGrasp>& grasps) {
+  using ojson = nlohmann::ordered_json;  // Keeps the file's key order.
+  (void)spec::cell::ReadRoot(file);      // Readable JSON object, or a clear error.
+  ojson root;
+  {
+    std::ifstream in(file);
+    root = ojson::parse(in);
+  }
+  if (!root.contains("work_types") || !root["work_types"].is_array()) Fail(file, "work_types", "missing or not an array");
+  ojson* entry = nullptr;
+  for (ojson& t : root["work_types"]) {
+    if (t.is_object() && t.contains("id") && t["id"].is_number_unsigned() && t["id"].get<spec::WorkTypeId>() == id) entry = &t;
+  }
+  if (entry == nullptr) Fail(file, "work_types", "no work type with id " + std::to_string(id));
+  if (gripper_name.empty()) Fail(file, "grippers", "a gripper name must not be empty");
+  ojson list = ojson::array();
+  for (const auto& g : grasps) {
+    if (!(g.X_OG.matrix().allFinite() && std::isfinite(g.opening_m) && std::isfinite(g.quality))) {
+      throw spec::SpecError("grasps", "a grasp to write is not finite");
+    }
+    list.push_back({{"X_OG", RigidJson(g.X_OG)}, {"opening_m", g.opening_m}, {"quality", g.quality}});
+  }
+  if (!entry->contains("grasps") || !(*entry)["grasps"].is_object()) (*entry)["grasps"] = ojson::object();
+  (*entry)["grasps"][gripper_name] = std::move(list);
+  const std::string temp = file + ".tmp";
+  {
+    std::ofstream out(temp);
+    if (!out) Fail(file, "", "cannot write " + temp);
+    WriteReadable(out, root, 0);
+    out << "\n";
+    if (!out) Fail(file, "", "write failed: " + temp);
+  }
+  std::error_code ec;
+  fs::rename(temp, file, ec);
+  if (ec) Fail(file, "", "cannot replace the file: " + ec.message());
+}
+
 WorkTypeDatabase WorkTypeDatabase::FromCellFile(const std::string& file, std::string cache_dir) {
   json root = spec::cell::ReadRoot(file);
   if (!root.contains("work_types")) Fail(file, "work_types", "missing");
@@ -255,9 +337,25 @@ WorkTypeDatabase WorkTypeDatabase::FromCellFile(const std::string& file, std::st
       type.symmetries_detected = true;
     }
     if (j.contains("grasps")) {
-      if (!j["grasps"].is_array()) Fail(file, path + ".grasps", "must be an array");
-      for (std::size_t k = 0; k < j["grasps"].size(); ++k) {
-        type.grasps_X_OG.push_back(Rigid(j["grasps"][k], file, path + ".grasps[" + std::to_string(k) + "]"));
+      const std::string gp = path + ".grasps";
+      if (!j["grasps"].is_object()) Fail(file, gp, "must be an object: gripper name -> list of grasps");
+      for (auto it = j["grasps"].begin(); it != j["grasps"].end(); ++it) {
+        const std::string lp = gp + "." + it.key();
+        if (!it.value().is_array()) Fail(file, lp, "must be an array");
+        std::vector<grasp::RegisteredGrasp>& registered = type.grasps[it.key()];
+        for (std::size_t k = 0; k < it.value().size(); ++k) {
+          const std::string ep = lp + "[" + std::to_string(k) + "]";
+          const json& e = it.value()[k];
+          CheckKeys(e, file, ep, {"X_OG", "opening_m", "quality"});
+          if (!e.contains("X_OG")) Fail(file, ep + ".X_OG", "missing");
+          grasp::RegisteredGrasp g;
+          g.X_OG = Rigid(e["X_OG"], file, ep + ".X_OG");
+          g.opening_m = e.contains("opening_m") ? Number(e["opening_m"], file, ep + ".opening_m") : 0.0;
+          g.quality = e.contains("quality") ? Number(e["quality"], file, ep + ".quality") : 1.0;
+          if (g.opening_m < 0) Fail(file, ep + ".opening_m", "must be >= 0");
+          if (g.quality < 0 || g.quality > 1) Fail(file, ep + ".quality", "must be in [0, 1]");
+          registered.push_back(g);
+        }
       }
     }
     db.Add(std::move(type));

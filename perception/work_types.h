@@ -15,7 +15,10 @@
 ///           "discrete": [[r00, r01, r02, tx, r10, ..., r22, tz]],  // 3x4 row-major, t in m
 ///           "continuous": [{"axis": [0, 0, 1], "offset": [0, 0, 0]}]  // offset in m
 ///         },
-///         "grasps": [[...12 numbers, X_OG 3x4 row-major, t in m...]],  // optional
+///         "grasps": {                      // optional: registered grasps per gripper name
+///           "robotiq_2f85_class": [{"X_OG": [...12 numbers, 3x4 row-major, t in m...],
+///                                   "opening_m": 0.05, "quality": 0.9}]  // both optional
+///         },                               // (binpick grasps generate writes them)
 ///         "detection": {"sampling_ratio": 0.05, ...}  // optional PoseEstimationParams fields
 ///     } ] }
 ///
@@ -31,6 +34,7 @@
 
 #include <Eigen/Geometry>
 
+#include "grasp/grasp_generation.h"
 #include "module/spec/types.h"
 #include "perception/geometry/errors.h"
 #include "perception/geometry/mesh.h"
@@ -52,7 +56,9 @@ struct WorkType {
   /// The symmetries; `symmetries_detected` says they were found from the mesh, not given.
   SymmetryReport symmetries;
   bool symmetries_detected = false;
-  std::vector<Eigen::Isometry3d> grasps_X_OG;  ///< Registered grasps in the work frame.
+  /// Registered grasps (X_OG in the work frame) by gripper name. An opening of 0 means the
+  /// gripper's stroke; quality defaults to 1.
+  std::map<std::string, std::vector<grasp::RegisteredGrasp>> grasps;
   PoseEstimationParams detection;
 };
 
@@ -72,6 +78,14 @@ WorkType MakeWorkTypeFromCloud(spec::WorkTypeId id, const std::string& name, con
 /// Where pose models are cached: $BINPICK_CACHE_DIR, else $XDG_CACHE_HOME/binpick, else
 /// $HOME/.cache/binpick; empty when none of them is set.
 std::string DefaultCacheDir();
+
+/// Writes `grasps` as the registered grasps of `gripper_name` into work type `id` of a cell
+/// file, replacing that gripper's earlier ones and keeping everything else of the file (it is
+/// written back with two-space indentation, number arrays on one line). Atomic: a temporary
+/// file renamed over the original. Throws spec::SpecError for an unreadable file or an unknown
+/// work type id.
+void WriteRegisteredGrasps(const std::string& cell_file, spec::WorkTypeId id, const std::string& gripper_name,
+                           const std::vector<grasp::RegisteredGrasp>& grasps);
 
 class WorkTypeDatabase {
  public:

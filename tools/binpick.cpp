@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   binpick::tools::AddValidateCommand(app);
   binpick::tools::AddDetectCommand(app);
   binpick::tools::AddDatasetCommand(app);
+  binpick::tools::AddGraspsCommand(app);
   binpick::tools::AddDocsCommand(app);
   try {
     app.parse(argc, argv);

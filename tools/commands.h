@@ -6,6 +6,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "grasp/gripper.h"
 #include "module/spec/error.h"
 #include "perception/geometry/errors.h"
 
@@ -19,8 +20,16 @@ void AddDatasetCommand(CLI::App& app);
 void AddDatasetEvalCommand(CLI::App& dataset);
 /// `binpick detect`.
 void AddDetectCommand(CLI::App& app);
+/// `binpick grasps`: registered grasps generated and written into the cell file.
+void AddGraspsCommand(CLI::App& app);
 /// `binpick docs spec-mapping|state-machine`.
 void AddDocsCommand(CLI::App& app);
+
+/// The gripper a command uses: `name` among the cell file's grippers (with a cell file that has
+/// some), else among the built-in "parallel" (Robotiq 2F-85 class) and "suction" (20 mm cup);
+/// an empty name takes the first. Throws spec::SpecError naming the known grippers for an
+/// unknown name, or for a bad cell file.
+grasp::Gripper ChooseGripper(const std::string& cell, const std::string& name);
 
 /// The pose model cache options of the commands that detect (`--cache DIR`, `--no-cache`).
 inline void AddModelCacheOptions(CLI::App* cmd, std::string& cache, bool& no_cache) {

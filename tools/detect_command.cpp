@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "datasets/bop.h"
+#include "datasets/generate.h"
 #include "datasets/visualize.h"
 #include "module/spec/error.h"
 #include "module/spec/json.h"
@@ -42,12 +43,15 @@ struct DetectArgs {
   std::string cache = perception::DefaultCacheDir();
   bool no_cache = false;
   bool grasps = false;
+  std::string gripper;
 };
 
 // What the command works on, whatever the input.
 struct Input {
   perception::StampedDepthFrame frame;
   std::string description;
+  /// A BOP dataset's scenery (the bin), world frame, when it has DIR/scenery.json.
+  std::vector<perception::WorkDetectorOptions::Obstacle> obstacles;
 };
 
 Input ReadInput(const DetectArgs& args) {
@@ -72,6 +76,9 @@ Input ReadInput(const DetectArgs& args) {
     in.frame.X_WS = image.X_CW.inverse();
     in.frame.stamp = std::chrono::system_clock::now();
     in.description = args.bop + " scene " + std::to_string(args.scene) + " image " + std::to_string(args.image);
+    if (const auto scenery = datasets::ReadBopScenery(args.bop)) {
+      for (const auto& o : datasets::SceneryObjects(*scenery)) in.obstacles.push_back({*o.mesh, o.X_WO});
+    }
     return in;
   }
   throw geometry::GeometryError(args.bop, "scene " + std::to_string(args.scene) + " has no image " +
@@ -146,16 +153,9 @@ int RunDetect(const DetectArgs& args) {
     perception::WorkDetectorOptions options;
     options.max_results = args.top;
     options.min_confidence = args.min_confidence;
-    if (args.grasps) {
-      options.gripper = grasp::ParallelGripper{};
-      if (!args.cell.empty()) {
-        for (const grasp::Gripper& g : grasp::GrippersFromCellFile(args.cell)) {
-          if (g.kind == grasp::GripperKind::kParallel) {
-            options.gripper = g.parallel;
-            break;
-          }
-        }
-      }
+    if (args.grasps || !args.gripper.empty()) {
+      options.gripper = ChooseGripper(args.cell, args.gripper);
+      options.obstacles = input.obstacles;
       // A cloud or a BOP image without the camera's pose: its frame is the world, and the
       // camera looks into the bin along its optical axis.
       if (input.frame.X_WS.isApprox(Eigen::Isometry3d::Identity())) options.into_bin_W = Eigen::Vector3d::UnitZ();
@@ -247,8 +247,11 @@ void AddDetectCommand(CLI::App& app) {
   cmd->add_flag("--json", args->json, "print the work recognition result list as JSON (spec 3.2.1.16)");
   cmd->add_flag("--grasps", args->grasps,
                 "also give each part its best collision-free grasp and graspability, best first (the cell's first "
-                "parallel gripper with --cell, else a Robotiq 2F-85-class gripper; grasps generated from the mesh "
-                "when the work type registers none)");
+                "gripper with --cell, else a Robotiq 2F-85-class gripper; the work type's registered grasps for that "
+                "gripper, else grasps generated from the mesh). A BOP dataset's bin (DIR/scenery.json) is an obstacle");
+  cmd->add_option("--gripper", args->gripper,
+                  "with grasps: the gripper by name, one of the cell file's (--cell), else parallel or suction "
+                  "(built-in); implies --grasps");
   cmd->add_option("--overlay", args->overlay, "write the depth image with each part's outline and rank (PNG)");
   cmd->add_option("--timeout", args->timeout, "stop the search after this many seconds (0: none)");
   AddModelCacheOptions(cmd, args->cache, args->no_cache);

@@ -97,7 +97,7 @@ TEST(WorkDetector, WithAGripperEveryResultHasItsGraspAndGraspability) {
   Cell c = MakeCell();
   CountingSource source(c.frame);
   WorkDetectorOptions options;
-  options.gripper = grasp::ParallelGripper{};
+  options.gripper = grasp::Gripper{"2f85", grasp::GripperKind::kParallel, {}, {}};
   ModelBasedWorkDetector detector(c.db, source, options);
   const auto results = detector.Recognize(Request(19, {-0.2, -0.2, -0.05}, {0.2, 0.2, 0.2}), {});
   ASSERT_FALSE(results.works.empty());
@@ -119,8 +119,44 @@ TEST(WorkDetector, WithAGripperEveryResultHasItsGraspAndGraspability) {
   const Eigen::Isometry3d X_WG = c.frame.X_WS * spec::ToIsometry(best.pose) * spec::ToIsometry(*best.grasp_pose);
   EXPECT_LT(X_WG.linear().col(2).z(), -std::cos(M_PI / 4) + 1e-6);
   // A gripper with a bad field is refused up front.
-  options.gripper->stroke_m = -1;
+  options.gripper->parallel.stroke_m = -1;
   EXPECT_THROW(ModelBasedWorkDetector(c.db, source, options), spec::SpecError);
+  options.gripper->parallel.stroke_m = 0.085;
+  options.obstacles.push_back({});  // An obstacle without a mesh.
+  EXPECT_THROW(ModelBasedWorkDetector(c.db, source, options), spec::SpecError);
+}
+
+TEST(WorkDetector, WithASuctionCupTheLonePartIsTakenFromAbove) {
+  Cell c = MakeCell();
+  CountingSource source(c.frame);
+  WorkDetectorOptions options;
+  options.gripper = grasp::Gripper{"cup", grasp::GripperKind::kSuction, {}, {}};
+  // A 12 mm cup: obj_19's faces have few 24 mm flat squares (the default cup's), none of them up.
+  options.gripper->suction.cup_diameter_m = 0.012;
+  options.gripper->suction.min_flat_patch_m = 0.015;
+  ModelBasedWorkDetector detector(c.db, source, options);
+  const auto results = detector.Recognize(Request(19, {-0.2, -0.2, -0.05}, {0.2, 0.2, 0.2}), {});
+  ASSERT_FALSE(results.works.empty());
+  const auto& best = results.works.front();
+  ASSERT_TRUE(best.grasp_pose.has_value());
+  EXPECT_GT(*best.graspability, 0.3);
+  const Eigen::Isometry3d X_WG = c.frame.X_WS * spec::ToIsometry(best.pose) * spec::ToIsometry(*best.grasp_pose);
+  EXPECT_LT(X_WG.linear().col(2).z(), -std::cos(M_PI / 4) + 1e-6);
+  // A known obstacle the sensor does not see, a slab 15 mm over the part's top: no grasp, for
+  // either gripper, and the part is still reported (graspability 0).
+  const double top = c.db.Get(19).mesh.Transformed(c.X_WO).BoundingBox().max().z();
+  for (const auto kind : {grasp::GripperKind::kSuction, grasp::GripperKind::kParallel}) {
+    WorkDetectorOptions covered = options;
+    covered.gripper->kind = kind;
+    covered.obstacles.push_back({datasets::BoxMesh({0.3, 0.3, 0.01}), Eigen::Isometry3d(Eigen::Translation3d(0.02, 0.01, top + 0.02))});
+    ModelBasedWorkDetector blocked(c.db, source, covered);
+    const auto none = blocked.Recognize(Request(19, {-0.2, -0.2, -0.05}, {0.2, 0.2, 0.2}), {});
+    ASSERT_FALSE(none.works.empty());
+    for (const auto& w : none.works) {
+      EXPECT_EQ(*w.graspability, 0.0);
+      EXPECT_FALSE(w.grasp_pose.has_value());
+    }
+  }
 }
 
 TEST(WorkDetector, AnAreaWithoutThePartYieldsNothing) {

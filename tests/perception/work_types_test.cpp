@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "module/spec/error.h"
 #include "tests/support/scratch_dir.h"
@@ -50,15 +51,23 @@ TEST(WorkTypes, GivenSymmetriesGraspsAndParametersAreTaken) {
   const fs::path dir = scratch.path();
   const auto db = WorkTypeDatabase::FromCellFile(
       WriteCell(dir, Entry(7, R"(, "name": "plug", "symmetries": {"continuous": [{"axis": [0, 0, 2]}]},
-        "grasps": [[1, 0, 0, 0.01, 0, 1, 0, 0, 0, 0, 1, 0.02]], "detection": {"sampling_ratio": 0.04})"))
+        "grasps": {"2f85": [{"X_OG": [1, 0, 0, 0.01, 0, 1, 0, 0, 0, 0, 1, 0.02], "opening_m": 0.04, "quality": 0.5},
+                            {"X_OG": [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0]}]},
+        "detection": {"sampling_ratio": 0.04})"))
           .string(),
       "");
   const WorkType& t = db.Get(7);
   EXPECT_FALSE(t.symmetries_detected);
   ASSERT_EQ(t.symmetries.continuous.size(), 1u);
   EXPECT_TRUE(t.symmetries.continuous[0].axis.isApprox(Eigen::Vector3d::UnitZ()));
-  ASSERT_EQ(t.grasps_X_OG.size(), 1u);
-  EXPECT_NEAR(t.grasps_X_OG[0].translation().z(), 0.02, 1e-12);
+  ASSERT_EQ(t.grasps.size(), 1u);
+  const auto& grasps = t.grasps.at("2f85");
+  ASSERT_EQ(grasps.size(), 2u);
+  EXPECT_NEAR(grasps[0].X_OG.translation().z(), 0.02, 1e-12);
+  EXPECT_EQ(grasps[0].opening_m, 0.04);
+  EXPECT_EQ(grasps[0].quality, 0.5);
+  EXPECT_EQ(grasps[1].opening_m, 0.0);  // The stroke.
+  EXPECT_EQ(grasps[1].quality, 1.0);
   EXPECT_DOUBLE_EQ(t.detection.sampling_ratio, 0.04);
 }
 
@@ -70,11 +79,47 @@ TEST(WorkTypes, BadCellFilesNameTheField) {
   EXPECT_NE(ErrorOf(WriteCell(dir, R"({"id": 1, "mesh": "nope.stl", "unit": "mm"})")).find("no such file"), std::string::npos);
   EXPECT_NE(ErrorOf(WriteCell(dir, R"({"id": -1, "mesh": "x", "unit": "mm"})")).find("work_types[0].id"), std::string::npos);
   EXPECT_NE(ErrorOf(WriteCell(dir, "{\"id\": 1, \"mesh\": \"" + kParts + "/obj_19.stl\", \"unit\": \"in\"}")).find("work_types[0].unit"), std::string::npos);
-  EXPECT_NE(ErrorOf(WriteCell(dir, Entry(1, R"(, "grasps": [[2, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0]])"))).find("not a rotation"), std::string::npos);
+  EXPECT_NE(ErrorOf(WriteCell(dir, Entry(1, R"(, "grasps": {"g": [{"X_OG": [2, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0]}]})"))).find("work_types[0].grasps.g[0].X_OG"), std::string::npos);
+  EXPECT_NE(ErrorOf(WriteCell(dir, Entry(1, R"(, "grasps": [[1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0]])"))).find("gripper name"), std::string::npos);
+  EXPECT_NE(ErrorOf(WriteCell(dir, Entry(1, R"(, "grasps": {"g": [{"X_OG": [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0], "quality": 2}]})"))).find("grasps.g[0].quality"), std::string::npos);
+  EXPECT_NE(ErrorOf(WriteCell(dir, Entry(1, R"(, "grasps": {"g": [{"pose": []}]})"))).find("grasps.g[0].pose: unknown key"), std::string::npos);
   EXPECT_NE(ErrorOf(WriteCell(dir, Entry(1, R"(, "detection": {"sampling_ratio": 0.9})"))).find("sampling_ratio"), std::string::npos);
   std::ofstream(dir / "broken.json") << "{\"work_types\": [";
   EXPECT_NE(ErrorOf(dir / "broken.json").find("not valid JSON"), std::string::npos);
   EXPECT_NE(ErrorOf(dir / "missing.json").find("cannot open"), std::string::npos);
+}
+
+TEST(WorkTypes, WrittenGraspsAreReadBackAndTheRestOfTheFileStays) {
+  const binpick::testing::ScratchDir scratch("binpick_wt");
+  const fs::path cell = WriteCell(scratch.path(), Entry(3, R"(, "name": "z part")") + "," + Entry(5));
+  std::vector<grasp::RegisteredGrasp> grasps(3);
+  for (int i = 0; i < 3; ++i) {
+    grasps[i].X_OG = Eigen::Translation3d(0.001 * i, -0.0123456789, 0.3) * Eigen::AngleAxisd(0.7 * i, Eigen::Vector3d(1, 2, 3).normalized());
+    grasps[i].opening_m = 0.01 * (i + 1);
+    grasps[i].quality = 0.25 * i;
+  }
+  WriteRegisteredGrasps(cell.string(), 5, "cup", {grasps[0]});
+  WriteRegisteredGrasps(cell.string(), 5, "2f85", grasps);
+  WriteRegisteredGrasps(cell.string(), 5, "cup", {grasps[1], grasps[2]});  // Replaces the first.
+  const auto db = WorkTypeDatabase::FromCellFile(cell.string(), "");
+  EXPECT_TRUE(db.Get(3).grasps.empty());
+  EXPECT_EQ(db.Get(3).name, "z part");
+  const auto& back = db.Get(5).grasps;
+  ASSERT_EQ(back.size(), 2u);
+  ASSERT_EQ(back.at("2f85").size(), 3u);
+  ASSERT_EQ(back.at("cup").size(), 2u);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_TRUE(back.at("2f85")[i].X_OG.isApprox(grasps[i].X_OG, 1e-15));
+    EXPECT_EQ(back.at("2f85")[i].opening_m, grasps[i].opening_m);
+    EXPECT_EQ(back.at("2f85")[i].quality, grasps[i].quality);
+  }
+  EXPECT_EQ(back.at("cup")[0].opening_m, grasps[1].opening_m);
+  // The key order people wrote stays: "id" before "mesh" in the rewritten file.
+  std::stringstream text;
+  text << std::ifstream(cell).rdbuf();
+  EXPECT_LT(text.str().find("\"id\""), text.str().find("\"mesh\""));
+  EXPECT_THROW(WriteRegisteredGrasps(cell.string(), 99, "cup", grasps), spec::SpecError);
+  EXPECT_THROW(WriteRegisteredGrasps((scratch.path() / "none.json").string(), 5, "cup", grasps), spec::SpecError);
 }
 
 TEST(WorkTypes, UnknownWorkTypeIsAClearError) {
