@@ -41,6 +41,12 @@ struct GraspEvaluator::Impl {
     }
     return -1;
   }
+  // "the target", "the scenery (object 31)", "another part (object 3)".
+  [[nodiscard]] std::string Name(long object, std::size_t target) const {
+    if (object == static_cast<long>(target)) return "the target";
+    const bool scenery = objects[static_cast<std::size_t>(object)].label < 0;
+    return std::string(scenery ? "the scenery" : "another part") + " (object " + std::to_string(object) + ")";
+  }
   void CheckTarget(std::size_t target) const {
     if (target >= objects.size()) {
       throw spec::SpecError("target", "object " + std::to_string(target) + " of " + std::to_string(objects.size()));
@@ -94,7 +100,7 @@ GraspOutcome GraspEvaluator::Parallel(std::size_t target, const Eigen::Isometry3
     const auto boxes = grasp::OpenGripperBoxes(g, X, opening, true);
     for (std::size_t b = 0; b < 3; ++b) {
       const long hit = impl_->FirstTouched(boxes[b], -1);
-      if (hit >= 0) return {false, "the open gripper touches object " + std::to_string(hit)};
+      if (hit >= 0) return {false, "the open gripper touches " + impl_->Name(hit, target)};
     }
     if (impl_->FirstTouched(boxes[3], static_cast<long>(target)) >= 0) {
       return {false, "another object where the fingers close"};
@@ -126,8 +132,62 @@ GraspOutcome GraspEvaluator::Suction(std::size_t target, const Eigen::Isometry3d
     if ((part.X_WO.linear() * n).dot(-z) < cos_normal) return {false, "the cup is not on a flat patch"};
   }
   const long hit = impl_->FirstTouched(grasp::SuctionBodyBox(g, X_WG), -1);
-  if (hit >= 0) return {false, "the cup's body touches object " + std::to_string(hit)};
+  if (hit >= 0) return {false, "the cup's body touches " + impl_->Name(hit, target)};
   return {true, ""};
+}
+
+void GraspSummary::Add(const GraspSummary& o) {
+  images += o.images;
+  offered += o.offered;
+  top1_ok += o.top1_ok;
+  top5_ok += o.top5_ok;
+  top5_slots += o.top5_slots;
+  for (const auto& [reason, n] : o.failures) failures[reason] += n;
+}
+
+GraspScorer::GraspScorer(std::shared_ptr<const geometry::TriangleMesh> part) : part_(std::move(part)) {
+  if (!part_ || part_->triangles.empty()) throw geometry::GeometryError("grasp scorer: the part mesh is empty");
+  centre_O_ = part_->BoundingBox().center();
+  diameter_ = part_->Diameter();
+}
+
+void GraspScorer::AddImage(const std::vector<SceneObject>& scene, const std::vector<OfferedGrasp>& offered,
+                           const grasp::Gripper& gripper) {
+  const GraspEvaluator evaluator(scene);
+  GraspSummary add;
+  add.images = 1;
+  add.offered = offered.empty() ? 0 : 1;
+  for (std::size_t k = 0; k < offered.size() && k < 5; ++k) {
+    const OfferedGrasp& o = offered[k];
+    const Eigen::Vector3d centre = o.X_WO * centre_O_;
+    double nearest = 0.5 * diameter_;
+    long target = -1;
+    for (std::size_t i = 0; i < scene.size(); ++i) {
+      if (scene[i].label < 0 || scene[i].mesh.get() != part_.get()) continue;
+      const double d = (scene[i].X_WO * centre_O_ - centre).norm();
+      if (d < nearest) {
+        nearest = d;
+        target = static_cast<long>(i);
+      }
+    }
+    GraspOutcome outcome{false, "no true part there"};
+    if (target >= 0) {
+      const auto t = static_cast<std::size_t>(target);
+      outcome = gripper.kind == grasp::GripperKind::kParallel
+                    ? evaluator.Parallel(t, o.X_WG, o.opening_m, gripper.parallel)
+                    : evaluator.Suction(t, o.X_WG, gripper.suction);
+    }
+    ++add.top5_slots;
+    if (outcome.success) {
+      ++add.top5_ok;
+      if (k == 0) ++add.top1_ok;
+    } else {
+      // Counted by kind: "... touches another part (object 3)" -> "... touches another part".
+      const std::string& reason = outcome.reason;
+      ++add.failures[reason.substr(0, reason.find(" (object"))];
+    }
+  }
+  summary_.Add(add);
 }
 
 }  // namespace binpick::datasets

@@ -109,6 +109,75 @@ void WriteDetectionOverlay(const std::string& path, const geometry::DepthImage& 
                   cv::Scalar(0, 0, 0), cv::FILLED);
     cv::putText(image, item.label, origin, cv::FONT_HERSHEY_SIMPLEX, font, colour, thickness, cv::LINE_AA);
   }
+  // The grasps last, over every outline: each box's silhouette (the hull of its corners).
+  for (std::size_t k = items.size(); k-- > 0;) {
+    const auto& boxes = items[k].grasp_boxes_C;
+    std::vector<cv::Point2f> centres;
+    for (const grasp::GripperBox& b : boxes) {
+      std::vector<cv::Point2f> corners;
+      for (int c = 0; c < 8; ++c) {
+        const Eigen::Vector3d local(((c & 1) ? 0.5 : -0.5) * b.size.x(), ((c & 2) ? 0.5 : -0.5) * b.size.y(),
+                                    ((c & 4) ? 0.5 : -0.5) * b.size.z());
+        const Eigen::Vector3d p = b.X_AB * local;
+        if (!(p.z() > 1e-6)) break;
+        const Eigen::Vector2d uv = K.Project(p);
+        corners.emplace_back(static_cast<float>(uv.x()), static_cast<float>(uv.y()));
+      }
+      if (corners.size() != 8) continue;
+      std::vector<cv::Point2f> hull_f;
+      cv::convexHull(corners, hull_f);
+      std::vector<cv::Point> hull;
+      for (const auto& q : hull_f) hull.emplace_back(static_cast<int>(std::lround(q.x)), static_cast<int>(std::lround(q.y)));
+      const int thickness = static_cast<int>(std::lround(1.5 * scale));
+      cv::polylines(image, std::vector<std::vector<cv::Point>>{hull}, true, cv::Scalar(0, 0, 0), thickness + 2, cv::LINE_AA);
+      cv::polylines(image, std::vector<std::vector<cv::Point>>{hull}, true, cv::Scalar(255, 255, 255), thickness, cv::LINE_AA);
+      const Eigen::Vector2d c = K.Project(b.X_AB.translation());
+      centres.emplace_back(static_cast<float>(c.x()), static_cast<float>(c.y()));
+    }
+    if (centres.size() >= 2) {
+      cv::line(image, centres[0], centres[1], cv::Scalar(255, 255, 255), static_cast<int>(std::lround(scale)), cv::LINE_AA);
+    }
+  }
+  if (!cv::imwrite(path, image)) throw geometry::GeometryError(path, "cannot write PNG");
+}
+
+void WriteGraspabilityHeatMap(const std::string& path, const geometry::DepthImage& depth,
+                              const grasp::GraspabilityMap& map) {
+  if (map.scale < 1 || map.score.size() != static_cast<std::size_t>(map.width) * map.height ||
+      map.width != (depth.width + map.scale - 1) / map.scale || map.height != (depth.height + map.scale - 1) / map.scale) {
+    throw geometry::GeometryError(path, "the graspability map does not belong to this depth image");
+  }
+  cv::Mat image;
+  cv::cvtColor(FalseColour(depth, 0, 0), image, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(image, image, cv::COLOR_GRAY2BGR);
+  cv::Mat score(map.height, map.width, CV_32F);
+  for (int v = 0; v < map.height; ++v) {
+    for (int u = 0; u < map.width; ++u) score.at<float>(v, u) = map.score[static_cast<std::size_t>(v) * map.width + u];
+  }
+  cv::Mat full;
+  cv::resize(score, full, cv::Size(map.width * map.scale, map.height * map.scale), 0, 0, cv::INTER_LINEAR);
+  full = full(cv::Rect(0, 0, depth.width, depth.height));
+  cv::Mat score8, heat;
+  full.convertTo(score8, CV_8U, 255);
+  cv::applyColorMap(score8, heat, cv::COLORMAP_JET);
+  for (int v = 0; v < depth.height; ++v) {
+    for (int u = 0; u < depth.width; ++u) {
+      const float a = std::clamp(full.at<float>(v, u), 0.0f, 1.0f);
+      if (a <= 0.02f) continue;  // The depth shows through where nothing is graspable.
+      const float w = 0.35f + 0.5f * a;
+      cv::Vec3b& px = image.at<cv::Vec3b>(v, u);
+      const cv::Vec3b& h = heat.at<cv::Vec3b>(v, u);
+      for (int c = 0; c < 3; ++c) px[c] = static_cast<std::uint8_t>((1 - w) * px[c] + w * h[c]);
+    }
+  }
+  const double scale = std::max(1.0, depth.width / 640.0);
+  for (const auto& c : map.candidates) {
+    const cv::Point2d centre(c.u, c.v), d(std::cos(c.angle_rad), std::sin(c.angle_rad));
+    const double half = 10 * scale;
+    cv::line(image, centre - half * d, centre + half * d, cv::Scalar(0, 0, 0), static_cast<int>(std::lround(3 * scale)), cv::LINE_AA);
+    cv::line(image, centre - half * d, centre + half * d, cv::Scalar(255, 255, 255), static_cast<int>(std::lround(scale)), cv::LINE_AA);
+    cv::circle(image, centre, static_cast<int>(std::lround(2 * scale)), cv::Scalar(255, 255, 255), cv::FILLED, cv::LINE_AA);
+  }
   if (!cv::imwrite(path, image)) throw geometry::GeometryError(path, "cannot write PNG");
 }
 

@@ -8,6 +8,8 @@
 
 #include <Eigen/Geometry>
 
+#include "grasp/graspability.h"
+#include "grasp/gripper.h"
 #include "perception/geometry/depth_image.h"
 #include "perception/geometry/mesh.h"
 
@@ -23,6 +25,9 @@ void WriteFalseColourDepth(const std::string& path, const geometry::DepthImage& 
 struct OverlayItem {
   Eigen::Isometry3d X_CO = Eigen::Isometry3d::Identity();
   std::string label;  ///< e.g. "1: 0.87" (rank and confidence).
+  /// The chosen grasp, if any: the gripper's boxes at the grasp in the camera frame (fingers,
+  /// or the cup), outlined in white with the closing line between the first two.
+  std::vector<grasp::GripperBox> grasp_boxes_C;
 };
 
 /// The depth image in grey with each item's model silhouette outlined and labelled at its
@@ -31,6 +36,12 @@ struct OverlayItem {
 void WriteDetectionOverlay(const std::string& path, const geometry::DepthImage& depth,
                            const geometry::PinholeIntrinsics& K, const geometry::TriangleMesh& model,
                            const std::vector<OverlayItem>& items);
+
+/// The graspability map (graspability.h) as a heat map over the grey depth image: transparent
+/// where 0, through blue and yellow to red at 1; each candidate a white dot with its closing
+/// direction. Throws GeometryError for sizes that disagree or a PNG that cannot be written.
+void WriteGraspabilityHeatMap(const std::string& path, const geometry::DepthImage& depth,
+                              const grasp::GraspabilityMap& map);
 
 /// Labels as a PNG: each label >= 0 a distinct colour, scenery grey, nothing black.
 void WriteLabelImage(const std::string& path, const std::vector<std::int32_t>& labels, int width,

@@ -99,6 +99,8 @@ struct GraspChecker::Impl {
   Eigen::Vector3d opening_S;
   Grid scene;
   std::vector<std::unique_ptr<fcl::CollisionObjectd>> obstacles;
+  const GraspabilityMap* map = nullptr;
+  const geometry::PinholeIntrinsics* K = nullptr;
 
   [[nodiscard]] bool HitsObstacle(const Obb& box) const {
     const Eigen::Vector3d size = (2 * box.half).cast<double>() + Eigen::Vector3d::Constant(2 * params.margin_m);
@@ -111,6 +113,15 @@ struct GraspChecker::Impl {
 void GraspChecker::AddObstacle(const geometry::TriangleMesh& mesh, const Eigen::Isometry3d& X_SM) {
   if (mesh.triangles.empty()) throw geometry::GeometryError("grasp check: an obstacle mesh is empty");
   impl_->obstacles.push_back(internal::MeshObject(mesh, X_SM));
+}
+
+void GraspChecker::SetMap(const GraspabilityMap& map, const geometry::PinholeIntrinsics& K) {
+  if (map.score.size() != static_cast<std::size_t>(map.width) * map.height) {
+    throw SpecError("map", "its score has " + std::to_string(map.score.size()) + " values for " +
+                               std::to_string(map.width) + " x " + std::to_string(map.height));
+  }
+  impl_->map = &map;
+  impl_->K = &K;
 }
 
 void GraspCheckParams::Validate() const {
@@ -151,10 +162,25 @@ GraspChecker::GraspChecker(const geometry::PointCloud& scene_S, const Eigen::Vec
   const float voxel = static_cast<float>(params.scene_voxel_m);
   const bool organised = scene_S.height > 1 && static_cast<std::size_t>(scene_S.width) * scene_S.height == scene_S.size();
   if (voxel > 0 && organised) {
-    // An organised cloud (a depth image's): every second pixel of every second row, about
-    // 2 mm apart at a VGA camera's working distance, without hashing every point.
-    for (int v = 0; v < scene_S.height; v += 2) {
-      for (int u = 0; u < scene_S.width; u += 2) {
+    // An organised cloud (a depth image's): every k-th pixel of every k-th row, k chosen from
+    // the median spacing of neighbouring pixels so that points are about a voxel apart (k = 2
+    // for VGA at 0.6 m, 4 for 1280 x 1024 at 0.75 m), without hashing every point.
+    std::vector<float> gaps;
+    for (int v = scene_S.height / 8; v < scene_S.height; v += std::max(1, scene_S.height / 8)) {
+      for (int u = 0; u + 1 < scene_S.width; u += 7) {
+        const Eigen::Vector3f& a = scene_S.points[static_cast<std::size_t>(v) * scene_S.width + u];
+        const Eigen::Vector3f& b = scene_S.points[static_cast<std::size_t>(v) * scene_S.width + u + 1];
+        if (a.allFinite() && b.allFinite()) gaps.push_back((a - b).norm());
+      }
+    }
+    int step = 2;
+    if (!gaps.empty()) {
+      std::nth_element(gaps.begin(), gaps.begin() + static_cast<std::ptrdiff_t>(gaps.size() / 2), gaps.end());
+      const float gap = gaps[gaps.size() / 2];
+      if (gap > 0) step = std::clamp(static_cast<int>(voxel / gap), 1, 16);
+    }
+    for (int v = 0; v < scene_S.height; v += step) {
+      for (int u = 0; u < scene_S.width; u += step) {
         const Eigen::Vector3f& p = scene_S.points[static_cast<std::size_t>(v) * scene_S.width + u];
         if (p.allFinite()) points.push_back(p);
       }
@@ -203,13 +229,9 @@ GraspChecker::Shape ParallelShape(const ParallelGripper& gripper, const geometry
 GraspChecker::Shape SuctionShape(const SuctionGripper& gripper) {
   gripper.Validate();
   GraspChecker::Shape shape;
-  // Box 0: the cup and bellows, from the lip back to the body (square, a little larger than
-  // the round cup); 1: the body.
+  // Box 0: the cup and bellows (SuctionCupBox); 1: the body.
   shape.boxes = [&gripper](const Eigen::Isometry3d& X_SG, double) {
-    GripperBox cup;
-    cup.X_AB = X_SG * Eigen::Translation3d(0, 0, -0.5 * gripper.bellows_length_m);
-    cup.size = Eigen::Vector3d(gripper.cup_diameter_m, gripper.cup_diameter_m, gripper.bellows_length_m);
-    return std::vector<Obb>{ToObb(cup), ToObb(SuctionBodyBox(gripper, X_SG))};
+    return std::vector<Obb>{ToObb(SuctionCupBox(gripper, X_SG)), ToObb(SuctionBodyBox(gripper, X_SG))};
   };
   shape.measured = 1;
   return shape;
@@ -327,7 +349,9 @@ std::vector<CheckedGrasp> GraspChecker::Run(const geometry::TriangleMesh& part, 
         if (back > 0 && !shape.holds_after_back(c.X_OG, r.opening_m)) continue;
         c.opening_m = r.opening_m;
         c.clearance_m = clearance;
-        c.graspability = confidence * std::min(1.0, static_cast<double>(clearance) / p.clearance_full_m) * 0.5 * (r.quality + 1);
+        c.map_score = impl_->map != nullptr ? MapScoreAt(*impl_->map, *impl_->K, X_SG) : 1.0;
+        c.graspability = confidence * std::min(1.0, static_cast<double>(clearance) / p.clearance_full_m) *
+                         0.5 * (r.quality + 1) * 0.5 * (c.map_score + 1);
         slots[gi] = c;
         break;
       }

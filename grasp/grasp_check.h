@@ -21,7 +21,9 @@
 #include <Eigen/Geometry>
 
 #include "grasp/grasp_generation.h"
+#include "grasp/graspability.h"
 #include "grasp/gripper.h"
+#include "perception/geometry/depth_image.h"
 #include "perception/geometry/mesh.h"
 #include "perception/geometry/point_cloud.h"
 
@@ -36,7 +38,8 @@ struct GraspCheckParams {
   double friction = 0.5;            ///< Coulomb mu, for contacts re-checked after a stop short.
   /// The scene is thinned to one point per cube of this size (0: every point); the collision
   /// test then errs by at most this, well inside `margin_m` plus the gripper's clearance. An
-  /// organised cloud (a depth image's) is thinned to every second pixel of every second row.
+  /// organised cloud (a depth image's) is thinned to every k-th pixel of every k-th row, k from
+  /// the median spacing of neighbouring pixels.
   double scene_voxel_m = 0.002;
   /// Throws spec::SpecError naming the bad field.
   void Validate() const;
@@ -48,7 +51,13 @@ struct CheckedGrasp {
   Eigen::Isometry3d X_OG = Eigen::Isometry3d::Identity();
   double opening_m = 0;
   double clearance_m = 0;  ///< Nearest obstacle point to the open fingers and their sweep at the grasp.
-  /// confidence x min(1, clearance / clearance_full) x (the registered grasp's quality + 1) / 2.
+  /// The depth map's graspability at the grasp (MapScoreAt), 1 when the checker has no map.
+  double map_score = 1;
+  /// confidence x min(1, clearance / clearance_full) x (the registered grasp's quality + 1) / 2
+  /// x (map_score + 1) / 2: the detection's confidence, room around the fingers, how well the
+  /// contacts sit in the friction cones, and how much room the depth map sees for the gripper
+  /// there (Domae's map, smoothed: high deep inside a graspable region, so tolerant of pose
+  /// error). The last two only halve it at worst: the collision test is exact, the terms rank.
   double graspability = 0;
 };
 
@@ -84,6 +93,11 @@ class GraspChecker {
   /// tested against every gripper box with FCL. Throws geometry::GeometryError for an empty
   /// mesh.
   void AddObstacle(const geometry::TriangleMesh& mesh, const Eigen::Isometry3d& X_SM);
+
+  /// The frame's graspability map (graspability.h, for the same gripper kind as the checks) and
+  /// the camera's intrinsics: each grasp's map_score is read from it. Both must outlive the
+  /// checker's use of them.
+  void SetMap(const GraspabilityMap& map, const geometry::PinholeIntrinsics& K);
 
   /// The grasps of `part` at X_SO that pass, best graspability first. `confidence` is the
   /// detection's, in [0, 1]; `surface`, the part's (optional). Throws spec::SpecError for a bad

@@ -366,6 +366,11 @@ GraspabilityMap ParallelMap(const geometry::DepthImage& depth, const geometry::P
   }
   cv::Mat best;
   best8.convertTo(best, CV_32F, 1.0 / 255);
+  out.by_orientation.resize(scores.size());
+  for (std::size_t k = 0; k < scores.size(); ++k) {
+    const cv::Mat& m = scores[k];
+    out.by_orientation[k].assign(m.datastart, m.dataend);  // Continuous CV_8U, map-sized.
+  }
   for (int v = 0; v < out.height; ++v) {
     for (int u = 0; u < out.width; ++u) {
       const std::size_t i = static_cast<std::size_t>(v) * out.width + u;
@@ -499,6 +504,22 @@ GraspabilityMap SuctionMap(const geometry::DepthImage& depth, const geometry::Pi
 }
 
 }  // namespace
+
+double MapScoreAt(const GraspabilityMap& map, const geometry::PinholeIntrinsics& K, const Eigen::Isometry3d& X_SG) {
+  const Eigen::Vector3d p = X_SG.translation();
+  if (!(p.allFinite() && p.z() > 0) || map.width <= 0 || map.height <= 0) return 0.0;
+  const double u = K.fx * p.x() / p.z() + K.cx, v = K.fy * p.y() / p.z() + K.cy;
+  const int mu = static_cast<int>(std::floor(u / map.scale)), mv = static_cast<int>(std::floor(v / map.scale));
+  if (mu < 0 || mv < 0 || mu >= map.width || mv >= map.height) return 0.0;
+  const std::size_t i = static_cast<std::size_t>(mv) * map.width + mu;
+  const Eigen::Vector3d x = X_SG.linear().col(0);
+  if (map.by_orientation.empty() || std::hypot(x.x(), x.y()) < 1e-6) return map.score[i];
+  const auto n = static_cast<int>(map.by_orientation.size());
+  double angle = std::atan2(x.y(), x.x());
+  if (angle < 0) angle += M_PI;
+  const int k = static_cast<int>(std::lround(angle / (M_PI / n))) % n;
+  return map.by_orientation[static_cast<std::size_t>(k)][i] / 255.0;
+}
 
 void GraspabilityParams::Validate() const {
   const auto bad = [](const char* field, const std::string& what) { throw SpecError(field, what); };

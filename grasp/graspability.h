@@ -67,8 +67,17 @@ struct GraspabilityMap {
   int scale = 2;                     ///< Image pixels per map pixel.
   std::vector<float> score;          ///< Row-major, in [0, 1].
   std::vector<std::uint8_t> orientation;  ///< Index of the best orientation per map pixel.
+  /// Parallel: each orientation's smoothed map (row-major, 0..255 for [0, 1]); orientation k
+  /// closes along angle pi k / orientations in the image. Empty for suction.
+  std::vector<std::vector<std::uint8_t>> by_orientation;
   std::vector<GraspCandidate> candidates;  ///< Best first.
 };
+
+/// The map's value for a gripper pose X_SG in the sensor frame: at the pixel its TCP projects
+/// to, for a parallel gripper in the orientation nearest its closing direction's image (the
+/// best orientation when the closing direction is along the optical axis), for a suction cup
+/// the map there. 0 outside the image or behind the camera.
+double MapScoreAt(const GraspabilityMap& map, const geometry::PinholeIntrinsics& K, const Eigen::Isometry3d& X_SG);
 
 /// Throws spec::SpecError for bad parameters, a bad gripper, or a depth image whose size
 /// disagrees with the intrinsics. NaN, infinite and non-positive depths count as unmeasured

@@ -74,6 +74,13 @@ std::vector<GripperBox> OpenGripperBoxes(const ParallelGripper& g, const Eigen::
   return boxes;
 }
 
+GripperBox SuctionCupBox(const SuctionGripper& g, const Eigen::Isometry3d& X_AG) {
+  GripperBox b;
+  b.X_AB = X_AG * Eigen::Translation3d(0, 0, -0.5 * g.bellows_length_m);
+  b.size = Eigen::Vector3d(g.cup_diameter_m, g.cup_diameter_m, g.bellows_length_m);
+  return b;
+}
+
 GripperBox SuctionBodyBox(const SuctionGripper& g, const Eigen::Isometry3d& X_AG) {
   constexpr double kBodyLength = 0.05;
   GripperBox b;

@@ -71,6 +71,9 @@ struct GripperBox {
 std::vector<GripperBox> OpenGripperBoxes(const ParallelGripper& gripper, const Eigen::Isometry3d& X_AG,
                                          double opening_m, bool sweep = false);
 
+/// The suction cup and bellows at X_AG, from the lip back to the body: a square box of the cup's
+/// diameter (a little larger than the round cup).
+GripperBox SuctionCupBox(const SuctionGripper& gripper, const Eigen::Isometry3d& X_AG);
 /// The suction gripper's body above the bellows (50 mm of it) at X_AG: what must clear
 /// everything when the lip is on the part.
 GripperBox SuctionBodyBox(const SuctionGripper& gripper, const Eigen::Isometry3d& X_AG);

@@ -8,6 +8,7 @@
 #include <optional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <Eigen/Geometry>
 
@@ -57,6 +58,11 @@ struct WorkDetectorOptions {
   /// generated from its mesh once per type.
   std::optional<grasp::Gripper> gripper;
   grasp::GraspCheckParams grasp_check;
+  /// With a gripper, the frame's graspability map (Domae; its region of interest the command's
+  /// area as the image sees it) gives each grasp its map score (grasp_check.h). Off: the map
+  /// term is 1.
+  bool graspability_map = true;
+  grasp::GraspabilityParams map_params;
   /// The direction into the bin through its opening, in the world frame (a cell's z is up).
   Eigen::Vector3d into_bin_W{0, 0, -1};
   /// The cell's fixed obstacles (the bin's walls and floor), world frame: no grasp may touch
@@ -85,6 +91,15 @@ class ModelBasedWorkDetector final : public spec::WorkDetector {
 
   /// Stats of the last Recognize call.
   [[nodiscard]] const DetectStats& last_stats() const { return stats_; }
+  /// With a gripper and the map on: the last call's graspability map (for pictures).
+  [[nodiscard]] const grasp::GraspabilityMap& last_map() const { return map_; }
+  /// Time the last call spent on grasps (map and checks), ms.
+  [[nodiscard]] double last_grasp_ms() const { return grasp_ms_; }
+  /// With a gripper: the chosen grasp of each work of the last result list, in its order (the
+  /// gripper pose in the sensor frame, the opening to close from, the clearance), or nullopt
+  /// where no grasp is free. The spec's result carries the pose only; a module executing the
+  /// grasp needs the opening too.
+  [[nodiscard]] const std::vector<std::optional<grasp::CheckedGrasp>>& last_grasps() const { return grasps_chosen_; }
 
  private:
   // A work type's grasps (with its symmetries) and surface samples, made on first use.
@@ -98,6 +113,9 @@ class ModelBasedWorkDetector final : public spec::WorkDetector {
   DepthSource& source_;
   WorkDetectorOptions options_;
   DetectStats stats_;
+  std::vector<std::optional<grasp::CheckedGrasp>> grasps_chosen_;
+  grasp::GraspabilityMap map_;
+  double grasp_ms_ = 0;
   std::map<spec::WorkTypeId, TypeGrasps> grasps_;
 };
 

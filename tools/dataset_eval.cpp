@@ -6,9 +6,14 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <optional>
 
 #include "datasets/bop.h"
 #include "datasets/evaluation.h"
+#include "datasets/generate.h"
+#include "datasets/grasp_evaluation.h"
+#include "module/spec/types.h"
+#include "perception/work_detector.h"
 #include "module/spec/error.h"
 #include "perception/geometry/errors.h"
 #include "perception/pose_estimation.h"
@@ -30,12 +35,34 @@ struct EvalArgs {
   int max_scenes = 0;
   std::string cache = perception::DefaultCacheDir();
   bool no_cache = false;
+  std::string gripper;  ///< Non-empty: grasps are chosen and judged too.
+  std::string cell;     ///< Where the gripper is defined (else the built-in ones).
 };
 
 double Median(std::vector<double> v) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
   return v.size() % 2 == 1 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+// A depth source the evaluation points at each image in turn.
+class ImageSource final : public perception::DepthSource {
+ public:
+  perception::StampedDepthFrame frame;
+  perception::StampedDepthFrame Capture(const spec::StopCondition&) override { return frame; }
+};
+
+spec::WorldPosition World(const Eigen::Vector3d& p) {
+  spec::WorldPosition out;
+  static_cast<spec::Position&>(out) = spec::FromVector3(p);
+  return out;
+}
+
+void PrintGraspRow(const char* name, const datasets::GraspSummary& s, const std::vector<double>& times_ms,
+                   const std::vector<double>& grasp_ms) {
+  std::printf("%-8s %6d %6d (%5.1f%%) %7.1f%% (%d/%d) %7.1f%% (%d/%d) %8.0f %8.0f\n", name, s.images, s.offered,
+              s.images > 0 ? 100.0 * s.offered / s.images : 0.0, 100 * s.top1(), s.top1_ok, s.offered, 100 * s.top5(),
+              s.top5_ok, s.top5_slots, Median(times_ms), Median(grasp_ms));
 }
 
 void PrintRow(const char* name, const datasets::EvaluationSummary& s, const std::vector<double>& times_ms) {
@@ -71,6 +98,40 @@ int RunEval(const EvalArgs& args) {
     perception::WorkTypeDatabase db(args.no_cache ? std::string() : args.cache);
     std::map<int, std::unique_ptr<datasets::PoseEvaluator>> evaluators;
     std::map<int, std::vector<double>> times_ms;
+    std::map<int, std::vector<double>> grasp_ms;  // Of times_ms, the map and the grasp checks.
+    // With a gripper: the module's way (ModelBasedWorkDetector, cropped to the bin's interior,
+    // the bin an obstacle) and each image's grasps judged at the true poses.
+    const bool with_grasps = !args.gripper.empty();
+    grasp::Gripper gripper;
+    std::vector<datasets::SceneObject> scenery;
+    std::optional<Eigen::AlignedBox3d> bin_area;
+    std::map<int, std::shared_ptr<const geometry::TriangleMesh>> meshes;  // Every object's, for the truth.
+    std::map<int, std::unique_ptr<datasets::GraspScorer>> scorers;
+    ImageSource image_source;
+    std::map<int, perception::WorkDetectorOptions> detector_options;
+    std::map<std::pair<int, int>, std::unique_ptr<perception::ModelBasedWorkDetector>> detectors;
+    if (with_grasps) {
+      gripper = ChooseGripper(args.cell, args.gripper);
+      const std::optional<datasets::BopScenery> bop_scenery = datasets::ReadBopScenery(args.dataset);
+      if (!bop_scenery) {
+        std::cerr << me << ": " << args.dataset << " has no scenery.json (the bin the parts lie in), so grasps "
+                  << "cannot be judged; regenerate it with this binpick (binpick dataset generate)\n";
+        return kExitBadInput;
+      }
+      scenery = datasets::SceneryObjects(*bop_scenery);
+      if (bop_scenery->bin_interior_m) {
+        // The module's work command area: the bin's inside up to the rim (the parts lie below
+        // it), from a little under the floor's top (sensor noise).
+        bin_area = *bop_scenery->bin_interior_m;
+        bin_area->min().z() -= 0.01;
+      }
+      for (const auto& info : infos) {
+        char name[32];
+        std::snprintf(name, sizeof name, "obj_%06d.ply", info.obj_id);
+        meshes[info.obj_id] = std::make_shared<const geometry::TriangleMesh>(
+            geometry::LoadMesh((fs::path(args.dataset) / "models" / name).string(), geometry::LengthUnit::kMillimetre));
+      }
+    }
     for (const auto& info : chosen) {
       char name[32];
       std::snprintf(name, sizeof name, "obj_%06d.ply", info.obj_id);
@@ -83,6 +144,15 @@ int RunEval(const EvalArgs& args) {
         std::fprintf(stderr, "note: object %d has no symmetries in models_info.json; scored as asymmetric\n", info.obj_id);
       }
       db.Add(std::move(type));
+      if (with_grasps) {
+        perception::WorkDetectorOptions options;
+        options.max_results = 1 << 20;  // Set per image below through the request's top.
+        options.min_confidence = 0;
+        options.gripper = gripper;
+        for (const auto& o : scenery) options.obstacles.push_back({*o.mesh, o.X_WO});
+        scorers[info.obj_id] = std::make_unique<datasets::GraspScorer>(meshes[info.obj_id]);
+        detector_options[info.obj_id] = options;
+      }
       (void)db.Estimator(static_cast<spec::WorkTypeId>(info.obj_id));
       const auto source = db.model_source(static_cast<spec::WorkTypeId>(info.obj_id));
       std::fprintf(stderr, "object %d: pose model %s in %.2f s (not counted in the detection times)\n", info.obj_id,
@@ -97,17 +167,62 @@ int RunEval(const EvalArgs& args) {
           int instances = 0;
           for (const auto& g : image.gt) instances += g.obj_id == info.obj_id;
           const int top = args.top > 0 ? args.top : std::max(instances, 5);
-          perception::DepthFrame frame;
-          frame.depth = image.depth;
-          frame.K = image.K;
-          const auto t0 = std::chrono::steady_clock::now();
-          const auto detections = db.Estimator(static_cast<spec::WorkTypeId>(info.obj_id)).Detect(frame, top);
-          const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-          times_ms[info.obj_id].push_back(1000 * seconds);
           std::vector<datasets::PoseEstimate> estimates;
-          for (const auto& d : detections) {
-            estimates.push_back({d.confidence, d.X_SO});
-            results.push_back({scene.scene_id, image.im_id, info.obj_id, d.confidence, d.X_SO, seconds});
+          if (with_grasps) {
+            // One detector per object and result count: it keeps the object's grasps.
+            auto& slot = detectors[{info.obj_id, top}];
+            if (!slot) {
+              perception::WorkDetectorOptions options = detector_options[info.obj_id];
+              options.max_results = top;
+              slot = std::make_unique<perception::ModelBasedWorkDetector>(db, image_source, options);
+            }
+            perception::ModelBasedWorkDetector& detector = *slot;
+            image_source.frame.depth = image.depth;
+            image_source.frame.K = image.K;
+            image_source.frame.X_WS = image.X_CW.inverse();
+            image_source.frame.stamp = std::chrono::system_clock::now();
+            spec::WorkRecognitionRequest request;
+            request.work_command_id = 1;
+            request.work_type_id = static_cast<spec::WorkTypeId>(info.obj_id);
+            const Eigen::AlignedBox3d area = bin_area ? *bin_area : Eigen::AlignedBox3d(Eigen::Vector3d::Constant(-1e3),
+                                                                                         Eigen::Vector3d::Constant(1e3));
+            request.area.start = World(area.min());
+            request.area.end = World(area.max());
+            const auto t0 = std::chrono::steady_clock::now();
+            const spec::WorkRecognitionResultList list = detector.Recognize(request, {});
+            const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            times_ms[info.obj_id].push_back(1000 * seconds);
+            grasp_ms[info.obj_id].push_back(detector.last_grasp_ms());
+            std::vector<datasets::OfferedGrasp> offered;
+            for (std::size_t k = 0; k < list.works.size(); ++k) {
+              const Eigen::Isometry3d X_SO = spec::ToIsometry(list.works[k].pose);
+              estimates.push_back({*list.works[k].confidence, X_SO});
+              results.push_back({scene.scene_id, image.im_id, info.obj_id, *list.works[k].confidence, X_SO, seconds});
+              if (const auto& grasp_of = detector.last_grasps()[k]) {
+                offered.push_back({image_source.frame.X_WS * X_SO, image_source.frame.X_WS * grasp_of->X_SG, grasp_of->opening_m});
+              }
+            }
+            // The pose metrics rank by confidence, as without a gripper.
+            std::stable_sort(estimates.begin(), estimates.end(),
+                             [](const auto& a, const auto& b) { return a.score > b.score; });
+            std::vector<datasets::SceneObject> truth;
+            for (std::size_t g = 0; g < image.gt.size(); ++g) {
+              truth.push_back({meshes.at(image.gt[g].obj_id), image_source.frame.X_WS * image.gt[g].X_CO, static_cast<std::int32_t>(g)});
+            }
+            truth.insert(truth.end(), scenery.begin(), scenery.end());
+            scorers[info.obj_id]->AddImage(truth, offered, gripper);
+          } else {
+            perception::DepthFrame frame;
+            frame.depth = image.depth;
+            frame.K = image.K;
+            const auto t0 = std::chrono::steady_clock::now();
+            const auto detections = db.Estimator(static_cast<spec::WorkTypeId>(info.obj_id)).Detect(frame, top);
+            const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            times_ms[info.obj_id].push_back(1000 * seconds);
+            for (const auto& d : detections) {
+              estimates.push_back({d.confidence, d.X_SO});
+              results.push_back({scene.scene_id, image.im_id, info.obj_id, d.confidence, d.X_SO, seconds});
+            }
           }
           evaluators[info.obj_id]->AddImage(image, estimates);
         }
@@ -141,6 +256,30 @@ int RunEval(const EvalArgs& args) {
       all.ar_mspd = all.instances > 0 ? mspd_weighted / all.instances : 0;
       PrintRow("all", all, all_times);
     }
+    if (with_grasps) {
+      std::printf("\ngrasps (%s, %s): the chosen grasp of the best-graspable part (top-1) and of the five best "
+                  "(top-5), judged at the TRUE poses: contacts inside the friction cones (mu 0.5), the open "
+                  "gripper clear of every other part and the bin%s\n",
+                  gripper.name.c_str(), gripper.kind == grasp::GripperKind::kParallel ? "parallel" : "suction",
+                  bin_area ? "; detection cropped to the bin's inside" : "");
+      std::printf("%-8s %6s %15s %18s %18s %8s %8s\n", "object", "images", "with a grasp", "top-1 success",
+                  "top-5 success", "med ms", "grasp ms");
+      datasets::GraspSummary all_grasps;
+      std::vector<double> all_grasp_ms;
+      for (const auto& [id, scorer] : scorers) {
+        PrintGraspRow(("obj " + std::to_string(id)).c_str(), scorer->summary(), times_ms[id], grasp_ms[id]);
+        all_grasps.Add(scorer->summary());
+        all_grasp_ms.insert(all_grasp_ms.end(), grasp_ms[id].begin(), grasp_ms[id].end());
+      }
+      if (scorers.size() > 1) PrintGraspRow("all", all_grasps, all_times, all_grasp_ms);
+      if (!all_grasps.failures.empty()) {
+        std::printf("failed grasps among the five best:");
+        for (const auto& [reason, n] : all_grasps.failures) std::printf("  %s: %d;", reason.c_str(), n);
+        std::printf("\n");
+      }
+      std::printf("(med ms: per image, detection and grasps; grasp ms: of that, the graspability map and the grasp "
+                  "checks)\n");
+    }
     if (!args.results.empty()) std::printf("results: %s (BOP19 CSV, %zu estimates)\n", args.results.c_str(), results.size());
     return kExitOk;
   });
@@ -165,6 +304,12 @@ void AddDatasetEvalCommand(CLI::App& dataset) {
                   "estimates per image and object (default 0: as many as ground-truth instances, "
                   "BOP's rule, at least 5)");
   cmd->add_option("--max-scenes", args->max_scenes, "evaluate only the first N scenes");
+  cmd->add_option("--gripper", args->gripper,
+                  "also choose each part's grasp with this gripper (one of --cell's, else parallel or suction) and "
+                  "judge the chosen grasps at the true poses (top-1 and top-5 grasp success); detection then runs "
+                  "as the module runs it, cropped to the bin's inside with the bin as an obstacle (needs the "
+                  "dataset's scenery.json)");
+  cmd->add_option("--cell", args->cell, "cell file defining the grippers (with --gripper)");
   AddModelCacheOptions(cmd, args->cache, args->no_cache);
   cmd->callback([args] {
     const int code = RunEval(*args);

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include "datasets/bop.h"
@@ -52,6 +53,8 @@ struct Input {
   std::string description;
   /// A BOP dataset's scenery (the bin), world frame, when it has DIR/scenery.json.
   std::vector<perception::WorkDetectorOptions::Obstacle> obstacles;
+  /// And the bin's inside, up to the rim: the area when none is given.
+  std::optional<Eigen::AlignedBox3d> bin_inside;
 };
 
 Input ReadInput(const DetectArgs& args) {
@@ -78,6 +81,10 @@ Input ReadInput(const DetectArgs& args) {
     in.description = args.bop + " scene " + std::to_string(args.scene) + " image " + std::to_string(args.image);
     if (const auto scenery = datasets::ReadBopScenery(args.bop)) {
       for (const auto& o : datasets::SceneryObjects(*scenery)) in.obstacles.push_back({*o.mesh, o.X_WO});
+      if (scenery->bin_interior_m) {
+        in.bin_inside = *scenery->bin_interior_m;
+        in.bin_inside->min().z() -= 0.01;  // Sensor noise on the floor.
+      }
     }
     return in;
   }
@@ -117,6 +124,12 @@ spec::Area3D AreaOf(const std::vector<double>& a) {
   area.start = World(Eigen::Vector3d(a[0], a[1], a[2]));
   area.end = World(Eigen::Vector3d(a[3], a[4], a[5]));
   return area;
+}
+
+// "out/det.png" -> "out/det_graspability.png".
+std::string HeatMapPath(const std::string& overlay) {
+  const fs::path p(overlay);
+  return (p.parent_path() / (p.stem().string() + "_graspability" + (p.has_extension() ? p.extension().string() : ".png"))).string();
 }
 
 int RunDetect(const DetectArgs& args) {
@@ -164,7 +177,13 @@ int RunDetect(const DetectArgs& args) {
     spec::WorkRecognitionRequest request;
     request.work_command_id = 1;
     request.work_type_id = type.id;
-    request.area = AreaOf(args.area);
+    std::vector<double> area = args.area;
+    if (area.empty() && input.bin_inside) {
+      const Eigen::AlignedBox3d& b = *input.bin_inside;
+      area = {b.min().x(), b.min().y(), b.min().z(), b.max().x(), b.max().y(), b.max().z()};
+      if (!args.json) std::printf("area: the bin's inside (the dataset's scenery.json)\n");
+    }
+    request.area = AreaOf(area);
     const spec::StopCondition stop = args.timeout > 0
         ? spec::StopCondition::After(std::chrono::duration_cast<spec::StopCondition::Clock::duration>(
               std::chrono::duration<double>(args.timeout)))
@@ -198,15 +217,31 @@ int RunDetect(const DetectArgs& args) {
       std::vector<datasets::OverlayItem> items;
       for (std::size_t k = 0; k < results.works.size(); ++k) {
         char label[32];
-        std::snprintf(label, sizeof label, "%zu: %.2f", k + 1, results.works[k].confidence.value_or(0));
-        items.push_back({spec::ToIsometry(results.works[k].pose), label});
+        std::snprintf(label, sizeof label, "%zu: %.2f", k + 1,
+                      options.gripper ? results.works[k].graspability.value_or(0) : results.works[k].confidence.value_or(0));
+        datasets::OverlayItem item{spec::ToIsometry(results.works[k].pose), label, {}};
+        if (options.gripper && k < detector.last_grasps().size() && detector.last_grasps()[k]) {
+          const grasp::CheckedGrasp& c = *detector.last_grasps()[k];
+          if (options.gripper->kind == grasp::GripperKind::kParallel) {
+            const auto boxes = grasp::OpenGripperBoxes(options.gripper->parallel, c.X_SG, c.opening_m);
+            item.grasp_boxes_C = {boxes[0], boxes[1]};
+          } else {
+            item.grasp_boxes_C = {grasp::SuctionCupBox(options.gripper->suction, c.X_SG)};
+          }
+        }
+        items.push_back(std::move(item));
       }
       geometry::TriangleMesh shape = type.mesh;
       if (shape.triangles.empty()) {
         for (const auto& p : type.model_cloud.points) shape.vertices.push_back(p.cast<double>());
       }
       datasets::WriteDetectionOverlay(args.overlay, input.frame.depth, input.frame.K, shape, items);
-      if (!args.json) std::printf("overlay: %s\n", args.overlay.c_str());
+      if (!args.json) std::printf("overlay: %s%s\n", args.overlay.c_str(), options.gripper ? " (labels: rank and graspability; white: the chosen grasp)" : "");
+      if (options.gripper && !detector.last_map().score.empty()) {
+        const std::string heat = HeatMapPath(args.overlay);
+        datasets::WriteGraspabilityHeatMap(heat, input.frame.depth, detector.last_map());
+        if (!args.json) std::printf("graspability map: %s\n", heat.c_str());
+      }
     }
     return kExitOk;
   });
@@ -239,7 +274,8 @@ void AddDetectCommand(CLI::App& app) {
   cmd->add_option("--image", args->image, "BOP image id");
   cmd->add_option("--area", args->area,
                   "the work command's area: x0,y0,z0,x1,y1,z1 in m, in the world frame (BOP: the "
-                  "scene's world; a cloud: its own frame); default everything")
+                  "scene's world; a cloud: its own frame); default the bin's inside for a BOP dataset with "
+                  "scenery.json, else everything")
       ->delimiter(',')
       ->expected(6);
   cmd->add_option("--top", args->top, "at most this many parts (default 10)");
@@ -252,7 +288,9 @@ void AddDetectCommand(CLI::App& app) {
   cmd->add_option("--gripper", args->gripper,
                   "with grasps: the gripper by name, one of the cell file's (--cell), else parallel or suction "
                   "(built-in); implies --grasps");
-  cmd->add_option("--overlay", args->overlay, "write the depth image with each part's outline and rank (PNG)");
+  cmd->add_option("--overlay", args->overlay,
+                  "write the depth image with each part's outline and rank (PNG); with grasps also each chosen "
+                  "grasp, and the graspability map as a heat map beside it (OUT_graspability.png)");
   cmd->add_option("--timeout", args->timeout, "stop the search after this many seconds (0: none)");
   AddModelCacheOptions(cmd, args->cache, args->no_cache);
   cmd->callback([args] {

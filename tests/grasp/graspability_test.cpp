@@ -72,6 +72,17 @@ TEST(Graspability, ALongNarrowBoxIsTakenAcrossItsWidth) {
     EXPECT_NEAR(c.X_SG.translation().z(), c.tip_depth_m - 0.01, 1e-9);
   }
   EXPECT_GT(map.candidates.front().score, 0.9);
+  // The map's value for a gripper pose: the candidate's own pose scores its value; turned to
+  // close along the 100 mm length (wider than the stroke), nothing; off the image, nothing.
+  const GraspCandidate& best = map.candidates.front();
+  EXPECT_NEAR(MapScoreAt(map, K, best.X_SG), best.score, 1.0 / 255 + 1e-9);
+  Eigen::Isometry3d along = best.X_SG;
+  along.linear() = Eigen::Matrix3d::Identity();  // Closing along x_S, the box's length.
+  EXPECT_LT(MapScoreAt(map, K, along), 0.1);
+  Eigen::Isometry3d away = best.X_SG;
+  away.translation() = Eigen::Vector3d(5, 0, 1);
+  EXPECT_EQ(MapScoreAt(map, K, away), 0.0);
+  ASSERT_EQ(map.by_orientation.size(), 16u);
 }
 
 TEST(Graspability, ABoxFlushAgainstAWallGetsNoParallelGrasp) {
