@@ -151,13 +151,53 @@ std::vector<RegisteredGrasp> WithSymmetries(const std::vector<RegisteredGrasp>& 
   return out;
 }
 
-GraspChecker::GraspChecker(const geometry::PointCloud& scene_S, const Eigen::Vector3d& opening_S,
-                           const GraspCheckParams& params)
-    : impl_(std::make_unique<Impl>()) {
+void GraspChecker::Init(const Eigen::Vector3d& opening_S, const GraspCheckParams& params) {
   params.Validate();
   if (!(opening_S.allFinite() && opening_S.norm() > 1e-9)) throw SpecError("opening_S", "must be a non-zero direction");
   impl_->params = params;
   impl_->opening_S = opening_S.normalized();
+}
+
+GraspChecker::GraspChecker(const geometry::DepthImage& depth, const geometry::PinholeIntrinsics& K,
+                           const Eigen::Vector3d& opening_S, const GraspCheckParams& params)
+    : impl_(std::make_unique<Impl>()) {
+  Init(opening_S, params);
+  try {
+    K.Validate();
+  } catch (const std::exception& e) {
+    throw SpecError("K", e.what());
+  }
+  if (depth.width != K.width || depth.height != K.height ||
+      depth.depth.size() != static_cast<std::size_t>(depth.width) * depth.height) {
+    throw SpecError("depth", "is " + std::to_string(depth.width) + " x " + std::to_string(depth.height) +
+                                 ", the intrinsics " + std::to_string(K.width) + " x " + std::to_string(K.height));
+  }
+  std::vector<float> sampled;
+  for (int v = 0; v < depth.height; v += 16) {
+    for (int u = 0; u < depth.width; u += 16) {
+      const float z = depth.at(u, v);
+      if (std::isfinite(z) && z > 0) sampled.push_back(z);
+    }
+  }
+  int step = 1;
+  if (params.scene_voxel_m > 0 && !sampled.empty()) {
+    std::nth_element(sampled.begin(), sampled.begin() + static_cast<std::ptrdiff_t>(sampled.size() / 2), sampled.end());
+    step = std::clamp(static_cast<int>(params.scene_voxel_m * K.fx / sampled[sampled.size() / 2]), 1, 16);
+  }
+  std::vector<Eigen::Vector3f> points;
+  for (int v = 0; v < depth.height; v += step) {
+    for (int u = 0; u < depth.width; u += step) {
+      const float z = depth.at(u, v);
+      if (std::isfinite(z) && z > 0) points.push_back(K.Unproject(u, v, z).cast<float>());
+    }
+  }
+  impl_->scene = Grid(std::move(points), 0.01f);
+}
+
+GraspChecker::GraspChecker(const geometry::PointCloud& scene_S, const Eigen::Vector3d& opening_S,
+                           const GraspCheckParams& params)
+    : impl_(std::make_unique<Impl>()) {
+  Init(opening_S, params);
   std::vector<Eigen::Vector3f> points;
   const float voxel = static_cast<float>(params.scene_voxel_m);
   const bool organised = scene_S.height > 1 && static_cast<std::size_t>(scene_S.width) * scene_S.height == scene_S.size();

@@ -84,6 +84,11 @@ class GraspChecker {
   /// the optical axis (0, 0, 1)). Throws spec::SpecError for bad parameters or a zero direction.
   GraspChecker(const geometry::PointCloud& scene_S, const Eigen::Vector3d& opening_S,
                const GraspCheckParams& params = {});
+  /// The same from a depth image: only the pixels kept by the thinning are unprojected (every
+  /// k-th of every k-th row, k from the median depth, so that points are about scene_voxel_m
+  /// apart). Throws spec::SpecError also for a depth image whose size disagrees with K.
+  GraspChecker(const geometry::DepthImage& depth, const geometry::PinholeIntrinsics& K,
+               const Eigen::Vector3d& opening_S, const GraspCheckParams& params = {});
   ~GraspChecker();
   GraspChecker(const GraspChecker&) = delete;
   GraspChecker& operator=(const GraspChecker&) = delete;
@@ -133,6 +138,7 @@ class GraspChecker {
   [[nodiscard]] std::vector<CheckedGrasp> Run(const geometry::TriangleMesh& part, const Eigen::Isometry3d& X_SO,
                                               double confidence, const std::vector<RegisteredGrasp>& grasps,
                                               const Shape& shape, const PartSurface* surface, bool indexed) const;
+  void Init(const Eigen::Vector3d& opening_S, const GraspCheckParams& params);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

@@ -47,22 +47,44 @@ void CheckInputs(const geometry::DepthImage& depth, const geometry::PinholeIntri
   CheckInput(depth, K);
 }
 
-// Half resolution, each 2 x 2 block's nearest measured depth (kFree when none).
-cv::Mat HalfNearest(const geometry::DepthImage& depth) {
-  const int w = (depth.width + 1) / 2, h = (depth.height + 1) / 2;
+// Image pixels per map pixel: the most whose map pixel stays within map_pixel_m at the
+// median measured depth of the region of interest (image pixels), at least 2, at most 8.
+int MapScale(const geometry::DepthImage& depth, const geometry::PinholeIntrinsics& K, const GraspabilityParams& p) {
+  const bool whole = p.roi_u0 == 0 && p.roi_v0 == 0 && p.roi_u1 == 0 && p.roi_v1 == 0;
+  const int u0 = whole ? 0 : p.roi_u0, v0 = whole ? 0 : p.roi_v0;
+  const int u1 = whole ? depth.width : p.roi_u1, v1 = whole ? depth.height : p.roi_v1;
+  std::vector<float> d;
+  for (int v = v0; v < v1; v += 8) {
+    for (int u = u0; u < u1; u += 8) {
+      const float z = depth.at(u, v);
+      if (std::isfinite(z) && z > 0) d.push_back(z);
+    }
+  }
+  if (d.empty()) return 2;
+  std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
+  const double pixel_m = d[d.size() / 2] / K.fx;
+  return std::clamp(static_cast<int>(p.map_pixel_m / pixel_m), 2, 8);
+}
+
+// Reduced resolution, each s x s block's nearest measured depth (kFree when none).
+cv::Mat BlockNearest(const geometry::DepthImage& depth, int s) {
+  const int w = (depth.width + s - 1) / s, h = (depth.height + s - 1) / s;
   cv::Mat out(h, w, CV_32F, cv::Scalar(kFree));
   for (int v = 0; v < depth.height; ++v) {
-    float* row = out.ptr<float>(v / 2);
+    float* row = out.ptr<float>(v / s);
     for (int u = 0; u < depth.width; ++u) {
       const float d = depth.at(u, v);
-      if (std::isfinite(d) && d > 0) row[u / 2] = std::min(row[u / 2], d);
+      if (std::isfinite(d) && d > 0) row[u / s] = std::min(row[u / s], d);
     }
   }
   return out;
 }
 
+// A map pixel's centre in image pixels.
+double ImageCoordinate(int map_coordinate, int s) { return s * map_coordinate + 0.5 * (s - 1); }
+
 // The region of interest in map pixels.
-cv::Rect MapRoi(const GraspabilityParams& p, const geometry::PinholeIntrinsics& K, cv::Size map) {
+cv::Rect MapRoi(const GraspabilityParams& p, const geometry::PinholeIntrinsics& K, cv::Size map, int s) {
   if (p.roi_u0 == 0 && p.roi_v0 == 0 && p.roi_u1 == 0 && p.roi_v1 == 0) return {0, 0, map.width, map.height};
   if (p.roi_u0 < 0 || p.roi_v0 < 0 || p.roi_u1 > K.width || p.roi_v1 > K.height || p.roi_u0 >= p.roi_u1 ||
       p.roi_v0 >= p.roi_v1) {
@@ -70,8 +92,8 @@ cv::Rect MapRoi(const GraspabilityParams& p, const geometry::PinholeIntrinsics& 
                                " image and not empty, is [" + std::to_string(p.roi_u0) + ", " + std::to_string(p.roi_u1) +
                                ") x [" + std::to_string(p.roi_v0) + ", " + std::to_string(p.roi_v1) + ")");
   }
-  const int u0 = p.roi_u0 / 2, v0 = p.roi_v0 / 2;
-  return {u0, v0, std::min(map.width, (p.roi_u1 + 1) / 2) - u0, std::min(map.height, (p.roi_v1 + 1) / 2) - v0};
+  const int u0 = p.roi_u0 / s, v0 = p.roi_v0 / s;
+  return {u0, v0, std::min(map.width, (p.roi_u1 + s - 1) / s) - u0, std::min(map.height, (p.roi_v1 + s - 1) / s) - v0};
 }
 
 // The depth of the scene's top in `roi`: the 0.2th percentile of the measured depths (a few
@@ -194,7 +216,8 @@ Minima ErodedMinima(const cv::Mat& canvas, const Windows& w) {
 }
 
 struct Prepared {
-  cv::Mat half;
+  int scale = 2;  // Image pixels per map pixel.
+  cv::Mat half;   // The reduced depth map.
   cv::Rect roi;
   float top = 0;
   double metres_per_px = 0;
@@ -205,11 +228,12 @@ struct Prepared {
 Prepared Prepare(const geometry::DepthImage& depth, const geometry::PinholeIntrinsics& K, const ParallelGripper& g,
                  const GraspabilityParams& p) {
   Prepared out;
-  out.half = HalfNearest(depth);
-  out.roi = MapRoi(p, K, out.half.size());
+  out.scale = MapScale(depth, K, p);
+  out.half = BlockNearest(depth, out.scale);
+  out.roi = MapRoi(p, K, out.half.size(), out.scale);
   out.top = SceneTop(out.half, out.roi);
   if (out.top <= 0) return out;
-  out.metres_per_px = 2.0 * out.top / K.fx;
+  out.metres_per_px = out.scale * out.top / K.fx;
   out.grip = static_cast<float>(p.grip_depth_m > 0 ? p.grip_depth_m : g.pad_length_m);
   for (int l = 0; l < p.layers; ++l) out.levels.push_back(out.top + out.grip + static_cast<float>(l * p.layer_step_m));
   return out;
@@ -292,6 +316,7 @@ GraspabilityMap ParallelMap(const geometry::DepthImage& depth, const geometry::P
   GraspabilityMap out;
   out.width = prep.half.cols;
   out.height = prep.half.rows;
+  out.scale = prep.scale;
   out.score.assign(static_cast<std::size_t>(out.width) * out.height, 0.0f);
   out.orientation.assign(out.score.size(), 0);
   if (prep.top <= 0) return out;
@@ -384,8 +409,8 @@ GraspabilityMap ParallelMap(const geometry::DepthImage& depth, const geometry::P
     if (l < 0) continue;  // The peak of a smoothed region whose own pixel is not graspable.
     GraspCandidate c;
     c.angle_rad = M_PI * k / p.orientations;
-    c.u = 2.0 * q.x + 0.5;
-    c.v = 2.0 * q.y + 0.5;
+    c.u = ImageCoordinate(q.x, prep.scale);
+    c.v = ImageCoordinate(q.y, prep.scale);
     c.score = best.at<float>(q.y, q.x);
     c.tip_depth_m = prep.levels[static_cast<std::size_t>(l)];
     c.opening_m = Opening(prep, g, q.x, q.y, c.angle_rad, prep.levels[static_cast<std::size_t>(l)]);
@@ -406,16 +431,18 @@ GraspabilityMap ParallelMap(const geometry::DepthImage& depth, const geometry::P
 GraspabilityMap SuctionMap(const geometry::DepthImage& depth, const geometry::PinholeIntrinsics& K,
                            const SuctionGripper& g, const GraspabilityParams& p) {
   CheckInputs(depth, K, g, p);
-  const cv::Mat half = HalfNearest(depth);
-  const cv::Rect roi = MapRoi(p, K, half.size());
+  const int scale = MapScale(depth, K, p);
+  const cv::Mat half = BlockNearest(depth, scale);
+  const cv::Rect roi = MapRoi(p, K, half.size(), scale);
   const float top = SceneTop(half, roi);
   GraspabilityMap out;
   out.width = half.cols;
   out.height = half.rows;
+  out.scale = scale;
   out.score.assign(static_cast<std::size_t>(out.width) * out.height, 0.0f);
   out.orientation.assign(out.score.size(), 0);
   if (top <= 0) return out;
-  const double mpp = 2.0 * top / K.fx;
+  const double mpp = scale * top / K.fx;
   const int k = OddPixels(g.min_flat_patch_m, mpp);
   const int r = k / 2;
   // Per-pixel moments of the measured depth, then their sums over the k x k patch.
@@ -464,7 +491,7 @@ GraspabilityMap SuctionMap(const geometry::DepthImage& depth, const geometry::Pi
       if (lip >= top + p.layers * p.layer_step_m) continue;  // Deeper than the layers reach.
       // Surface slopes dz/dx, dz/dy from the image slopes (per full-resolution pixel): with
       // x = (u - cx) z / fx, dx/du = (z + (u - cx) dz/du) / fx.
-      const double bu = b / 2, cv_ = c / 2, uf = 2.0 * u + 0.5, vf = 2.0 * v + 0.5;
+      const double bu = b / scale, cv_ = c / scale, uf = ImageCoordinate(u, scale), vf = ImageCoordinate(v, scale);
       const double gx = bu * K.fx / (lip + (uf - K.cx) * bu), gy = cv_ * K.fy / (lip + (vf - K.cy) * cv_);
       if (std::hypot(gx, gy) > max_tilt) continue;
       if (body.at<float>(v, u) < lip - g.bellows_length_m) continue;  // The body would hit it.
@@ -486,8 +513,8 @@ GraspabilityMap SuctionMap(const geometry::DepthImage& depth, const geometry::Pi
   for (const cv::Point& q : Peaks(smooth, roi, p.candidate_spacing_m / mpp, p.min_score, p.max_candidates)) {
     if (raw.at<float>(q.y, q.x) <= 0) continue;
     GraspCandidate c;
-    c.u = 2.0 * q.x + 0.5;
-    c.v = 2.0 * q.y + 0.5;
+    c.u = ImageCoordinate(q.x, scale);
+    c.v = ImageCoordinate(q.y, scale);
     c.score = smooth.at<float>(q.y, q.x);
     c.tip_depth_m = top + s1.at<float>(q.y, q.x) / n.at<float>(q.y, q.x);
     c.X_SG.translation() = K.Unproject(c.u, c.v, c.tip_depth_m);
@@ -528,6 +555,7 @@ void GraspabilityParams::Validate() const {
   if (!(layer_step_m > 0 && std::isfinite(layer_step_m))) bad("layer_step_m", "must be positive");
   if (!(grip_depth_m >= 0 && std::isfinite(grip_depth_m))) bad("grip_depth_m", "must be >= 0");
   if (!(smoothing_sigma_m > 0 && std::isfinite(smoothing_sigma_m))) bad("smoothing_sigma_m", "must be positive");
+  if (!(map_pixel_m > 0 && std::isfinite(map_pixel_m))) bad("map_pixel_m", "must be positive");
   if (max_candidates < 0) bad("max_candidates", "must be >= 0");
   if (!(candidate_spacing_m > 0 && std::isfinite(candidate_spacing_m))) bad("candidate_spacing_m", "must be positive");
   if (!(min_score >= 0 && min_score <= 1)) bad("min_score", "must be in [0, 1]");

@@ -20,8 +20,9 @@
 /// residual and tilt from box filters of z, z^2, u z and v z), and the body above the bellows
 /// must not hit anything.
 ///
-/// The map is computed at half the image resolution (2 x 2 blocks keep their nearest depth, so
-/// obstacles are never lost); candidates are reported in full-resolution pixels.
+/// The map is computed at reduced resolution (s x s blocks keep their nearest depth, so
+/// obstacles are never lost; s from `map_pixel_m`, 2 for VGA); candidates are reported in
+/// full-resolution pixels.
 
 #include <cstdint>
 #include <vector>
@@ -39,6 +40,10 @@ struct GraspabilityParams {
   double layer_step_m = 0.010;      ///< Between fingertip levels.
   double grip_depth_m = 0.0;        ///< Part above the tips needed for a hold; 0: the pad length.
   double smoothing_sigma_m = 0.008; ///< Gaussian smoothing of the map (at the scene's top).
+  /// The map's pixel at the scene: image pixels per map pixel (GraspabilityMap::scale) are the
+  /// most that keep it within this at the median depth, at least 2 (VGA at 0.6 m: 2; 1280 x
+  /// 1024 at 0.75 m: 4).
+  double map_pixel_m = 0.002;
   int max_candidates = 20;
   double candidate_spacing_m = 0.015;  ///< Least distance between two candidates.
   double min_score = 0.3;           ///< Candidates below this map value are dropped.
@@ -63,7 +68,7 @@ struct GraspCandidate {
 };
 
 struct GraspabilityMap {
-  int width = 0, height = 0;         ///< Of the map (half the image's, rounded up).
+  int width = 0, height = 0;         ///< Of the map (the image's / scale, rounded up).
   int scale = 2;                     ///< Image pixels per map pixel.
   std::vector<float> score;          ///< Row-major, in [0, 1].
   std::vector<std::uint8_t> orientation;  ///< Index of the best orientation per map pixel.

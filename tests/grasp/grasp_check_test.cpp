@@ -114,6 +114,39 @@ TEST(GraspCheck, TheIndexedCheckEqualsTestingEveryPoint) {
   }
 }
 
+TEST(GraspCheck, ADepthImageGivesWhatItsCloudGives) {
+  // The box as a depth camera 0.8 m above the floor sees it (its top 20 mm up).
+  geometry::PinholeIntrinsics K;
+  K.width = 640;
+  K.height = 480;
+  K.fx = K.fy = 525;
+  K.cx = 319.5;
+  K.cy = 239.5;
+  geometry::DepthImage depth(K.width, K.height);
+  for (int v = 0; v < K.height; ++v) {
+    for (int u = 0; u < K.width; ++u) {
+      const Eigen::Vector3d at_top = K.Unproject(u, v, 0.78);
+      const bool on_box = std::abs(at_top.x()) <= 0.03 && std::abs(at_top.y()) <= 0.015;
+      depth.depth[static_cast<std::size_t>(v) * K.width + u] = on_box ? 0.78f : 0.8f;
+    }
+  }
+  depth.depth[5] = std::numeric_limits<float>::quiet_NaN();  // Unmeasured pixels are skipped.
+  const Scene s;
+  GraspCheckParams every;
+  every.scene_voxel_m = 0;  // No thinning: the same points both ways.
+  const auto from_depth = GraspChecker(depth, K, kDown, every).Check(s.part, s.X_SO, 0.9, Grasps(s), ParallelGripper{});
+  const auto from_cloud =
+      GraspChecker(geometry::DepthToCloud(depth, K), kDown, every).Check(s.part, s.X_SO, 0.9, Grasps(s), ParallelGripper{});
+  ASSERT_FALSE(from_depth.empty());
+  ASSERT_EQ(from_depth.size(), from_cloud.size());
+  for (std::size_t i = 0; i < from_depth.size(); ++i) EXPECT_EQ(from_depth[i].clearance_m, from_cloud[i].clearance_m);
+  // Thinned (the default), about the same grasps stay.
+  const auto thinned = GraspChecker(depth, K, kDown).Check(s.part, s.X_SO, 0.9, Grasps(s), ParallelGripper{});
+  EXPECT_NEAR(static_cast<double>(thinned.size()), static_cast<double>(from_depth.size()), 0.2 * from_depth.size());
+  geometry::DepthImage wrong(10, 10);
+  EXPECT_THROW(GraspChecker(wrong, K, kDown), spec::SpecError);
+}
+
 TEST(GraspCheck, KnownObstaclesBlockWhatTheSensorMissed) {
   // The cloud without the floor (as if unmeasured), the floor given as the cell's mesh: a grasp
   // whose fingertips go below the floor's top passes the cloud test and fails the obstacle.
