@@ -90,6 +90,8 @@ using detail::ToObb;
 struct GraspChecker::Shape {
   std::function<std::vector<Obb>(const Eigen::Isometry3d& X_SG, double opening)> boxes;
   std::size_t measured = 0;
+  std::size_t must_be_seen = 0;  // The first boxes at the grasp that must lie in seen space...
+  std::size_t seen_or_target = 0;  // ...and the next ones in seen space or the target's shadow.
   std::vector<double> backs{0.0};
   std::function<bool(const Eigen::Isometry3d& X_OG, double opening)> holds_after_back;
 };
@@ -101,6 +103,138 @@ struct GraspChecker::Impl {
   std::vector<std::unique_ptr<fcl::CollisionObjectd>> obstacles;
   const GraspabilityMap* map = nullptr;
   const geometry::PinholeIntrinsics* K = nullptr;
+  // Built from a depth image: the image, to tell space the camera sees from space behind what
+  // it sees.
+  geometry::DepthImage depth;
+  geometry::PinholeIntrinsics depth_K;
+  int thin_step = 1;
+
+  // Whether part of the box lies behind the measured surface, where the camera cannot see
+  // (under an overhang, in a part's shadow): samples every ~3 mm inside the box, each unseen
+  // when its pixel's measured depth is nearer by more than `tolerance`. Unmeasured pixels and
+  // samples outside the image count as seen (as the point test treats them).
+  // The target's far side as the camera looks through it: per cell of `cell` x `cell` pixels, the
+  // deepest of the target's surface samples there (0: none), grown by one cell.
+  struct FarSide {
+    int cell = 1;
+    int u0 = 0, v0 = 0, width = 0, height = 0;  // The cells held: [u0, u0 + width) x [v0, v0 + height).
+    std::vector<float> depth;
+    [[nodiscard]] float At(int u, int v) const {
+      const int cu = u / cell - u0, cv = v / cell - v0;
+      return cu >= 0 && cv >= 0 && cu < width && cv < height ? depth[static_cast<std::size_t>(cv) * width + cu] : 0.0f;
+    }
+  };
+  // The target's mesh at X_SO rasterised into the cells its projection covers, keeping each
+  // cell's deepest surface.
+  [[nodiscard]] FarSide FarSideOf(const geometry::TriangleMesh& part, const Eigen::Isometry3d& X_SO) const {
+    FarSide f;
+    if (depth.depth.empty()) return f;
+    f.cell = thin_step;
+    const int all_w = (depth.width + f.cell - 1) / f.cell, all_h = (depth.height + f.cell - 1) / f.cell;
+    std::vector<Eigen::Vector3d> uvz(part.vertices.size());
+    double lo_u = 1e18, lo_v = 1e18, hi_u = -1e18, hi_v = -1e18;
+    for (std::size_t i = 0; i < part.vertices.size(); ++i) {
+      const Eigen::Vector3d q = X_SO * part.vertices[i];
+      uvz[i] = q.z() > 1e-6 ? Eigen::Vector3d((depth_K.fx * q.x() / q.z() + depth_K.cx) / f.cell,
+                                              (depth_K.fy * q.y() / q.z() + depth_K.cy) / f.cell, q.z())
+                            : Eigen::Vector3d(0, 0, -1);
+      if (uvz[i].z() > 0) {
+        lo_u = std::min(lo_u, uvz[i].x());
+        lo_v = std::min(lo_v, uvz[i].y());
+        hi_u = std::max(hi_u, uvz[i].x());
+        hi_v = std::max(hi_v, uvz[i].y());
+      }
+    }
+    // The part's cells and one more each side (for the growing below), inside the image.
+    f.u0 = std::clamp(static_cast<int>(std::floor(lo_u)) - 1, 0, all_w);
+    f.v0 = std::clamp(static_cast<int>(std::floor(lo_v)) - 1, 0, all_h);
+    f.width = std::clamp(static_cast<int>(std::floor(hi_u)) + 2, 0, all_w) - f.u0;
+    f.height = std::clamp(static_cast<int>(std::floor(hi_v)) + 2, 0, all_h) - f.v0;
+    if (f.width <= 0 || f.height <= 0) {
+      f.width = f.height = 0;
+      return f;
+    }
+    for (auto& q : uvz) {
+      q.x() -= f.u0;
+      q.y() -= f.v0;
+    }
+    std::vector<float> raw(static_cast<std::size_t>(f.width) * f.height, 0.0f);
+    for (const auto& t : part.triangles) {
+      const Eigen::Vector3d& a = uvz[static_cast<std::size_t>(t[0])];
+      const Eigen::Vector3d& b = uvz[static_cast<std::size_t>(t[1])];
+      const Eigen::Vector3d& c = uvz[static_cast<std::size_t>(t[2])];
+      if (a.z() <= 0 || b.z() <= 0 || c.z() <= 0) continue;
+      // Every cell the triangle touches gets its deepest vertex: conservative towards "inside
+      // the target", and no holes between small triangles.
+      const int u0 = std::max(0, static_cast<int>(std::floor(std::min({a.x(), b.x(), c.x()}))));
+      const int u1 = std::min(f.width - 1, static_cast<int>(std::floor(std::max({a.x(), b.x(), c.x()}))));
+      const int v0 = std::max(0, static_cast<int>(std::floor(std::min({a.y(), b.y(), c.y()}))));
+      const int v1 = std::min(f.height - 1, static_cast<int>(std::floor(std::max({a.y(), b.y(), c.y()}))));
+      if (u1 < u0 || v1 < v0) continue;
+      const double det = (b.x() - a.x()) * (c.y() - a.y()) - (c.x() - a.x()) * (b.y() - a.y());
+      const float deepest = static_cast<float>(std::max({a.z(), b.z(), c.z()}));
+      for (int v = v0; v <= v1; ++v) {
+        for (int u = u0; u <= u1; ++u) {
+          bool inside = true;
+          if (std::abs(det) > 1e-12 && (u1 > u0 || v1 > v0)) {
+            // The cell's square overlaps the triangle when its centre is within half a cell of it.
+            const double px = u + 0.5, py = v + 0.5;
+            const double l1 = ((b.x() - px) * (c.y() - py) - (c.x() - px) * (b.y() - py)) / det;
+            const double l2 = ((c.x() - px) * (a.y() - py) - (a.x() - px) * (c.y() - py)) / det;
+            const double l3 = 1 - l1 - l2;
+            const double slack = 0.75 / std::max(1.0, std::sqrt(std::abs(det)));
+            inside = l1 >= -slack && l2 >= -slack && l3 >= -slack;
+          }
+          if (!inside) continue;
+          float& d = raw[static_cast<std::size_t>(v) * f.width + u];
+          d = std::max(d, deepest);
+        }
+      }
+    }
+    // Grown by a cell (about the scene voxel): pose error and the silhouette's mixed pixels.
+    f.depth.assign(raw.size(), 0.0f);
+    for (int v = 0; v < f.height; ++v) {
+      for (int u = 0; u < f.width; ++u) {
+        float m = 0;
+        for (int y = std::max(0, v - 1); y <= std::min(f.height - 1, v + 1); ++y) {
+          for (int x = std::max(0, u - 1); x <= std::min(f.width - 1, u + 1); ++x) m = std::max(m, raw[static_cast<std::size_t>(y) * f.width + x]);
+        }
+        f.depth[static_cast<std::size_t>(v) * f.width + u] = m;
+      }
+    }
+    return f;
+  }
+
+  // With `target`, a sample hidden behind the measured surface still counts as seen when it is
+  // no deeper than the target's far side there: it is inside the target (or touching it), which
+  // hides only itself there.
+  [[nodiscard]] bool PartlyUnseen(const Obb& box, float tolerance, const FarSide* target = nullptr) const {
+    if (depth.depth.empty()) return false;
+    constexpr float kStep = 0.003f;
+    int n[3];
+    for (int a = 0; a < 3; ++a) n[a] = std::max(2, static_cast<int>(std::ceil(2 * box.half[a] / kStep)) + 1);
+    for (int i = 0; i < n[0]; ++i) {
+      for (int j = 0; j < n[1]; ++j) {
+        for (int k = 0; k < n[2]; ++k) {
+          const Eigen::Vector3f local(box.half.x() * (2.0f * i / (n[0] - 1) - 1), box.half.y() * (2.0f * j / (n[1] - 1) - 1),
+                                      box.half.z() * (2.0f * k / (n[2] - 1) - 1));
+          const Eigen::Vector3f q = box.X_SB * local;
+          if (!(q.z() > 1e-6f)) continue;
+          const int u = static_cast<int>(std::lround(depth_K.fx * q.x() / q.z() + depth_K.cx));
+          const int v = static_cast<int>(std::lround(depth_K.fy * q.y() / q.z() + depth_K.cy));
+          if (u < 0 || v < 0 || u >= depth.width || v >= depth.height) continue;
+          const float d = depth.at(u, v);
+          if (!(std::isfinite(d) && d > 0 && d < q.z() - tolerance)) continue;
+          if (target != nullptr) {
+            const float far = target->At(u, v);
+            if (far > 0 && q.z() <= far + tolerance) continue;
+          }
+          return true;
+        }
+      }
+    }
+    return false;
+  }
 
   [[nodiscard]] bool HitsObstacle(const Obb& box) const {
     const Eigen::Vector3d size = (2 * box.half).cast<double>() + Eigen::Vector3d::Constant(2 * params.margin_m);
@@ -184,6 +318,9 @@ GraspChecker::GraspChecker(const geometry::DepthImage& depth, const geometry::Pi
     std::nth_element(sampled.begin(), sampled.begin() + static_cast<std::ptrdiff_t>(sampled.size() / 2), sampled.end());
     step = std::clamp(static_cast<int>(params.scene_voxel_m * K.fx / sampled[sampled.size() / 2]), 1, 16);
   }
+  impl_->depth = depth;
+  impl_->depth_K = K;
+  impl_->thin_step = step;
   std::vector<Eigen::Vector3f> points;
   for (int v = 0; v < depth.height; v += step) {
     for (int u = 0; u < depth.width; u += step) {
@@ -255,6 +392,8 @@ GraspChecker::Shape ParallelShape(const ParallelGripper& gripper, const geometry
     return boxes;
   };
   shape.measured = 3;
+  shape.must_be_seen = 2;    // The fingers.
+  shape.seen_or_target = 1;  // The sweep: it holds the target, which hides only itself.
   // The contacts may lie off the pads' centre: the gripper may stop a quarter pad short of
   // the registered TCP (the contacts stay on the inner three quarters of the pads), which
   // keeps the fingertips off what the part lies on. Stopped short, the pads meet the part
@@ -274,6 +413,7 @@ GraspChecker::Shape SuctionShape(const SuctionGripper& gripper) {
     return std::vector<Obb>{ToObb(SuctionCupBox(gripper, X_SG)), ToObb(SuctionBodyBox(gripper, X_SG))};
   };
   shape.measured = 1;
+  shape.must_be_seen = 1;
   return shape;
 }
 
@@ -321,6 +461,7 @@ std::vector<CheckedGrasp> GraspChecker::Run(const geometry::TriangleMesh& part, 
   own.reserve(samples.points_O.size());
   for (const auto& q : samples.points_O) own.push_back((X_SO.cast<float>() * q));
   const float own_cell = static_cast<float>(std::max(p.own_surface_m, 1e-3));
+  const Impl::FarSide far_side = impl_->FarSideOf(part, X_SO);
   const Grid own_grid(std::move(own), own_cell);
   const auto is_own = [&](const Eigen::Vector3f& q) {
     bool found = false;
@@ -382,6 +523,14 @@ std::vector<CheckedGrasp> GraspChecker::Run(const geometry::TriangleMesh& part, 
           if (hit) break;
         }
         if (hit) continue;
+        // What the camera cannot see may hold a part (one lying half under the target, say):
+        // the fingers (the cup) must come down through seen space.
+        bool unseen = false;
+        const float tolerance = static_cast<float>(p.own_surface_m);
+        for (std::size_t k = 0; k < shape.must_be_seen + shape.seen_or_target && !unseen; ++k) {
+          unseen = impl_->PartlyUnseen(boxes[k], tolerance, k < shape.must_be_seen ? nullptr : &far_side);
+        }
+        if (unseen) continue;
         CheckedGrasp c;
         c.X_SG = X_SG;
         c.X_OG = r.X_OG;

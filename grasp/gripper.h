@@ -16,18 +16,20 @@
 namespace binpick::grasp {
 
 /// A parallel two-finger gripper. The defaults are the Robotiq 2F-85 class: 85 mm stroke,
-/// 22 mm wide pads, fingers reaching 45 mm below a 150 x 60 mm palm.
+/// 22 mm wide pads, fingers reaching 60 mm below an 85 x 75 x 93 mm housing (the bounding box
+/// of the 2F-85's base link mesh, 85 mm along the closing direction; its finger links are 50-59
+/// mm long).
 struct ParallelGripper {
   double stroke_m = 0.085;           ///< Largest opening between the pads.
   double min_opening_m = 0.0;        ///< Smallest opening (fully closed).
   double finger_width_m = 0.022;     ///< Pad size across the closing direction (along y).
   double finger_thickness_m = 0.010; ///< Finger size along the closing direction (along x).
-  double finger_length_m = 0.045;    ///< From the palm to the tips (along z).
+  double finger_length_m = 0.060;    ///< From the palm to the tips (along z).
   double pad_length_m = 0.020;       ///< Contact pad length at the tips (along z).
-  Eigen::Vector3d palm_size_m{0.150, 0.060, 0.100};  ///< Palm box (x, y, z), above the fingers.
+  Eigen::Vector3d palm_size_m{0.085, 0.075, 0.093};  ///< Palm box (x, y, z), above the fingers.
   double clearance_m = 0.005;        ///< Kept to each side of the part when opening.
-  /// TCP in the flange frame.
-  Eigen::Isometry3d X_FG = Eigen::Isometry3d(Eigen::Translation3d(0, 0, 0.150));
+  /// TCP in the flange frame: the housing and the fingers less half a pad.
+  Eigen::Isometry3d X_FG = Eigen::Isometry3d(Eigen::Translation3d(0, 0, 0.143));
 
   /// Throws spec::SpecError naming the bad field (non-positive or non-finite sizes, a pad
   /// longer than the finger, a minimum opening above the stroke).

@@ -72,7 +72,7 @@ TEST(Gripper, BadCellFilesNameTheFileAndField) {
             std::string::npos);
   EXPECT_NE(ErrorOf(R"({"grippers": {}})").find("grippers: must be an array"), std::string::npos);
   EXPECT_NE(ErrorOf("{not json").find("not valid JSON"), std::string::npos);
-  EXPECT_NE(ErrorOf(R"({"grippers": [{"name": "a", "type": "parallel", "pad_length_m": 0.05}]})").find("pad_length_m"),
+  EXPECT_NE(ErrorOf(R"({"grippers": [{"name": "a", "type": "parallel", "pad_length_m": 0.07}]})").find("pad_length_m"),
             std::string::npos);
 }
 
