@@ -147,6 +147,37 @@ TEST(GraspCheck, ADepthImageGivesWhatItsCloudGives) {
   EXPECT_THROW(GraspChecker(wrong, K, kDown), spec::SpecError);
 }
 
+TEST(GraspCheck, WhatTheCameraCannotSeeIsNotFreeSpace) {
+  // The box on the floor seen from 0.8 m above; a thin bar high above the scene (0.5 m from the
+  // camera, above the gripper's reach) hides the strip where a finger closing across the box's
+  // width would come down. From the depth image the checker knows that strip is unseen.
+  geometry::PinholeIntrinsics K;
+  K.width = 640;
+  K.height = 480;
+  K.fx = K.fy = 525;
+  K.cx = 319.5;
+  K.cy = 239.5;
+  geometry::DepthImage depth(K.width, K.height);
+  for (int v = 0; v < K.height; ++v) {
+    for (int u = 0; u < K.width; ++u) {
+      const Eigen::Vector3d at_top = K.Unproject(u, v, 0.78);
+      const bool on_box = std::abs(at_top.x()) <= 0.03 && std::abs(at_top.y()) <= 0.015;
+      float z = on_box ? 0.78f : 0.8f;
+      if (v >= 250 && v <= 266) z = 0.5f;  // The bar, over y = 0.016..0.027 at the floor.
+      depth.depth[static_cast<std::size_t>(v) * K.width + u] = z;
+    }
+  }
+  const Scene s;
+  const auto closes_across = [](const CheckedGrasp& c) { return std::abs(c.X_SG.linear().col(0).y()) > 0.9; };
+  const auto seen = GraspChecker(depth, K, kDown).Check(s.part, s.X_SO, 0.9, Grasps(s), ParallelGripper{});
+  const auto blind = GraspChecker(geometry::DepthToCloud(depth, K), kDown).Check(s.part, s.X_SO, 0.9, Grasps(s), ParallelGripper{});
+  // From points alone the strip looks free: grasps closing across the width pass.
+  EXPECT_TRUE(std::any_of(blind.begin(), blind.end(), closes_across));
+  // Knowing what the camera sees, none does; grasps closing along the length stay.
+  ASSERT_FALSE(seen.empty());
+  EXPECT_TRUE(std::none_of(seen.begin(), seen.end(), closes_across));
+}
+
 TEST(GraspCheck, KnownObstaclesBlockWhatTheSensorMissed) {
   // The cloud without the floor (as if unmeasured), the floor given as the cell's mesh: a grasp
   // whose fingertips go below the floor's top passes the cloud test and fails the obstacle.
