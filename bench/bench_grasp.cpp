@@ -132,7 +132,7 @@ void CheckTop10(benchmark::State& state) {
   const auto& frames = Frames(part);
   const CheckData& data = Checks(part);
   std::vector<double> ms;
-  double kept = 0, with_grasp = 0, parts = 0, frames_with_grasp = 0, top1_held = 0;
+  double with_grasp = 0, parts = 0, frames_with_grasp = 0, top1_held = 0;
   for (auto _ : state) {
     for (const Frame& f : frames) {
       // The ten most visible parts.
@@ -143,7 +143,10 @@ void CheckTop10(benchmark::State& state) {
       });
       order.resize(std::min<std::size_t>(10, order.size()));
       const auto t0 = std::chrono::steady_clock::now();
-      grasp::GraspChecker checker(geometry::DepthToCloud(f.image.depth, f.image.K), Eigen::Vector3d::UnitZ());
+      // As work detection builds it: from the depth image (thinned, and knowing what is unseen).
+      grasp::GraspCheckParams params;
+      params.max_grasps = 1;  // As work detection asks: each part's best grasp.
+      grasp::GraspChecker checker(f.image.depth, f.image.K, Eigen::Vector3d::UnitZ(), params);
       // The bin from the cell (its true mesh: a cell file knows its bins).
       for (const auto& o : f.objects) {
         if (o.label < 0) checker.AddObstacle(*o.mesh, f.X_WS.inverse() * o.X_WO);
@@ -154,7 +157,6 @@ void CheckTop10(benchmark::State& state) {
         const grasp::PartSurface* surface = &*data.surface;
         const auto checked = kBaseline ? checker.CheckBaseline(data.mesh, f.image.gt[i].X_CO, 1.0, data.grasps, grasp::ParallelGripper{}, surface)
                                        : checker.Check(data.mesh, f.image.gt[i].X_CO, 1.0, data.grasps, grasp::ParallelGripper{}, surface);
-        kept += static_cast<double>(checked.size());
         with_grasp += checked.empty() ? 0 : 1;
         parts += 1;
         if (!checked.empty() && checked.front().graspability > best.graspability) {
@@ -173,7 +175,6 @@ void CheckTop10(benchmark::State& state) {
   }
   std::sort(ms.begin(), ms.end());
   state.counters["median_ms"] = ms[ms.size() / 2];
-  state.counters["grasps_per_part"] = kept / parts;
   state.counters["parts_with_grasp"] = with_grasp / parts;
   state.counters["frames_with_grasp"] = frames_with_grasp / static_cast<double>(ms.size());
   state.counters["top1_success"] = frames_with_grasp > 0 ? top1_held / frames_with_grasp : 0.0;

@@ -19,23 +19,48 @@ namespace {
 
 using spec::SpecError;
 
-// Points bucketed in cubes of `cell`.
+// Points bucketed in cubes of `cell` over their bounds: a dense cell array with each cell's
+// points stored contiguously (points sorted by cell), so a query is array indexing. The cell
+// grows when the bounds would need more than ~2 million cells (a cloud reaching far walls).
 class Grid {
  public:
   Grid() = default;
-  Grid(std::vector<Eigen::Vector3f> points, float cell) : points_(std::move(points)), cell_(cell) {
-    for (std::size_t i = 0; i < points_.size(); ++i) buckets_[Key(Cell(points_[i]))].push_back(static_cast<int>(i));
+  Grid(std::vector<Eigen::Vector3f> points, float cell) : cell_(cell) {
+    if (points.empty()) return;
+    Eigen::AlignedBox3f bounds;
+    for (const auto& p : points) bounds.extend(p);
+    lo_ = bounds.min();
+    const Eigen::Vector3f size = bounds.sizes();
+    const double cells = static_cast<double>(size.x() / cell_ + 1) * (size.y() / cell_ + 1) * (size.z() / cell_ + 1);
+    if (cells > 2e6) cell_ *= static_cast<float>(std::cbrt(cells / 2e6)) * 1.01f;
+    for (int a = 0; a < 3; ++a) dims_[a] = static_cast<int>(size[a] / cell_) + 1;
+    std::vector<std::uint32_t> cell_of(points.size());
+    offsets_.assign(static_cast<std::size_t>(dims_[0]) * dims_[1] * dims_[2] + 1, 0);
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      const Eigen::Vector3i c = Cell(points[i]);
+      cell_of[i] = static_cast<std::uint32_t>(Index(c));
+      ++offsets_[cell_of[i] + 1];
+    }
+    for (std::size_t c = 1; c < offsets_.size(); ++c) offsets_[c] += offsets_[c - 1];
+    points_.resize(points.size());
+    std::vector<std::uint32_t> fill(offsets_.begin(), offsets_.end() - 1);
+    for (std::size_t i = 0; i < points.size(); ++i) points_[fill[cell_of[i]]++] = points[i];
   }
   // Calls fn(point) for every point in the cells overlapping the box [lo, hi].
   template <class Fn>
   void ForEachNear(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi, Fn&& fn) const {
-    const Eigen::Vector3i a = Cell(lo), b = Cell(hi);
+    if (points_.empty()) return;
+    Eigen::Vector3i a = Cell(lo), b = Cell(hi);
+    for (int k = 0; k < 3; ++k) {
+      a[k] = std::max(a[k], 0);
+      b[k] = std::min(b[k], dims_[k] - 1);
+      if (a[k] > b[k]) return;
+    }
     for (int x = a.x(); x <= b.x(); ++x) {
       for (int y = a.y(); y <= b.y(); ++y) {
-        for (int z = a.z(); z <= b.z(); ++z) {
-          const auto it = buckets_.find(Key({x, y, z}));
-          if (it == buckets_.end()) continue;
-          for (int i : it->second) fn(points_[static_cast<std::size_t>(i)]);
+        const std::size_t row = Index({x, y, 0});
+        for (std::size_t c = row + static_cast<std::size_t>(a.z()); c <= row + static_cast<std::size_t>(b.z()); ++c) {
+          for (std::uint32_t i = offsets_[c]; i < offsets_[c + 1]; ++i) fn(points_[i]);
         }
       }
     }
@@ -44,16 +69,19 @@ class Grid {
 
  private:
   [[nodiscard]] Eigen::Vector3i Cell(const Eigen::Vector3f& p) const {
-    return {static_cast<int>(std::floor(p.x() / cell_)), static_cast<int>(std::floor(p.y() / cell_)),
-            static_cast<int>(std::floor(p.z() / cell_))};
+    // Clamped far outside so that the int conversion never overflows; callers clamp to dims_.
+    const Eigen::Vector3f q = ((p - lo_) / cell_).cwiseMax(-1e6f).cwiseMin(1e6f);
+    return {static_cast<int>(std::floor(q.x())), static_cast<int>(std::floor(q.y())), static_cast<int>(std::floor(q.z()))};
   }
-  static std::int64_t Key(const Eigen::Vector3i& c) {
-    return ((static_cast<std::int64_t>(c.x()) & 0x1FFFFF) << 42) | ((static_cast<std::int64_t>(c.y()) & 0x1FFFFF) << 21) |
-           (static_cast<std::int64_t>(c.z()) & 0x1FFFFF);
+  [[nodiscard]] std::size_t Index(const Eigen::Vector3i& c) const {
+    return (static_cast<std::size_t>(c.x()) * dims_[1] + static_cast<std::size_t>(c.y())) * dims_[2] +
+           static_cast<std::size_t>(c.z());
   }
-  std::vector<Eigen::Vector3f> points_;
+  std::vector<Eigen::Vector3f> points_;  // Sorted by cell.
   float cell_ = 0.01f;
-  std::unordered_map<std::int64_t, std::vector<int>> buckets_;
+  Eigen::Vector3f lo_ = Eigen::Vector3f::Zero();
+  int dims_[3] = {0, 0, 0};
+  std::vector<std::uint32_t> offsets_;   // Cell c's points: [offsets_[c], offsets_[c + 1]).
 };
 
 }  // namespace
@@ -237,16 +265,24 @@ struct GraspChecker::Impl {
   }
 
   [[nodiscard]] bool HitsObstacle(const Obb& box) const {
+    if (obstacles.empty()) return false;
     const Eigen::Vector3d size = (2 * box.half).cast<double>() + Eigen::Vector3d::Constant(2 * params.margin_m);
     const Eigen::Isometry3d X_SB = box.X_SB.cast<double>();
-    return std::any_of(obstacles.begin(), obstacles.end(),
-                       [&](const auto& o) { return internal::BoxTouches(*o, size, X_SB); });
+    // FCL only where the bounds overlap: most boxes are far from every wall.
+    const Eigen::Vector3d reach = X_SB.linear().cwiseAbs() * (0.5 * size);
+    const Eigen::AlignedBox3d bounds(X_SB.translation() - reach, X_SB.translation() + reach);
+    for (std::size_t i = 0; i < obstacles.size(); ++i) {
+      if (bounds.intersects(obstacle_bounds[i]) && internal::BoxTouches(*obstacles[i], size, X_SB)) return true;
+    }
+    return false;
   }
+  std::vector<Eigen::AlignedBox3d> obstacle_bounds;  // Of each obstacle, in S.
 };
 
 void GraspChecker::AddObstacle(const geometry::TriangleMesh& mesh, const Eigen::Isometry3d& X_SM) {
   if (mesh.triangles.empty()) throw geometry::GeometryError("grasp check: an obstacle mesh is empty");
   impl_->obstacles.push_back(internal::MeshObject(mesh, X_SM));
+  impl_->obstacle_bounds.push_back(mesh.Transformed(X_SM).BoundingBox());
 }
 
 void GraspChecker::SetMap(const GraspabilityMap& map, const geometry::PinholeIntrinsics& K) {
@@ -267,6 +303,7 @@ void GraspCheckParams::Validate() const {
   if (!(clearance_full_m > 0 && std::isfinite(clearance_full_m))) bad("clearance_full_m", "must be positive");
   if (!(scene_voxel_m >= 0 && scene_voxel_m <= 0.02)) bad("scene_voxel_m", "must be in [0, 0.02]");
   if (!(friction > 0 && std::isfinite(friction))) bad("friction", "must be positive");
+  if (max_grasps < 0) bad("max_grasps", "must be >= 0 (0: all)");
 }
 
 PartSurface::PartSurface(const geometry::TriangleMesh& part, double own_surface) : own_surface_m(own_surface) {
@@ -478,7 +515,9 @@ std::vector<CheckedGrasp> GraspChecker::Run(const geometry::TriangleMesh& part, 
   // outcome does not depend on the threads' interleaving. Shared state is only read: the scene
   // and own-surface grids, the part mesh, and FCL's obstacles (FCL's collide copies what it
   // mutates, and its dispatch table is a function-local static, initialised once; FCL #224, #253).
-  std::vector<std::optional<CheckedGrasp>> slots(grasps.size());
+  // Per registered grasp, the first of its variants that passes (slot 2 gi + v; v = 0: at the
+  // TCP, 1: stopped short).
+  std::vector<std::optional<CheckedGrasp>> slots(2 * grasps.size());
   std::atomic<std::size_t> next{0};
   const auto work = [&] {
     for (std::size_t gi = next++; gi < grasps.size(); gi = next++) {
@@ -486,7 +525,8 @@ std::vector<CheckedGrasp> GraspChecker::Run(const geometry::TriangleMesh& part, 
       const Eigen::Isometry3d X_registered = X_SO * r.X_OG;
       const Eigen::Vector3d approach = X_registered.linear().col(2);
       if (approach.dot(impl_->opening_S) < cos_cone) continue;  // Not through the bin's opening.
-      for (const double back : shape.backs) {
+      for (std::size_t variant = 0; variant < shape.backs.size() && variant < 2; ++variant) {
+        const double back = shape.backs[variant];
         Eigen::Isometry3d X_SG = X_registered;
         X_SG.translation() -= back * approach;
         Eigen::Isometry3d X_pre = X_SG;
@@ -523,14 +563,6 @@ std::vector<CheckedGrasp> GraspChecker::Run(const geometry::TriangleMesh& part, 
           if (hit) break;
         }
         if (hit) continue;
-        // What the camera cannot see may hold a part (one lying half under the target, say):
-        // the fingers (the cup) must come down through seen space.
-        bool unseen = false;
-        const float tolerance = static_cast<float>(p.own_surface_m);
-        for (std::size_t k = 0; k < shape.must_be_seen + shape.seen_or_target && !unseen; ++k) {
-          unseen = impl_->PartlyUnseen(boxes[k], tolerance, k < shape.must_be_seen ? nullptr : &far_side);
-        }
-        if (unseen) continue;
         CheckedGrasp c;
         c.X_SG = X_SG;
         c.X_OG = r.X_OG;
@@ -541,16 +573,54 @@ std::vector<CheckedGrasp> GraspChecker::Run(const geometry::TriangleMesh& part, 
         c.map_score = impl_->map != nullptr ? MapScoreAt(*impl_->map, *impl_->K, X_SG) : 1.0;
         c.graspability = confidence * std::min(1.0, static_cast<double>(clearance) / p.clearance_full_m) *
                          0.5 * (r.quality + 1) * 0.5 * (c.map_score + 1);
-        slots[gi] = c;
-        break;
+        slots[gi * 2 + variant] = c;
+        break;  // The first variant that passes (the stopped-short one costs a closing on the mesh).
       }
     }
   };
   std::thread second(work);
   work();
   second.join();
-  for (const auto& slot : slots) {
-    if (slot) out.push_back(*slot);
+  // What the camera cannot see may hold a part (one lying half under the target, say): the
+  // fingers (the cup) must come down through seen space. Tested best first until max_grasps
+  // pass.
+  std::vector<std::size_t> order;
+  for (std::size_t i = 0; i < slots.size(); ++i) {
+    if (slots[i]) order.push_back(i);
+  }
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return slots[a]->graspability > slots[b]->graspability; });
+  const float tolerance = static_cast<float>(p.own_surface_m);
+  const auto seen = [&](const CheckedGrasp& c) {
+    const std::vector<Obb> boxes = shape.boxes(c.X_SG, c.opening_m);
+    for (std::size_t k = 0; k < shape.must_be_seen + shape.seen_or_target; ++k) {
+      if (impl_->PartlyUnseen(boxes[k], tolerance, k < shape.must_be_seen ? nullptr : &far_side)) return false;
+    }
+    return true;
+  };
+  std::vector<char> taken(grasps.size(), 0);
+  if (p.max_grasps == 0) {
+    // All of them: the tests on both cores, then the same selection.
+    std::vector<char> ok(slots.size(), 0);
+    std::atomic<std::size_t> next_test{0};
+    const auto test = [&] {
+      for (std::size_t i = next_test++; i < order.size(); i = next_test++) ok[order[i]] = seen(*slots[order[i]]) ? 1 : 0;
+    };
+    std::thread helper(test);
+    test();
+    helper.join();
+    for (std::size_t i : order) {
+      if (!ok[i] || taken[i / 2]) continue;
+      taken[i / 2] = 1;
+      out.push_back(*slots[i]);
+    }
+  } else {
+    for (std::size_t i : order) {
+      if (taken[i / 2] || !seen(*slots[i])) continue;
+      taken[i / 2] = 1;
+      out.push_back(*slots[i]);
+      if (static_cast<int>(out.size()) >= p.max_grasps) break;
+    }
   }
   std::stable_sort(out.begin(), out.end(), [](const CheckedGrasp& a, const CheckedGrasp& b) { return a.graspability > b.graspability; });
   return out;

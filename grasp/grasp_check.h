@@ -36,6 +36,10 @@ struct GraspCheckParams {
   double margin_m = 0.002;          ///< Boxes grown by this for the collision test.
   double clearance_full_m = 0.010;  ///< Clearance at which the clearance term reaches 1.
   double friction = 0.5;            ///< Coulomb mu, for contacts re-checked after a stop short.
+  /// Check returns at most this many grasps, the best (0: all that pass); the last and dearest
+  /// test, that the fingers come down through seen space, then stops early. Work detection,
+  /// which reports a part's best grasp, uses 1.
+  int max_grasps = 0;
   /// The scene is thinned to one point per cube of this size (0: every point); the collision
   /// test then errs by at most this, well inside `margin_m` plus the gripper's clearance. An
   /// organised cloud (a depth image's) is thinned to every k-th pixel of every k-th row, k from

@@ -134,7 +134,9 @@ spec::WorkRecognitionResultList ModelBasedWorkDetector::Recognize(const spec::Wo
     const grasp::Gripper& g = *options_.gripper;
     grasps = &GraspsOf(type);
     const Eigen::Vector3d into_bin_S = frame.X_WS.linear().transpose() * options_.into_bin_W;
-    checker = std::make_unique<grasp::GraspChecker>(frame.depth, frame.K, into_bin_S, options_.grasp_check);
+    grasp::GraspCheckParams check = options_.grasp_check;
+    check.max_grasps = 1;  // A work recognition result carries its part's best grasp.
+    checker = std::make_unique<grasp::GraspChecker>(frame.depth, frame.K, into_bin_S, check);
     const Eigen::Isometry3d X_SW = frame.X_WS.inverse();
     for (const auto& o : options_.obstacles) checker->AddObstacle(o.mesh, X_SW * o.X_WM);
     if (options_.graspability_map) {

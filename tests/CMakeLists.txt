@@ -56,6 +56,9 @@ binpick_test(NAME perception_test LABEL unit
 binpick_test(NAME detection_accuracy_test LABEL accuracy
   SOURCES perception/detection_accuracy_test.cpp
   LIBS binpick::perception binpick::datasets)
+binpick_test(NAME grasp_accuracy_test LABEL accuracy
+  SOURCES perception/grasp_accuracy_test.cpp
+  LIBS binpick::perception binpick::datasets)
 # Real Kinect data (PCL's milk scene): a cross-folder sanity check of I/O and recognition.
 binpick_test(NAME milk_real_data_test LABEL integration
   SOURCES perception/milk_real_data_test.cpp

@@ -1,0 +1,95 @@
+// Issue 5's grasp goals on fixed-seed synthetic bins that no tuning run used: 30 T-LESS parts
+// per bin, 1280 x 1024 camera, sensor artefacts on, the cell's 2F-85-class gripper. Work
+// detection runs as the module runs it (cropped to the bin's inside, the bin an obstacle, ten
+// results) and chooses each part's grasp; each bin's chosen grasps are judged at the TRUE poses
+// (datasets::GraspScorer):
+//   top-1: the best-graspable part's grasp holds in >= 98% of the bins offering one;
+//   top-5: >= 95% of the five best parts' grasps hold.
+// Five bins per part keep the test to about a minute; `binpick dataset eval --gripper` measures
+// the goals on 100 bins per part (docs/benchmarks.md).
+#include <gtest/gtest.h>
+
+#include "datasets/generate.h"
+#include "datasets/grasp_evaluation.h"
+#include "grasp/gripper.h"
+#include "perception/work_detector.h"
+
+namespace binpick::perception {
+namespace {
+
+constexpr int kBinsPerPart = 5;
+
+class SceneSource final : public DepthSource {
+ public:
+  StampedDepthFrame frame;
+  StampedDepthFrame Capture(const spec::StopCondition&) override { return frame; }
+};
+
+datasets::GraspSummary GraspBins(const std::string& part_name, std::uint64_t seed) {
+  datasets::GenerateOptions options;
+  options.part_path = std::string(BINPICK_SOURCE_DIR) + "/data/parts/tless/" + part_name + ".stl";
+  options.seed = seed;
+  WorkTypeDatabase db("");
+  db.Add(MakeWorkType(1, part_name, options.part_path, options.unit, {}, false));
+  const auto mesh = std::make_shared<const geometry::TriangleMesh>(db.Get(1).mesh);
+  const datasets::PartCollisionModel model = datasets::MakeCollisionModel(*mesh);
+  const datasets::BopScenery scenery = datasets::SceneryFor(*mesh, options);
+  const std::vector<grasp::Gripper> grippers =
+      grasp::GrippersFromCellFile(std::string(BINPICK_SOURCE_DIR) + "/data/cells/tless_bin.json");
+  WorkDetectorOptions detector_options;
+  detector_options.min_confidence = 0;
+  detector_options.gripper = grippers.at(0);
+  for (const auto& o : datasets::SceneryObjects(scenery)) detector_options.obstacles.push_back({*o.mesh, o.X_WO});
+  SceneSource source;
+  ModelBasedWorkDetector detector(db, source, detector_options);
+  spec::WorkRecognitionRequest request;
+  request.work_command_id = 1;
+  request.work_type_id = 1;
+  Eigen::AlignedBox3d area = *scenery.bin_interior_m;
+  area.min().z() -= 0.01;
+  static_cast<spec::Position&>(request.area.start) = spec::FromVector3(area.min());
+  static_cast<spec::Position&>(request.area.end) = spec::FromVector3(area.max());
+  datasets::GraspScorer scorer(mesh);
+  for (int s = 0; s < kBinsPerPart; ++s) {
+    datasets::SyntheticScene scene = datasets::MakeScene(*mesh, model, options, s);
+    source.frame.depth = scene.image.depth;
+    source.frame.K = scene.image.K;
+    source.frame.X_WS = scene.camera.X_WS;
+    const auto results = detector.Recognize(request, {});
+    std::vector<datasets::OfferedGrasp> offered;
+    for (std::size_t k = 0; k < results.works.size(); ++k) {
+      if (const auto& g = detector.last_grasps()[k]) {
+        offered.push_back({scene.camera.X_WS * spec::ToIsometry(results.works[k].pose), scene.camera.X_WS * g->X_SG,
+                           g->opening_m});
+      }
+    }
+    // The scorer matches by mesh: the scene's parts share the mesh the detector knows.
+    for (auto& o : scene.objects) {
+      if (o.label >= 0) o.mesh = mesh;
+    }
+    scorer.AddImage(scene.objects, offered, *detector_options.gripper);
+  }
+  return scorer.summary();
+}
+
+TEST(GraspAccuracy, ChosenGraspsHoldAtTheTruePoses) {
+  datasets::GraspSummary all;
+  for (const auto& [part, seed] : {std::pair{"obj_04", std::uint64_t{41704}}, std::pair{"obj_19", std::uint64_t{41719}},
+                                   std::pair{"obj_25", std::uint64_t{41725}}}) {
+    const datasets::GraspSummary s = GraspBins(part, seed);
+    EXPECT_EQ(s.images, kBinsPerPart);
+    std::string failures;
+    for (const auto& [reason, n] : s.failures) failures += " " + reason + ": " + std::to_string(n) + ";";
+    // >= 98% of at most five offered top-1 grasps, and >= 95% of at most 25 top-5 slots, is
+    // all of them.
+    EXPECT_GE(s.top1(), s.offered > 0 ? 0.98 : 0.0) << part << ": " << s.top1_ok << " of " << s.offered << failures;
+    EXPECT_GE(s.top5(), s.top5_slots > 0 ? 0.95 : 0.0) << part << ": " << s.top5_ok << " of " << s.top5_slots << failures;
+    all.Add(s);
+  }
+  // Enough grasps offered that the figures mean something (in the tuning bins about half the
+  // bins of obj_04 and obj_25 and nearly all of obj_19's offered one).
+  EXPECT_GE(all.offered, 6) << "of " << all.images << " bins";
+}
+
+}  // namespace
+}  // namespace binpick::perception
