@@ -138,7 +138,7 @@ struct GraspChecker::Impl {
   int thin_step = 1;
 
   // Whether part of the box lies behind the measured surface, where the camera cannot see
-  // (under an overhang, in a part's shadow): samples every ~3 mm inside the box, each unseen
+  // (under an overhang, in a part's shadow): samples every ~2 mm inside the box, each unseen
   // when its pixel's measured depth is nearer by more than `tolerance`. Unmeasured pixels and
   // samples outside the image count as seen (as the point test treats them).
   // The target's far side as the camera looks through it: per cell of `cell` x `cell` pixels, the
@@ -238,7 +238,7 @@ struct GraspChecker::Impl {
   // hides only itself there.
   [[nodiscard]] bool PartlyUnseen(const Obb& box, float tolerance, const FarSide* target = nullptr) const {
     if (depth.depth.empty()) return false;
-    constexpr float kStep = 0.003f;
+    constexpr float kStep = 0.002f;
     int n[3];
     for (int a = 0; a < 3; ++a) n[a] = std::max(2, static_cast<int>(std::ceil(2 * box.half[a] / kStep)) + 1);
     for (int i = 0; i < n[0]; ++i) {
@@ -304,6 +304,7 @@ void GraspCheckParams::Validate() const {
   if (!(scene_voxel_m >= 0 && scene_voxel_m <= 0.02)) bad("scene_voxel_m", "must be in [0, 0.02]");
   if (!(friction > 0 && std::isfinite(friction))) bad("friction", "must be positive");
   if (max_grasps < 0) bad("max_grasps", "must be >= 0 (0: all)");
+  if (!(seen_tolerance_m >= 0 && std::isfinite(seen_tolerance_m))) bad("seen_tolerance_m", "must be >= 0");
 }
 
 PartSurface::PartSurface(const geometry::TriangleMesh& part, double own_surface) : own_surface_m(own_surface) {
@@ -590,11 +591,15 @@ std::vector<CheckedGrasp> GraspChecker::Run(const geometry::TriangleMesh& part, 
   }
   std::stable_sort(order.begin(), order.end(),
                    [&](std::size_t a, std::size_t b) { return slots[a]->graspability > slots[b]->graspability; });
-  const float tolerance = static_cast<float>(p.own_surface_m);
+  const float tolerance = static_cast<float>(p.seen_tolerance_m);
   const auto seen = [&](const CheckedGrasp& c) {
-    const std::vector<Obb> boxes = shape.boxes(c.X_SG, c.opening_m);
+    std::vector<Obb> boxes = shape.boxes(c.X_SG, c.opening_m);
     for (std::size_t k = 0; k < shape.must_be_seen + shape.seen_or_target; ++k) {
-      if (impl_->PartlyUnseen(boxes[k], tolerance, k < shape.must_be_seen ? nullptr : &far_side)) return false;
+      // Grown sideways by the margin, as for the point test (not along the approach: a cup's
+      // lip sits on the surface).
+      Obb grown = boxes[k];
+      if (k < shape.must_be_seen) grown.half += Eigen::Vector3f(margin, margin, 0);
+      if (impl_->PartlyUnseen(grown, tolerance, k < shape.must_be_seen ? nullptr : &far_side)) return false;
     }
     return true;
   };

@@ -40,6 +40,9 @@ struct GraspCheckParams {
   /// test, that the fingers come down through seen space, then stops early. Work detection,
   /// which reports a part's best grasp, uses 1.
   int max_grasps = 0;
+  /// The fingers (grown by margin_m) must lie in seen space: no sample of them more than this
+  /// behind the measured surface at its pixel (a few times the sensor's noise).
+  double seen_tolerance_m = 0.002;
   /// The scene is thinned to one point per cube of this size (0: every point); the collision
   /// test then errs by at most this, well inside `margin_m` plus the gripper's clearance. An
   /// organised cloud (a depth image's) is thinned to every k-th pixel of every k-th row, k from
