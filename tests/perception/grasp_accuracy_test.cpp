@@ -7,6 +7,8 @@
 //   top-5: >= 95% of the five best parts' grasps hold.
 // Five bins per part keep the test to about a minute; `binpick dataset eval --gripper` measures
 // the goals on 100 bins per part (docs/benchmarks.md).
+#include <cstdio>
+
 #include <gtest/gtest.h>
 
 #include "datasets/generate.h"
@@ -80,6 +82,8 @@ TEST(GraspAccuracy, ChosenGraspsHoldAtTheTruePoses) {
     EXPECT_EQ(s.images, kBinsPerPart);
     std::string failures;
     for (const auto& [reason, n] : s.failures) failures += " " + reason + ": " + std::to_string(n) + ";";
+    std::printf("%s: %d of %d bins offered a grasp; top-1 held %d of %d, top-5 %d of %d;%s\n", part, s.offered, s.images,
+                s.top1_ok, s.offered, s.top5_ok, s.top5_slots, failures.c_str());
     // >= 98% of at most five offered top-1 grasps, and >= 95% of at most 25 top-5 slots, is
     // all of them.
     EXPECT_GE(s.top1(), s.offered > 0 ? 0.98 : 0.0) << part << ": " << s.top1_ok << " of " << s.offered << failures;
