@@ -4,6 +4,7 @@
 #include <array>
 #include <cstdio>
 #include <fstream>
+#include <sstream>
 #include <string>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -192,6 +193,57 @@ TEST(Cli, DetectWithGraspsGivesEveryPartItsGraspability) {
   EXPECT_EQ(graspability, results) << run.output;
 }
 
+TEST(Cli, DetectWithAGripperDrawsTheGraspsAndTheMap) {
+  const binpick::testing::ScratchDir scratch("cli_gripper");
+  const std::string overlay = scratch.str() + "/det.png";
+  const CliRun run = Binpick("detect --model " + kObj19 + " --unit mm --bop " + SmallDataset() +
+                             " --scene 1 --image 0 --top 3 --gripper suction --cache " + scratch.str() + " --overlay " + overlay);
+  EXPECT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_NE(run.output.find("area: the bin's inside"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("graspability"), std::string::npos) << run.output;
+  EXPECT_TRUE(std::ifstream(overlay).good());
+  EXPECT_TRUE(std::ifstream(scratch.str() + "/det_graspability.png").good()) << run.output;
+  const CliRun unknown = Binpick("detect --model " + kObj19 + " --bop " + SmallDataset() +
+                                 " --scene 1 --image 0 --gripper nope --cache " + scratch.str());
+  EXPECT_EQ(unknown.exit_code, 1);
+  EXPECT_NE(unknown.output.find("no gripper \"nope\" (known: parallel, suction)"), std::string::npos) << unknown.output;
+}
+
+TEST(Cli, GraspsAreGeneratedIntoTheCellFile) {
+  const binpick::testing::ScratchDir scratch("cli_grasps_cell");
+  const std::string cell = scratch.str() + "/cell.json";
+  std::ofstream(cell) << R"({"work_types": [{"id": 19, "mesh": ")" << kObj19 << R"(", "unit": "mm",
+    "symmetries": {"discrete": []}}],
+    "grippers": [{"name": "jaw", "type": "parallel"}, {"name": "cup", "type": "suction", "cup_diameter_m": 0.012,
+                  "min_flat_patch_m": 0.015}]})";
+  const CliRun dry = Binpick("grasps --cell " + cell + " --dry-run --max 20");
+  EXPECT_EQ(dry.exit_code, 0) << dry.output;
+  EXPECT_NE(dry.output.find("work type 19 (work type 19), jaw: 20 grasps"), std::string::npos) << dry.output;
+  std::stringstream before;
+  before << std::ifstream(cell).rdbuf();
+  EXPECT_EQ(before.str().find("X_OG"), std::string::npos) << "a dry run writes nothing";
+  const CliRun run = Binpick("grasps --cell " + cell + " --gripper jaw --max 20");
+  EXPECT_EQ(run.exit_code, 0) << run.output;
+  std::stringstream after;
+  after << std::ifstream(cell).rdbuf();
+  EXPECT_NE(after.str().find("\"jaw\": ["), std::string::npos) << after.str();
+  EXPECT_EQ(after.str().find("\"cup\": ["), std::string::npos) << "only the gripper asked for";
+  // The file still reads, now with the grasps (detect takes them for that gripper).
+  const CliRun again = Binpick("grasps --cell " + cell + " --work-type 7 --dry-run");
+  EXPECT_EQ(again.exit_code, 1);
+  EXPECT_NE(again.output.find("unknown work type id 7"), std::string::npos) << again.output;
+  const CliRun missing = Binpick("grasps --cell " + scratch.str() + "/none.json");
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_NE(missing.output.find("cannot open"), std::string::npos) << missing.output;
+}
+
+TEST(Cli, DatasetEvalJudgesTheChosenGrasps) {
+  const CliRun run = Binpick("dataset eval --dataset " + SmallDataset() + " --part 1 --no-cache --gripper parallel");
+  EXPECT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_NE(run.output.find("top-1 success"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("judged at the TRUE poses"), std::string::npos) << run.output;
+}
+
 TEST(Cli, DatasetEvalScoresEveryImageAndWritesBopResults) {
   const binpick::testing::ScratchDir scratch("cli_eval");
   const std::string csv = scratch.str() + "/results.csv";
@@ -219,6 +271,7 @@ TEST(Cli, HelpExplainsEveryCommand) {
   EXPECT_NE(help.output.find("docs"), std::string::npos);
   EXPECT_NE(help.output.find("dataset"), std::string::npos);
   EXPECT_NE(help.output.find("detect"), std::string::npos);
+  EXPECT_NE(help.output.find("grasps"), std::string::npos);
   const CliRun detect_help = Binpick("detect --help");
   EXPECT_NE(detect_help.output.find("--overlay"), std::string::npos);
   EXPECT_NE(detect_help.output.find("--area"), std::string::npos);
