@@ -122,6 +122,9 @@ struct GraspChecker::Shape {
   std::size_t seen_or_target = 0;  // ...and the next ones in seen space or the target's shadow.
   std::vector<double> backs{0.0};
   std::function<bool(const Eigen::Isometry3d& X_OG, double opening)> holds_after_back;
+  // Whether the grasp (part frame) still holds on the part placed at a twin pose; unset: not
+  // tested.
+  std::function<bool(const Eigen::Isometry3d& X_OG, double opening)> holds_on_twin;
 };
 
 struct GraspChecker::Impl {
@@ -440,6 +443,7 @@ GraspChecker::Shape ParallelShape(const ParallelGripper& gripper, const geometry
   shape.holds_after_back = [&gripper, &part, friction](const Eigen::Isometry3d& X_OG, double opening) {
     return ContactsHold(ClosingContacts(part, gripper, X_OG, opening), X_OG, friction);
   };
+  shape.holds_on_twin = shape.holds_after_back;  // The pads' first contacts, inside the cones.
   return shape;
 }
 
@@ -593,6 +597,13 @@ std::vector<CheckedGrasp> GraspChecker::Run(const geometry::TriangleMesh& part, 
                    [&](std::size_t a, std::size_t b) { return slots[a]->graspability > slots[b]->graspability; });
   const float tolerance = static_cast<float>(p.seen_tolerance_m);
   const auto seen = [&](const CheckedGrasp& c) {
+    // A twin of the detected pose (the part may be it) must be held by the same gripper pose:
+    // in the twin's frame the grasp is T^-1 X_OG.
+    if (shape.holds_on_twin) {
+      for (const Eigen::Isometry3d& T : samples.twins) {
+        if (!shape.holds_on_twin(T.inverse() * c.X_OG, c.opening_m)) return false;
+      }
+    }
     std::vector<Obb> boxes = shape.boxes(c.X_SG, c.opening_m);
     for (std::size_t k = 0; k < shape.must_be_seen + shape.seen_or_target; ++k) {
       // Grown sideways by the margin, as for the point test (not along the approach: a cup's

@@ -80,6 +80,11 @@ struct PartSurface {
   PartSurface(const geometry::TriangleMesh& part, double own_surface_m);
   double own_surface_m = 0;
   std::vector<Eigen::Vector3f> points_O;
+  /// Poses the part may be mistaken for: a detection X_SO may really be X_SO * T (a
+  /// near-symmetric twin, perception's PoseEstimator::twins()). A parallel grasp must then hold
+  /// for each: the pads' first contacts on the part at X_SO * T inside the friction cones too,
+  /// so that the wrong one of a pair of twins is still held.
+  std::vector<Eigen::Isometry3d> twins;
 };
 
 /// Checks one detected part's grasps against a scene. Built once per frame (the scene's

@@ -570,6 +570,12 @@ double PoseEstimator::diameter() const { return impl_->diameter; }
 std::size_t PoseEstimator::model_points() const { return impl_->model.size(); }
 std::size_t PoseEstimator::table_entries() const { return impl_->entries.size(); }
 
+std::vector<Eigen::Isometry3d> PoseEstimator::twins() const {
+  std::vector<Eigen::Isometry3d> out;
+  for (const auto& S : impl_->twins) out.push_back(S.cast<double>());
+  return out;
+}
+
 namespace {
 
 struct Hypothesis {

@@ -126,6 +126,9 @@ class PoseEstimator {
   /// Model points and pair entries in the feature table (for reports).
   [[nodiscard]] std::size_t model_points() const;
   [[nodiscard]] std::size_t table_entries() const;
+  /// The model's near-symmetric twins: rotations S (model frame) under which the surface nearly
+  /// maps onto itself, so that a detection X may really be X * S (docs/work-detection.md).
+  [[nodiscard]] std::vector<Eigen::Isometry3d> twins() const;
 
  private:
   PoseEstimator();

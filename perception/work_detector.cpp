@@ -100,6 +100,9 @@ const ModelBasedWorkDetector::TypeGrasps& ModelBasedWorkDetector::GraspsOf(const
   }
   TypeGrasps made{grasp::WithSymmetries(base, type.symmetries.discrete),
                   grasp::PartSurface(type.mesh, options_.grasp_check.own_surface_m)};
+  // Parallel grasps must also hold on the part's near-symmetric twins (a detection may be the
+  // wrong one of a pair).
+  if (parallel) made.surface.twins = types_.Estimator(type.id).twins();
   return grasps_.emplace(type.id, std::move(made)).first->second;
 }
 

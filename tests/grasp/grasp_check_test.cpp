@@ -178,6 +178,28 @@ TEST(GraspCheck, WhatTheCameraCannotSeeIsNotFreeSpace) {
   EXPECT_TRUE(std::none_of(seen.begin(), seen.end(), closes_across));
 }
 
+TEST(GraspCheck, AGraspMustAlsoHoldThePartsTwin) {
+  // Pretend the box has a twin 20 mm along its length (a detection may be either): grasps near
+  // one end of the box would close on air at the twin.
+  const Scene s;
+  GraspCheckParams p;
+  p.max_grasps = 0;
+  PartSurface surface(s.part, p.own_surface_m);
+  const auto plain = GraspChecker(s.cloud, kDown, p).Check(s.part, s.X_SO, 0.9, Grasps(s), ParallelGripper{}, &surface);
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = Eigen::Vector3d(0.02, 0, 0);
+  surface.twins = {T};
+  const auto robust = GraspChecker(s.cloud, kDown, p).Check(s.part, s.X_SO, 0.9, Grasps(s), ParallelGripper{}, &surface);
+  const auto holds_on_twin = [&](const CheckedGrasp& c) {
+    const Eigen::Isometry3d X = T.inverse() * c.X_OG;
+    return ContactsHold(ClosingContacts(s.part, ParallelGripper{}, X, c.opening_m), X, 0.5);
+  };
+  ASSERT_FALSE(robust.empty());
+  EXPECT_LT(robust.size(), plain.size());
+  EXPECT_FALSE(std::all_of(plain.begin(), plain.end(), holds_on_twin));
+  EXPECT_TRUE(std::all_of(robust.begin(), robust.end(), holds_on_twin));
+}
+
 TEST(GraspCheck, KnownObstaclesBlockWhatTheSensorMissed) {
   // The cloud without the floor (as if unmeasured), the floor given as the cell's mesh: a grasp
   // whose fingertips go below the floor's top passes the cloud test and fails the obstacle.
