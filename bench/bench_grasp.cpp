@@ -7,10 +7,10 @@
 // - BM_GraspabilitySuction/<part>: the suction map (bin interior as the region).
 // - BM_GraspabilityMapBin/<part>: the parallel map with the bin's interior as the region of
 //   interest (its floor projected into the image): candidates from the pile, not the rim.
-// - BM_GraspCheck/<part>: the model-based check of the ten most visible parts per frame (their
+// - BM_GraspabilityCheck/<part>: the model-based check of the ten most visible parts per frame (their
 //   true poses standing in for detections; the part's generated grasps, 200; the bin as a known
 //   obstacle), the scene index built per frame, against
-//   BM_GraspCheck_Baseline/<part>: the same check testing every scene point against every box.
+//   BM_GraspabilityCheck_Baseline/<part>: the same check testing every scene point against every box.
 // Counters: candidates per frame (maps), grasps kept per part and parts with a grasp (checks),
 // frames with a grasp and top1_success (the frame's best grasp judged on the true meshes by
 // datasets::GraspEvaluator), the median ms per frame.
@@ -180,8 +180,8 @@ void CheckTop10(benchmark::State& state) {
   state.counters["top1_success"] = frames_with_grasp > 0 ? top1_held / frames_with_grasp : 0.0;
 }
 
-void BM_GraspCheck(benchmark::State& state) { CheckTop10<false>(state); }
-void BM_GraspCheck_Baseline(benchmark::State& state) { CheckTop10<true>(state); }
+void BM_GraspabilityCheck(benchmark::State& state) { CheckTop10<false>(state); }
+void BM_GraspabilityCheck_Baseline(benchmark::State& state) { CheckTop10<true>(state); }
 
 BENCHMARK(BM_GraspabilityMap)->DenseRange(0, 2)->Iterations(5)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_GraspabilityMap_Baseline)->DenseRange(0, 2)->Iterations(1)->Unit(benchmark::kMillisecond);
@@ -190,7 +190,7 @@ BENCHMARK(BM_GraspabilitySuction)->DenseRange(0, 2)->Iterations(5)->Unit(benchma
 
 }  // namespace
 
-BENCHMARK(BM_GraspCheck)->DenseRange(0, 2)->Iterations(3)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_GraspCheck_Baseline)->DenseRange(0, 2)->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_GraspabilityCheck)->DenseRange(0, 2)->Iterations(3)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_GraspabilityCheck_Baseline)->DenseRange(0, 2)->Iterations(1)->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

@@ -6,9 +6,7 @@
 //   top-1: the best-graspable part's grasp holds in >= 98% of the bins offering one;
 //   top-5: >= 95% of the five best parts' grasps hold.
 // Five bins per part keep the test to about a minute and a half; `binpick dataset eval
-// --gripper` measures the goals on 100 bins per part (docs/benchmarks.md). Only the goals that
-// hold there are asserted: obj_25's top-1 (96.9% on 100 unseen bins: a wrong near-symmetric twin
-// puts the pads on the wrong faces) is not.
+// --gripper` measures the goals on 100 bins per part (docs/benchmarks.md), where they hold.
 #include <cstdio>
 
 #include <gtest/gtest.h>
@@ -87,9 +85,7 @@ TEST(GraspAccuracy, ChosenGraspsHoldAtTheTruePoses) {
                 s.top1_ok, s.offered, s.top5_ok, s.top5_slots, failures.c_str());
     // >= 98% of at most five offered top-1 grasps, and >= 95% of at most 25 top-5 slots, is
     // all of them.
-    if (std::string(part) != "obj_25") {
-      EXPECT_GE(s.top1(), 0.98) << part << ": " << s.top1_ok << " of " << s.offered << failures;
-    }
+    EXPECT_GE(s.top1(), 0.98) << part << ": " << s.top1_ok << " of " << s.offered << failures;
     EXPECT_GE(s.top5(), 0.95) << part << ": " << s.top5_ok << " of " << s.top5_slots << failures;
     // Not vacuous: each part's bins offer grasps to judge (these seeds, drawn once: 1, 2 and 2
     // of 5 bins; on 100 unseen bins per part 34%, 89% and 32% do).
