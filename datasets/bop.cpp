@@ -180,6 +180,13 @@ void WriteBopModel(const std::string& dir, const geometry::TriangleMesh& mesh,
   WriteJson(info_path, all);
 }
 
+std::optional<Eigen::AlignedBox3d> BinWorkArea(const BopScenery& scenery) {
+  if (!scenery.bin_interior_m) return std::nullopt;
+  Eigen::AlignedBox3d area = *scenery.bin_interior_m;
+  area.min().z() -= 0.01;
+  return area;
+}
+
 void WriteBopScenery(const std::string& dir, const BopScenery& scenery) {
   MakeDirs(dir);
   Json j;

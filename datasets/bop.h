@@ -106,6 +106,10 @@ struct BopScenery {
   std::optional<Eigen::AlignedBox3d> bin_interior_m;
 };
 
+/// The work command area for the parts in a bin: its inside up to the rim (the parts lie below
+/// it), from 10 mm under the floor's top (sensor noise); nullopt without a bin (a pallet).
+std::optional<Eigen::AlignedBox3d> BinWorkArea(const BopScenery& scenery);
+
 /// Writes DIR/scenery.json.
 void WriteBopScenery(const std::string& dir, const BopScenery& scenery);
 /// Reads DIR/scenery.json; nullopt when the dataset has none (one not made by binpick). Throws

@@ -37,11 +37,14 @@ class DepthSource {
   [[nodiscard]] virtual StampedDepthFrame Capture(const spec::StopCondition& stop) = 0;
 };
 
-/// Always the same frame (a file, a dataset image, a test).
+/// The frame it was given, until it is given another (a file, each image of a dataset, a test).
 class FixedDepthSource final : public DepthSource {
  public:
+  FixedDepthSource() = default;
   explicit FixedDepthSource(StampedDepthFrame frame) : frame_(std::move(frame)) {}
   StampedDepthFrame Capture(const spec::StopCondition&) override { return frame_; }
+  void set_frame(StampedDepthFrame frame) { frame_ = std::move(frame); }
+  [[nodiscard]] const StampedDepthFrame& frame() const { return frame_; }
 
  private:
   StampedDepthFrame frame_;

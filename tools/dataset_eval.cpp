@@ -45,13 +45,6 @@ double Median(std::vector<double> v) {
   return v.size() % 2 == 1 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
 }
 
-// A depth source the evaluation points at each image in turn.
-class ImageSource final : public perception::DepthSource {
- public:
-  perception::StampedDepthFrame frame;
-  perception::StampedDepthFrame Capture(const spec::StopCondition&) override { return frame; }
-};
-
 spec::WorldPosition World(const Eigen::Vector3d& p) {
   spec::WorldPosition out;
   static_cast<spec::Position&>(out) = spec::FromVector3(p);
@@ -107,7 +100,7 @@ int RunEval(const EvalArgs& args) {
     std::optional<Eigen::AlignedBox3d> bin_area;
     std::map<int, std::shared_ptr<const geometry::TriangleMesh>> meshes;  // Every object's, for the truth.
     std::map<int, std::unique_ptr<datasets::GraspScorer>> scorers;
-    ImageSource image_source;
+    perception::FixedDepthSource image_source;  // Pointed at each image in turn.
     std::map<int, perception::WorkDetectorOptions> detector_options;
     std::map<std::pair<int, int>, std::unique_ptr<perception::ModelBasedWorkDetector>> detectors;
     if (with_grasps) {
@@ -119,12 +112,7 @@ int RunEval(const EvalArgs& args) {
         return kExitBadInput;
       }
       scenery = datasets::SceneryObjects(*bop_scenery);
-      if (bop_scenery->bin_interior_m) {
-        // The module's work command area: the bin's inside up to the rim (the parts lie below
-        // it), from a little under the floor's top (sensor noise).
-        bin_area = *bop_scenery->bin_interior_m;
-        bin_area->min().z() -= 0.01;
-      }
+      bin_area = datasets::BinWorkArea(*bop_scenery);
       for (const auto& info : infos) {
         char name[32];
         std::snprintf(name, sizeof name, "obj_%06d.ply", info.obj_id);
@@ -177,10 +165,8 @@ int RunEval(const EvalArgs& args) {
               slot = std::make_unique<perception::ModelBasedWorkDetector>(db, image_source, options);
             }
             perception::ModelBasedWorkDetector& detector = *slot;
-            image_source.frame.depth = image.depth;
-            image_source.frame.K = image.K;
-            image_source.frame.X_WS = image.X_CW.inverse();
-            image_source.frame.stamp = std::chrono::system_clock::now();
+            image_source.set_frame({image.depth, image.K, image.X_CW.inverse(), std::chrono::system_clock::now()});
+            const Eigen::Isometry3d X_WS = image_source.frame().X_WS;
             spec::WorkRecognitionRequest request;
             request.work_command_id = 1;
             request.work_type_id = static_cast<spec::WorkTypeId>(info.obj_id);
@@ -199,7 +185,7 @@ int RunEval(const EvalArgs& args) {
               estimates.push_back({*list.works[k].confidence, X_SO});
               results.push_back({scene.scene_id, image.im_id, info.obj_id, *list.works[k].confidence, X_SO, seconds});
               if (const auto& grasp_of = detector.last_grasps()[k]) {
-                offered.push_back({image_source.frame.X_WS * X_SO, image_source.frame.X_WS * grasp_of->X_SG, grasp_of->opening_m});
+                offered.push_back({X_WS * X_SO, X_WS * grasp_of->X_SG, grasp_of->opening_m});
               }
             }
             // The pose metrics rank by confidence, as without a gripper.
@@ -207,7 +193,7 @@ int RunEval(const EvalArgs& args) {
                              [](const auto& a, const auto& b) { return a.score > b.score; });
             std::vector<datasets::SceneObject> truth;
             for (std::size_t g = 0; g < image.gt.size(); ++g) {
-              truth.push_back({meshes.at(image.gt[g].obj_id), image_source.frame.X_WS * image.gt[g].X_CO, static_cast<std::int32_t>(g)});
+              truth.push_back({meshes.at(image.gt[g].obj_id), X_WS * image.gt[g].X_CO, static_cast<std::int32_t>(g)});
             }
             truth.insert(truth.end(), scenery.begin(), scenery.end());
             scorers[info.obj_id]->AddImage(truth, offered, gripper);

@@ -81,10 +81,7 @@ Input ReadInput(const DetectArgs& args) {
     in.description = args.bop + " scene " + std::to_string(args.scene) + " image " + std::to_string(args.image);
     if (const auto scenery = datasets::ReadBopScenery(args.bop)) {
       for (const auto& o : datasets::SceneryObjects(*scenery)) in.obstacles.push_back({*o.mesh, o.X_WO});
-      if (scenery->bin_interior_m) {
-        in.bin_inside = *scenery->bin_interior_m;
-        in.bin_inside->min().z() -= 0.01;  // Sensor noise on the floor.
-      }
+      in.bin_inside = datasets::BinWorkArea(*scenery);
     }
     return in;
   }

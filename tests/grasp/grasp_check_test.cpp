@@ -47,6 +47,29 @@ struct Scene {
 
 const Eigen::Vector3d kDown = Eigen::Vector3d::UnitZ();  // Into the bin, seen from the camera.
 
+geometry::PinholeIntrinsics Vga() {
+  geometry::PinholeIntrinsics K;
+  K.width = 640;
+  K.height = 480;
+  K.fx = K.fy = 525;
+  K.cx = 319.5;
+  K.cy = 239.5;
+  return K;
+}
+
+// Scene's box (its top 20 mm above the floor) as a depth camera 0.8 m above the floor sees it.
+geometry::DepthImage BoxSeenFromAbove(const geometry::PinholeIntrinsics& K) {
+  geometry::DepthImage depth(K.width, K.height);
+  for (int v = 0; v < K.height; ++v) {
+    for (int u = 0; u < K.width; ++u) {
+      const Eigen::Vector3d at_top = K.Unproject(u, v, 0.78);
+      const bool on_box = std::abs(at_top.x()) <= 0.03 && std::abs(at_top.y()) <= 0.015;
+      depth.depth[static_cast<std::size_t>(v) * K.width + u] = on_box ? 0.78f : 0.8f;
+    }
+  }
+  return depth;
+}
+
 std::vector<RegisteredGrasp> Grasps(const Scene& s) { return GenerateGrasps(s.part, ParallelGripper{}); }
 
 TEST(GraspCheck, AFreePartIsGraspedFromAboveOnly) {
@@ -115,21 +138,8 @@ TEST(GraspCheck, TheIndexedCheckEqualsTestingEveryPoint) {
 }
 
 TEST(GraspCheck, ADepthImageGivesWhatItsCloudGives) {
-  // The box as a depth camera 0.8 m above the floor sees it (its top 20 mm up).
-  geometry::PinholeIntrinsics K;
-  K.width = 640;
-  K.height = 480;
-  K.fx = K.fy = 525;
-  K.cx = 319.5;
-  K.cy = 239.5;
-  geometry::DepthImage depth(K.width, K.height);
-  for (int v = 0; v < K.height; ++v) {
-    for (int u = 0; u < K.width; ++u) {
-      const Eigen::Vector3d at_top = K.Unproject(u, v, 0.78);
-      const bool on_box = std::abs(at_top.x()) <= 0.03 && std::abs(at_top.y()) <= 0.015;
-      depth.depth[static_cast<std::size_t>(v) * K.width + u] = on_box ? 0.78f : 0.8f;
-    }
-  }
+  const geometry::PinholeIntrinsics K = Vga();
+  geometry::DepthImage depth = BoxSeenFromAbove(K);
   depth.depth[5] = std::numeric_limits<float>::quiet_NaN();  // Unmeasured pixels are skipped.
   const Scene s;
   GraspCheckParams every;
@@ -151,21 +161,10 @@ TEST(GraspCheck, WhatTheCameraCannotSeeIsNotFreeSpace) {
   // The box on the floor seen from 0.8 m above; a thin bar high above the scene (0.5 m from the
   // camera, above the gripper's reach) hides the strip where a finger closing across the box's
   // width would come down. From the depth image the checker knows that strip is unseen.
-  geometry::PinholeIntrinsics K;
-  K.width = 640;
-  K.height = 480;
-  K.fx = K.fy = 525;
-  K.cx = 319.5;
-  K.cy = 239.5;
-  geometry::DepthImage depth(K.width, K.height);
-  for (int v = 0; v < K.height; ++v) {
-    for (int u = 0; u < K.width; ++u) {
-      const Eigen::Vector3d at_top = K.Unproject(u, v, 0.78);
-      const bool on_box = std::abs(at_top.x()) <= 0.03 && std::abs(at_top.y()) <= 0.015;
-      float z = on_box ? 0.78f : 0.8f;
-      if (v >= 250 && v <= 266) z = 0.5f;  // The bar, over y = 0.016..0.027 at the floor.
-      depth.depth[static_cast<std::size_t>(v) * K.width + u] = z;
-    }
+  const geometry::PinholeIntrinsics K = Vga();
+  geometry::DepthImage depth = BoxSeenFromAbove(K);
+  for (int v = 250; v <= 266; ++v) {  // The bar, over y = 0.016..0.027 at the floor.
+    for (int u = 0; u < K.width; ++u) depth.depth[static_cast<std::size_t>(v) * K.width + u] = 0.5f;
   }
   const Scene s;
   const auto closes_across = [](const CheckedGrasp& c) { return std::abs(c.X_SG.linear().col(0).y()) > 0.9; };

@@ -21,11 +21,6 @@ namespace {
 
 constexpr int kBinsPerPart = 5;
 
-class SceneSource final : public DepthSource {
- public:
-  StampedDepthFrame frame;
-  StampedDepthFrame Capture(const spec::StopCondition&) override { return frame; }
-};
 
 datasets::GraspSummary GraspBins(const std::string& part_name, std::uint64_t seed) {
   datasets::GenerateOptions options;
@@ -42,21 +37,18 @@ datasets::GraspSummary GraspBins(const std::string& part_name, std::uint64_t see
   detector_options.min_confidence = 0;
   detector_options.gripper = grippers.at(0);
   for (const auto& o : datasets::SceneryObjects(scenery)) detector_options.obstacles.push_back({*o.mesh, o.X_WO});
-  SceneSource source;
+  FixedDepthSource source;
   ModelBasedWorkDetector detector(db, source, detector_options);
   spec::WorkRecognitionRequest request;
   request.work_command_id = 1;
   request.work_type_id = 1;
-  Eigen::AlignedBox3d area = *scenery.bin_interior_m;
-  area.min().z() -= 0.01;
+  const Eigen::AlignedBox3d area = *datasets::BinWorkArea(scenery);
   static_cast<spec::Position&>(request.area.start) = spec::FromVector3(area.min());
   static_cast<spec::Position&>(request.area.end) = spec::FromVector3(area.max());
   datasets::GraspScorer scorer(mesh);
   for (int s = 0; s < kBinsPerPart; ++s) {
     datasets::SyntheticScene scene = datasets::MakeScene(*mesh, model, options, s);
-    source.frame.depth = scene.image.depth;
-    source.frame.K = scene.image.K;
-    source.frame.X_WS = scene.camera.X_WS;
+    source.set_frame({scene.image.depth, scene.image.K, scene.camera.X_WS, {}});
     const auto results = detector.Recognize(request, {});
     std::vector<datasets::OfferedGrasp> offered;
     for (std::size_t k = 0; k < results.works.size(); ++k) {
