@@ -11,6 +11,8 @@
 namespace binpick::grasp {
 namespace {
 
+using test::Vga;
+
 using test::Box;
 
 // A camera looking down +z at a floor 0.8 m away; the box lies on the floor, its top at 0.78 m.
@@ -46,16 +48,6 @@ struct Scene {
 };
 
 const Eigen::Vector3d kDown = Eigen::Vector3d::UnitZ();  // Into the bin, seen from the camera.
-
-geometry::PinholeIntrinsics Vga() {
-  geometry::PinholeIntrinsics K;
-  K.width = 640;
-  K.height = 480;
-  K.fx = K.fy = 525;
-  K.cx = 319.5;
-  K.cy = 239.5;
-  return K;
-}
 
 // Scene's box (its top 20 mm above the floor) as a depth camera 0.8 m above the floor sees it.
 geometry::DepthImage BoxSeenFromAbove(const geometry::PinholeIntrinsics& K) {

@@ -7,21 +7,14 @@
 #include <gtest/gtest.h>
 
 #include "module/spec/error.h"
+#include "tests/grasp/test_meshes.h"
 
 namespace binpick::grasp {
 namespace {
 
-// A VGA camera looking straight down at a floor 0.8 m away.
-geometry::PinholeIntrinsics Vga() {
-  geometry::PinholeIntrinsics K;
-  K.width = 640;
-  K.height = 480;
-  K.fx = K.fy = 525;
-  K.cx = 319.5;
-  K.cy = 239.5;
-  return K;
-}
+using test::Vga;
 
+// A VGA camera looking straight down at a floor 0.8 m away.
 constexpr double kFloor = 0.8;
 
 geometry::DepthImage Floor(const geometry::PinholeIntrinsics& K) {

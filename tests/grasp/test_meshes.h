@@ -1,13 +1,25 @@
 #pragma once
-// Small closed meshes for the grasp tests, centred at the origin, in metres.
+// Small closed meshes (centred at the origin, in metres) and a camera for the grasp tests.
 
 #include <cmath>
 
+#include "perception/geometry/depth_image.h"
 #include "perception/geometry/mesh.h"
 
 namespace binpick::grasp::test {
 
 // An axis-aligned box centred at the origin, triangles counter-clockwise outward.
+// A VGA depth camera (525 px focal length, centred principal point).
+inline geometry::PinholeIntrinsics Vga() {
+  geometry::PinholeIntrinsics K;
+  K.width = 640;
+  K.height = 480;
+  K.fx = K.fy = 525;
+  K.cx = 319.5;
+  K.cy = 239.5;
+  return K;
+}
+
 inline geometry::TriangleMesh Box(const Eigen::Vector3d& size) {
   geometry::TriangleMesh m;
   const Eigen::Vector3d h = size / 2;
