@@ -16,3 +16,9 @@ target_compile_definitions(bench_perception PRIVATE BINPICK_SOURCE_DIR="${PROJEC
 add_executable(bench_grasp bench_grasp.cpp)
 target_link_libraries(bench_grasp PRIVATE binpick::grasp binpick::datasets benchmark::benchmark)
 target_compile_definitions(bench_grasp PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+find_package(octomap REQUIRED)
+add_executable(bench_ws bench_ws.cpp)
+target_link_libraries(bench_ws PRIVATE binpick::perception binpick::datasets ${OCTOMAP_LIBRARIES} benchmark::benchmark)
+target_include_directories(bench_ws SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+target_compile_definitions(bench_ws PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,5 +1,9 @@
-# binpick::perception: work detection (pose estimation), and later WS recognition, surroundings
-# recognition and discharge detection.
+# binpick::perception: work detection (pose estimation), WS recognition (occupancy map),
+# surroundings recognition and discharge detection.
+find_package(octomap REQUIRED)
 binpick_library(NAME perception
   SOURCES pose_estimation.cpp symmetry.cpp work_types.cpp work_detector.cpp normals.cpp
-  PUBLIC_DEPS binpick::geometry binpick::grasp Threads::Threads)
+          occupancy_map.cpp
+  PUBLIC_DEPS binpick::geometry binpick::grasp Threads::Threads
+  PRIVATE_DEPS ${OCTOMAP_LIBRARIES})
+target_include_directories(binpick_perception SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
