@@ -53,6 +53,11 @@ binpick_test(NAME perception_test LABEL unit
   SOURCES perception/pose_estimation_test.cpp perception/symmetry_test.cpp
           perception/work_types_test.cpp perception/work_detector_test.cpp perception/normals_test.cpp
   LIBS binpick::perception binpick::datasets)
+find_package(octomap REQUIRED)
+binpick_test(NAME ws_recognition_test LABEL unit
+  SOURCES perception/ws_recognition_test.cpp
+  LIBS binpick::perception binpick::datasets ${OCTOMAP_LIBRARIES})
+target_include_directories(ws_recognition_test SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 binpick_test(NAME detection_accuracy_test LABEL accuracy
   SOURCES perception/detection_accuracy_test.cpp
   LIBS binpick::perception binpick::datasets)

@@ -1,0 +1,239 @@
+#include "perception/ws_recognition.h"
+
+#include <chrono>
+#include <cmath>
+#include <set>
+
+#include "module/spec/error.h"
+#include "module/spec/validation.h"
+#include "perception/geometry/errors.h"
+
+namespace binpick::perception {
+
+namespace {
+
+double Ms(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since).count();
+}
+
+// An area of the spec as a world box; throws SpecError under `path`.
+Eigen::AlignedBox3d AreaBox(const spec::Area3D& area, const std::string& path) {
+  try {
+    spec::ValidateOrThrow(area);
+  } catch (const spec::SpecError& e) {
+    throw e.Under(path);
+  }
+  return {spec::ToVector3(area.start), spec::ToVector3(area.end)};
+}
+
+}  // namespace
+
+bool FilterShape::Contains(const Eigen::Vector3d& p_W) const {
+  const Eigen::Vector3d p = X_WB.inverse() * p_W;
+  switch (kind) {
+    case Kind::kSphere:
+      return p.norm() <= size.x() + padding_m;
+    case Kind::kBox:
+      return (p.cwiseAbs() - (0.5 * size + Eigen::Vector3d::Constant(padding_m))).maxCoeff() <= 0;
+    case Kind::kCapsule: {
+      const double half = 0.5 * size.y();
+      const Eigen::Vector3d on_axis(0, 0, std::clamp(p.z(), -half, half));
+      return (p - on_axis).norm() <= size.x() + padding_m;
+    }
+  }
+  return false;
+}
+
+void FilterShape::Validate() const {
+  if (!X_WB.matrix().allFinite()) throw spec::SpecError("X_WB", "pose is not finite");
+  if (!size.allFinite() || size.minCoeff() < 0) throw spec::SpecError("size", "must be finite and non-negative");
+  if (!(std::isfinite(padding_m) && padding_m >= 0)) throw spec::SpecError("padding_m", "must be finite and >= 0");
+  if (kind == Kind::kSphere && size.x() <= 0) throw spec::SpecError("size", "a sphere needs its radius in x");
+  if (kind == Kind::kBox && size.minCoeff() <= 0) throw spec::SpecError("size", "a box needs three positive edges");
+  if (kind == Kind::kCapsule && size.x() <= 0) throw spec::SpecError("size", "a capsule needs its radius in x");
+}
+
+void WsRecognizerOptions::Validate() const {
+  try {
+    map.Validate();
+  } catch (const spec::SpecError& e) {
+    throw e.Under("map");
+  }
+  for (std::size_t i = 0; i < areas.size(); ++i) AreaBox(areas[i], "areas[" + std::to_string(i) + "]");
+  if (points_in_areas_only && areas.empty()) {
+    throw spec::SpecError("points_in_areas_only", "is set but no areas are configured");
+  }
+  const spec::CrsLayout* layout = spec::FindCrs(point_crs);
+  if (layout == nullptr || !layout->for_positions) {
+    throw spec::SpecError("point_crs", "crsId " + std::to_string(point_crs) + " is not a position layout");
+  }
+}
+
+WsRecognizer::WsRecognizer(std::vector<WsSensor> sensors, WsRecognizerOptions options)
+    : sensors_(std::move(sensors)), options_(std::move(options)), map_(OccupancyMapOptions{}) {
+  options_.Validate();
+  if (sensors_.empty()) throw spec::SpecError("sensors", "no sensor given");
+  std::set<std::string> names;
+  for (std::size_t i = 0; i < sensors_.size(); ++i) {
+    const std::string path = "sensors[" + std::to_string(i) + "]";
+    const WsSensor& s = sensors_[i];
+    if (s.name.empty()) throw spec::SpecError(path + ".name", "is empty");
+    if (!names.insert(s.name).second) throw spec::SpecError(path + ".name", "'" + s.name + "' is used twice");
+    try {
+      s.K.Validate();
+    } catch (const geometry::GeometryError& e) {
+      throw spec::SpecError(path + ".K", e.what());
+    }
+    if (!s.X_WS.matrix().allFinite()) throw spec::SpecError(path + ".X_WS", "pose is not finite");
+  }
+  for (std::size_t i = 0; i < options_.areas.size(); ++i) {
+    areas_W_.push_back(AreaBox(options_.areas[i], "areas[" + std::to_string(i) + "]"));
+  }
+  map_ = OccupancyMap(options_.map);
+}
+
+WsRecognizer::~WsRecognizer() = default;
+
+void WsRecognizer::SetRobotShapes(std::vector<FilterShape> shapes_W) {
+  for (std::size_t i = 0; i < shapes_W.size(); ++i) {
+    try {
+      shapes_W[i].Validate();
+    } catch (const spec::SpecError& e) {
+      throw e.Under("robot_shapes[" + std::to_string(i) + "]" + (shapes_W[i].name.empty() ? "" : " (" + shapes_W[i].name + ")"));
+    }
+  }
+  std::lock_guard<std::mutex> lock(map_mutex_);
+  robot_shapes_ = std::move(shapes_W);
+}
+
+void WsRecognizer::SetHeldPart(std::optional<FilterShape> part_W) {
+  if (part_W) {
+    try {
+      part_W->Validate();
+    } catch (const spec::SpecError& e) {
+      throw e.Under("held_part");
+    }
+  }
+  std::lock_guard<std::mutex> lock(map_mutex_);
+  held_part_ = std::move(part_W);
+}
+
+WsFrameReport WsRecognizer::ProcessFrame(const std::string& sensor, const geometry::DepthImage& depth) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const WsSensor* s = nullptr;
+  for (const WsSensor& candidate : sensors_) {
+    if (candidate.name == sensor) s = &candidate;
+  }
+  if (s == nullptr) {
+    std::string known;
+    for (const WsSensor& candidate : sensors_) known += (known.empty() ? "" : ", ") + candidate.name;
+    throw spec::SpecError("sensor", "unknown sensor '" + sensor + "' (known: " + known + ")");
+  }
+  if (depth.width != s->K.width || depth.height != s->K.height ||
+      depth.depth.size() != static_cast<std::size_t>(depth.width) * static_cast<std::size_t>(depth.height)) {
+    throw spec::SpecError("depth", "frame is " + std::to_string(depth.width) + "x" + std::to_string(depth.height) +
+                                       " but sensor '" + sensor + "' is " + std::to_string(s->K.width) + "x" +
+                                       std::to_string(s->K.height));
+  }
+
+  WsFrameReport report;
+  std::vector<Eigen::Vector3f> points_W;
+  points_W.reserve(depth.depth.size() / 2);
+  for (int v = 0; v < depth.height; ++v) {
+    for (int u = 0; u < depth.width; ++u) {
+      const float z = depth.at(u, v);
+      if (z == 0) continue;
+      if (!(std::isfinite(z) && z > 0)) {
+        ++report.invalid_pixels;
+        continue;
+      }
+      points_W.push_back((s->X_WS * s->K.Unproject(u, v, z)).cast<float>());
+    }
+  }
+
+  spec::WsRecognitionResult result;
+  {
+    std::lock_guard<std::mutex> lock(map_mutex_);
+    std::vector<bool> drop;
+    const bool filtering = !robot_shapes_.empty() || held_part_.has_value();
+    if (filtering) {
+      drop.assign(points_W.size(), false);
+      for (std::size_t i = 0; i < points_W.size(); ++i) {
+        const Eigen::Vector3d p = points_W[i].cast<double>();
+        bool inside = held_part_ && held_part_->Contains(p);
+        for (std::size_t k = 0; k < robot_shapes_.size() && !inside; ++k) inside = robot_shapes_[k].Contains(p);
+        drop[i] = inside;
+      }
+    }
+    report.insert = InsertPoints(map_, points_W, s->X_WS.translation(), filtering ? &drop : nullptr);
+    snapshot_.reset();
+
+    // Presence per configured area, then the decimated points.
+    for (std::size_t i = 0; i < areas_W_.size(); ++i) {
+      spec::HumanObstaclePresence presence;
+      presence.area = options_.areas[i];
+      presence.present = !map_.OccupiedVoxelsIn(areas_W_[i]).empty();
+      result.obstacles.emplace_back(presence);
+    }
+    std::vector<OccupiedVoxel> voxels;
+    if (options_.points_in_areas_only) {
+      for (const auto& box : areas_W_) {
+        auto in = map_.OccupiedVoxelsIn(box);
+        voxels.insert(voxels.end(), in.begin(), in.end());
+      }
+    } else {
+      voxels = map_.OccupiedVoxels();
+    }
+    report.occupied_voxels = voxels.size();
+    const std::size_t stride =
+        options_.max_point_infos == 0 ? 0 : (voxels.size() + options_.max_point_infos - 1) / options_.max_point_infos;
+    const Eigen::Isometry3d X_SW = s->X_WS.inverse();
+    for (std::size_t i = 0; stride > 0 && i < voxels.size(); i += stride) {
+      spec::PointInfo info;
+      static_cast<spec::Position&>(info.position) = spec::FromVector3(X_SW * voxels[i].center_W, options_.point_crs);
+      result.obstacles.emplace_back(info);
+    }
+    last_result_ = result;
+  }
+  {
+    std::lock_guard<std::recursive_mutex> lock(subscribers_mutex_);
+    // A callback may unsubscribe itself or another: visit the ids subscribed now, skipping any
+    // that are gone by their turn.
+    std::vector<std::size_t> ids;
+    for (const auto& entry : subscribers_) ids.push_back(entry.first);
+    for (std::size_t id : ids) {
+      const auto it = subscribers_.find(id);
+      if (it == subscribers_.end()) continue;
+      const auto callback = it->second;
+      callback(result);
+    }
+  }
+  report.milliseconds = Ms(t0);
+  return report;
+}
+
+std::shared_ptr<const OccupancyMap> WsRecognizer::Snapshot() const {
+  std::lock_guard<std::mutex> lock(map_mutex_);
+  if (!snapshot_) snapshot_ = std::make_shared<const OccupancyMap>(map_);
+  return snapshot_;
+}
+
+void WsRecognizer::SaveMap(const std::string& path) const { Snapshot()->WriteBt(path); }
+
+spec::WsRecognitionResult WsRecognizer::last_result() const {
+  std::lock_guard<std::mutex> lock(map_mutex_);
+  return last_result_;
+}
+
+spec::Subscription WsRecognizer::Subscribe(std::function<void(const spec::WsRecognitionResult&)> on_result) {
+  if (!on_result) throw spec::SpecError("on_result", "empty callback");
+  std::lock_guard<std::recursive_mutex> lock(subscribers_mutex_);
+  const std::size_t id = next_subscriber_++;
+  subscribers_.emplace(id, std::move(on_result));
+  return spec::Subscription([this, id] {
+    std::lock_guard<std::recursive_mutex> inner(subscribers_mutex_);
+    subscribers_.erase(id);
+  });
+}
+
+}  // namespace binpick::perception
