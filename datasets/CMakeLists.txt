@@ -10,7 +10,7 @@ foreach(lib BulletDynamics BulletCollision LinearMath HACD)
 endforeach()
 binpick_library(NAME datasets
   SOURCES depth_sensor.cpp scenes.cpp bop.cpp generate.cpp visualize.cpp metrics.cpp evaluation.cpp
-          grasp_evaluation.cpp
+          grasp_evaluation.cpp person.cpp
   PUBLIC_DEPS binpick::geometry binpick::grasp
   PRIVATE_DEPS fcl embree ${OpenCV_LIBS} ${BINPICK_BulletDynamics_LIBRARY}
                ${BINPICK_BulletCollision_LIBRARY} ${BINPICK_HACD_LIBRARY}

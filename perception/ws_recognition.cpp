@@ -7,6 +7,7 @@
 #include "module/spec/error.h"
 #include "module/spec/validation.h"
 #include "perception/geometry/errors.h"
+#include "perception/internal/subscribers.h"
 
 namespace binpick::perception {
 
@@ -27,6 +28,16 @@ Eigen::AlignedBox3d AreaBox(const spec::Area3D& area, const std::string& path) {
 }
 
 }  // namespace
+
+void FixedSensor::Validate(const std::string& path) const {
+  if (name.empty()) throw spec::SpecError(path + ".name", "is empty");
+  try {
+    K.Validate();
+  } catch (const geometry::GeometryError& e) {
+    throw spec::SpecError(path + ".K", e.what());
+  }
+  if (!X_WS.matrix().allFinite()) throw spec::SpecError(path + ".X_WS", "pose is not finite");
+}
 
 bool FilterShape::Contains(const Eigen::Vector3d& p_W) const {
   const Eigen::Vector3d p = X_WB.inverse() * p_W;
@@ -69,22 +80,19 @@ void WsRecognizerOptions::Validate() const {
   }
 }
 
-WsRecognizer::WsRecognizer(std::vector<WsSensor> sensors, WsRecognizerOptions options)
-    : sensors_(std::move(sensors)), options_(std::move(options)), map_(OccupancyMapOptions{}) {
+WsRecognizer::WsRecognizer(std::vector<FixedSensor> sensors, WsRecognizerOptions options)
+    : sensors_(std::move(sensors)),
+      options_(std::move(options)),
+      map_(OccupancyMapOptions{}),
+      subscribers_(std::make_unique<internal::SubscriberList<spec::WsRecognitionResult>>()) {
   options_.Validate();
   if (sensors_.empty()) throw spec::SpecError("sensors", "no sensor given");
   std::set<std::string> names;
   for (std::size_t i = 0; i < sensors_.size(); ++i) {
     const std::string path = "sensors[" + std::to_string(i) + "]";
-    const WsSensor& s = sensors_[i];
-    if (s.name.empty()) throw spec::SpecError(path + ".name", "is empty");
+    const FixedSensor& s = sensors_[i];
+    s.Validate(path);
     if (!names.insert(s.name).second) throw spec::SpecError(path + ".name", "'" + s.name + "' is used twice");
-    try {
-      s.K.Validate();
-    } catch (const geometry::GeometryError& e) {
-      throw spec::SpecError(path + ".K", e.what());
-    }
-    if (!s.X_WS.matrix().allFinite()) throw spec::SpecError(path + ".X_WS", "pose is not finite");
   }
   for (std::size_t i = 0; i < options_.areas.size(); ++i) {
     areas_W_.push_back(AreaBox(options_.areas[i], "areas[" + std::to_string(i) + "]"));
@@ -120,13 +128,13 @@ void WsRecognizer::SetHeldPart(std::optional<FilterShape> part_W) {
 
 WsFrameReport WsRecognizer::ProcessFrame(const std::string& sensor, const geometry::DepthImage& depth) {
   const auto t0 = std::chrono::steady_clock::now();
-  const WsSensor* s = nullptr;
-  for (const WsSensor& candidate : sensors_) {
+  const FixedSensor* s = nullptr;
+  for (const FixedSensor& candidate : sensors_) {
     if (candidate.name == sensor) s = &candidate;
   }
   if (s == nullptr) {
     std::string known;
-    for (const WsSensor& candidate : sensors_) known += (known.empty() ? "" : ", ") + candidate.name;
+    for (const FixedSensor& candidate : sensors_) known += (known.empty() ? "" : ", ") + candidate.name;
     throw spec::SpecError("sensor", "unknown sensor '" + sensor + "' (known: " + known + ")");
   }
   if (depth.width != s->K.width || depth.height != s->K.height ||
@@ -195,19 +203,7 @@ WsFrameReport WsRecognizer::ProcessFrame(const std::string& sensor, const geomet
     }
     last_result_ = result;
   }
-  {
-    std::lock_guard<std::recursive_mutex> lock(subscribers_mutex_);
-    // A callback may unsubscribe itself or another: visit the ids subscribed now, skipping any
-    // that are gone by their turn.
-    std::vector<std::size_t> ids;
-    for (const auto& entry : subscribers_) ids.push_back(entry.first);
-    for (std::size_t id : ids) {
-      const auto it = subscribers_.find(id);
-      if (it == subscribers_.end()) continue;
-      const auto callback = it->second;
-      callback(result);
-    }
-  }
+  subscribers_->Publish(result);
   report.milliseconds = Ms(t0);
   return report;
 }
@@ -226,14 +222,7 @@ spec::WsRecognitionResult WsRecognizer::last_result() const {
 }
 
 spec::Subscription WsRecognizer::Subscribe(std::function<void(const spec::WsRecognitionResult&)> on_result) {
-  if (!on_result) throw spec::SpecError("on_result", "empty callback");
-  std::lock_guard<std::recursive_mutex> lock(subscribers_mutex_);
-  const std::size_t id = next_subscriber_++;
-  subscribers_.emplace(id, std::move(on_result));
-  return spec::Subscription([this, id] {
-    std::lock_guard<std::recursive_mutex> inner(subscribers_mutex_);
-    subscribers_.erase(id);
-  });
+  return subscribers_->Subscribe(std::move(on_result));
 }
 
 }  // namespace binpick::perception

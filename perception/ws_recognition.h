@@ -18,10 +18,16 @@
 
 #include "module/spec/crs.h"
 #include "module/spec/interfaces.h"
+#include "perception/fixed_sensor.h"
 #include "perception/geometry/depth_image.h"
 #include "perception/occupancy_map.h"
 
 namespace binpick::perception {
+
+namespace internal {
+template <class Result>
+class SubscriberList;
+}  // namespace internal
 
 /// A padded shape whose points the self filter drops: a robot link at its current pose, or the
 /// part being held. Planning owns the robot model; it hands these over, so this folder does not
@@ -40,13 +46,6 @@ struct FilterShape {
   [[nodiscard]] bool Contains(const Eigen::Vector3d& p_W) const;
   /// Throws spec::SpecError naming the bad field.
   void Validate() const;
-};
-
-/// A fixed depth sensor looking at the workspace.
-struct WsSensor {
-  std::string name;
-  geometry::PinholeIntrinsics K;
-  Eigen::Isometry3d X_WS = Eigen::Isometry3d::Identity();  ///< Optical frame in the world.
 };
 
 struct WsRecognizerOptions {
@@ -77,7 +76,7 @@ class WsRecognizer final : public spec::WsRecognizer {
  public:
   /// Throws spec::SpecError for no sensors, a duplicate or empty name, bad intrinsics or a
   /// non-finite pose, or bad options.
-  WsRecognizer(std::vector<WsSensor> sensors, WsRecognizerOptions options = {});
+  WsRecognizer(std::vector<FixedSensor> sensors, WsRecognizerOptions options = {});
   ~WsRecognizer() override;
 
   /// The robot's link shapes at its current joint positions (replaces the previous set).
@@ -102,10 +101,10 @@ class WsRecognizer final : public spec::WsRecognizer {
 
   spec::Subscription Subscribe(std::function<void(const spec::WsRecognitionResult&)> on_result) override;
 
-  [[nodiscard]] const std::vector<WsSensor>& sensors() const { return sensors_; }
+  [[nodiscard]] const std::vector<FixedSensor>& sensors() const { return sensors_; }
 
  private:
-  std::vector<WsSensor> sensors_;
+  std::vector<FixedSensor> sensors_;
   WsRecognizerOptions options_;
   std::vector<Eigen::AlignedBox3d> areas_W_;
 
@@ -116,9 +115,7 @@ class WsRecognizer final : public spec::WsRecognizer {
   mutable std::shared_ptr<const OccupancyMap> snapshot_;
   spec::WsRecognitionResult last_result_;
 
-  std::recursive_mutex subscribers_mutex_;  // Held while publishing (unsubscribe waits).
-  std::map<std::size_t, std::function<void(const spec::WsRecognitionResult&)>> subscribers_;
-  std::size_t next_subscriber_ = 0;
+  std::unique_ptr<internal::SubscriberList<spec::WsRecognitionResult>> subscribers_;
 };
 
 }  // namespace binpick::perception

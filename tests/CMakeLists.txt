@@ -58,6 +58,12 @@ binpick_test(NAME ws_recognition_test LABEL unit
   SOURCES perception/ws_recognition_test.cpp
   LIBS binpick::perception binpick::datasets ${OCTOMAP_LIBRARIES})
 target_include_directories(ws_recognition_test SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+binpick_test(NAME surroundings_test LABEL unit
+  SOURCES perception/surroundings_test.cpp
+  LIBS binpick::perception binpick::datasets)
+binpick_test(NAME surroundings_accuracy_test LABEL accuracy
+  SOURCES perception/surroundings_accuracy_test.cpp
+  LIBS binpick::perception binpick::datasets)
 binpick_test(NAME detection_accuracy_test LABEL accuracy
   SOURCES perception/detection_accuracy_test.cpp
   LIBS binpick::perception binpick::datasets)

@@ -211,7 +211,7 @@ spec::Area3D Area(const Vector3d& a, const Vector3d& b) {
   return area;
 }
 
-WsSensor SensorOf(const Scene& s, const std::string& name = "overhead") { return {name, s.camera.K, s.camera.X_WS}; }
+FixedSensor SensorOf(const Scene& s, const std::string& name = "overhead") { return {name, s.camera.K, s.camera.X_WS}; }
 
 TEST(WsRecognizer, PublishesPresencePerAreaAndDecimatedPoints) {
   const Scene s = MakeScene();
@@ -308,7 +308,7 @@ TEST(WsRecognizer, BadInputGetsClearErrors) {
   const Scene s = MakeScene();
   EXPECT_THROW(WsRecognizer({}), spec::SpecError);
   EXPECT_THROW(WsRecognizer({SensorOf(s), SensorOf(s)}), spec::SpecError);  // Duplicate name.
-  WsSensor bad = SensorOf(s);
+  FixedSensor bad = SensorOf(s);
   bad.K.fx = 0;
   EXPECT_THROW(WsRecognizer({bad}), spec::SpecError);
   bad = SensorOf(s);
