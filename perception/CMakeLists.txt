@@ -3,7 +3,7 @@
 find_package(octomap REQUIRED)
 binpick_library(NAME perception
   SOURCES pose_estimation.cpp symmetry.cpp work_types.cpp work_detector.cpp normals.cpp
-          occupancy_map.cpp ws_recognition.cpp surroundings_recognition.cpp
+          occupancy_map.cpp ws_recognition.cpp surroundings_recognition.cpp discharge_detection.cpp
   PUBLIC_DEPS binpick::geometry binpick::grasp Threads::Threads
   PRIVATE_DEPS ${OCTOMAP_LIBRARIES})
 target_include_directories(binpick_perception SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})

@@ -64,6 +64,12 @@ binpick_test(NAME surroundings_test LABEL unit
 binpick_test(NAME surroundings_accuracy_test LABEL accuracy
   SOURCES perception/surroundings_accuracy_test.cpp
   LIBS binpick::perception binpick::datasets)
+binpick_test(NAME discharge_test LABEL unit
+  SOURCES perception/discharge_test.cpp
+  LIBS binpick::perception binpick::datasets)
+binpick_test(NAME discharge_accuracy_test LABEL accuracy
+  SOURCES perception/discharge_accuracy_test.cpp
+  LIBS binpick::perception binpick::datasets)
 binpick_test(NAME detection_accuracy_test LABEL accuracy
   SOURCES perception/detection_accuracy_test.cpp
   LIBS binpick::perception binpick::datasets)
