@@ -19,6 +19,7 @@ target_compile_definitions(bench_grasp PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SOU
 
 find_package(octomap REQUIRED)
 add_executable(bench_ws bench_ws.cpp)
-target_link_libraries(bench_ws PRIVATE binpick::perception binpick::datasets ${OCTOMAP_LIBRARIES} benchmark::benchmark)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc)
+target_link_libraries(bench_ws PRIVATE binpick::perception binpick::datasets ${OCTOMAP_LIBRARIES} ${OpenCV_LIBS} benchmark::benchmark)
 target_include_directories(bench_ws SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 target_compile_definitions(bench_ws PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -6,6 +6,17 @@
 //   range. camera 0 = VGA (640x480), 1 = 1280x1024.
 //   Counters: points, endpoint voxels, and (fast pair only) agreement with the stock tree on the
 //   voxels either tree holds occupied (occ_agree) and free (free_agree), checked once.
+// Surroundings recognition: a person walking through the collaborative cell of the accuracy test
+// (VGA ceiling camera 4 m up, 30 frames along the walk):
+// - BM_IntrusionDetect: perception::IntrusionDetector::ProcessFrame (background learned), against
+//   BM_IntrusionDetect_Baseline: the same steps with OpenCV (cv::compare against the background
+//   less the margin, cv::connectedComponentsWithStats, then the components' points per area).
+//   Counter: frames with an intruded area (both should agree).
+// Discharge detection: a tray half full of obj_19 (VGA 0.7 m above):
+// - BM_DischargeDetect: perception::HeightMapDischargeDetector (5 candidates), against
+//   BM_DischargeDetect_Baseline: the same height map, free cells eroded by the grown footprint
+//   with cv::erode (both orientations) and the first free cell in fill order (one candidate,
+//   unseen cells occupied). Counter: candidates.
 #include <benchmark/benchmark.h>
 
 #include <map>
@@ -14,7 +25,14 @@
 #include "datasets/generate.h"
 #include "datasets/scenes.h"
 #include "perception/internal/octree.h"
+#include "perception/discharge_detection.h"
 #include "perception/occupancy_map.h"
+#include "perception/surroundings_recognition.h"
+#include "tests/perception/discharge_trays.h"
+#include "tests/perception/surroundings_cell.h"
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 namespace {
 
@@ -136,8 +154,172 @@ void BM_OctoMapInsert_Baseline(benchmark::State& state) {
   state.counters["points"] = static_cast<double>(f.points_W.size());
 }
 
+// --- surroundings -------------------------------------------------------------------------
+
+struct WalkFrames {
+  testing::SurroundingsCell cell;
+  std::vector<geometry::DepthImage> background, walk;
+};
+
+const WalkFrames& Walk() {
+  static const WalkFrames frames = [] {
+    WalkFrames f;
+    for (std::uint64_t i = 0; i < 30; ++i) f.background.push_back(f.cell.Render(8100 + i));
+    const datasets::WalkingPerson person({{2.2, 0.1}, {-0.5, 0.1}, {-0.5, 2.2}});
+    for (int k = 0; k < 30; ++k) {
+      const double t = person.duration() * k / 30.0;
+      f.walk.push_back(f.cell.Render(8200 + static_cast<std::uint64_t>(k), datasets::BodyObjects(person.BodyAt(t))));
+    }
+    return f;
+  }();
+  return frames;
+}
+
+void BM_IntrusionDetect(benchmark::State& state) {
+  const WalkFrames& f = Walk();
+  perception::IntrusionDetector detector(f.cell.Sensor());
+  (void)detector.SetMonitoringAreas(f.cell.Areas());
+  for (const auto& d : f.background) (void)detector.ProcessFrame(d);
+  std::size_t k = 0;
+  int intruded = 0, frames = 0;
+  for (auto _ : state) {
+    (void)detector.ProcessFrame(f.walk[k++ % f.walk.size()]);
+    const auto report = detector.last_report();
+    intruded += std::count(report.area_intruded.begin(), report.area_intruded.end(), true) > 0;
+    ++frames;
+  }
+  state.counters["intruded_share"] = static_cast<double>(intruded) / frames;
+}
+
+void BM_IntrusionDetect_Baseline(benchmark::State& state) {
+  const WalkFrames& f = Walk();
+  const perception::FixedSensor sensor = f.cell.Sensor();
+  const perception::SurroundingsOptions o;
+  const int w = sensor.K.width, h = sensor.K.height;
+  // The same background: nearest depth and spread per pixel.
+  cv::Mat nearest(h, w, CV_32F, cv::Scalar(0)), farthest(h, w, CV_32F, cv::Scalar(0));
+  for (const auto& d : f.background) {
+    const cv::Mat z(h, w, CV_32F, const_cast<float*>(d.depth.data()));
+    cv::Mat valid = z > 0, unset = nearest == 0;
+    z.copyTo(nearest, unset & valid);
+    cv::Mat smaller;
+    cv::min(nearest, z, smaller);
+    smaller.copyTo(nearest, valid);
+    cv::max(farthest, z, farthest);
+  }
+  cv::Mat threshold = nearest - (o.min_depth_difference_m + o.noise_spread_factor * (farthest - nearest));
+  const Eigen::AlignedBox3d areas[2] = {f.cell.collaborative, f.cell.non_collaborative};
+  std::size_t k = 0;
+  int intruded = 0, frames = 0;
+  cv::Mat labels, stats, centroids;
+  for (auto _ : state) {
+    const auto& d = f.walk[k++ % f.walk.size()];
+    const cv::Mat z(h, w, CV_32F, const_cast<float*>(d.depth.data()));
+    cv::Mat foreground = (z > 0) & ((z < threshold) | (nearest == 0));
+    const int n = cv::connectedComponentsWithStats(foreground, labels, stats, centroids, 4, CV_32S);
+    std::vector<std::array<int, 2>> in_area(static_cast<std::size_t>(n), {0, 0});
+    for (int v = 0; v < h; ++v) {
+      const int* row = labels.ptr<int>(v);
+      for (int u = 0; u < w; ++u) {
+        if (row[u] == 0) continue;
+        const Eigen::Vector3d p = sensor.X_WS * sensor.K.Unproject(u, v, d.depth[static_cast<std::size_t>(v) * w + u]);
+        for (int a = 0; a < 2; ++a) in_area[static_cast<std::size_t>(row[u])][static_cast<std::size_t>(a)] += areas[a].contains(p);
+      }
+    }
+    bool any = false;
+    for (int c = 1; c < n; ++c) {
+      if (stats.at<int>(c, cv::CC_STAT_AREA) < o.min_cluster_pixels) continue;
+      for (int a = 0; a < 2; ++a) any = any || in_area[static_cast<std::size_t>(c)][static_cast<std::size_t>(a)] >= o.min_pixels_in_area;
+    }
+    intruded += any;
+    ++frames;
+  }
+  state.counters["intruded_share"] = static_cast<double>(intruded) / frames;
+}
+
+// --- discharge -----------------------------------------------------------------------------
+
+struct TrayFrame {
+  geometry::TriangleMesh part;
+  testing::Tray tray;
+  perception::StampedDepthFrame frame;
+};
+
+const TrayFrame& HalfFullTray() {
+  static const TrayFrame t = [] {
+    TrayFrame f;
+    f.part = geometry::LoadMesh(std::string(BINPICK_SOURCE_DIR) + "/data/parts/tless/obj_19.stl",
+                                geometry::LengthUnit::kMillimetre);
+    std::mt19937_64 rng(818181);
+    f.tray.Fill(f.part, 7, rng);
+    f.frame = f.tray.Render(f.part, 8300);
+    return f;
+  }();
+  return t;
+}
+
+void BM_DischargeDetect(benchmark::State& state) {
+  const TrayFrame& t = HalfFullTray();
+  perception::FixedDepthSource source(t.frame);
+  perception::DischargeOptions options;
+  options.projector_S = testing::Tray::Camera().p_SProjector;
+  perception::HeightMapDischargeDetector detector(&source, perception::PartFootprint::OfMesh(t.part), options);
+  spec::DischargeDetectionRequest request;
+  request.areas = {t.tray.Area()};
+  std::size_t candidates = 0;
+  for (auto _ : state) candidates = detector.Detect(request, t.frame).candidates.size();
+  state.counters["candidates"] = static_cast<double>(candidates);
+}
+
+void BM_DischargeDetect_Baseline(benchmark::State& state) {
+  const TrayFrame& t = HalfFullTray();
+  const perception::PartFootprint footprint = perception::PartFootprint::OfMesh(t.part);
+  const perception::DischargeOptions o;
+  const Eigen::AlignedBox3d box(spec::ToVector3(t.tray.Area().start), spec::ToVector3(t.tray.Area().end));
+  const int nx = static_cast<int>(box.sizes().x() / o.cell_m), ny = static_cast<int>(box.sizes().y() / o.cell_m);
+  const auto& K = t.frame.K;
+  int found = 0;
+  for (auto _ : state) {
+    cv::Mat height(ny, nx, CV_32F, cv::Scalar(-1.0f));
+    for (int v = 0; v < K.height; ++v) {
+      for (int u = 0; u < K.width; ++u) {
+        const float z = t.frame.depth.at(u, v);
+        if (!(z > 0)) continue;
+        const Eigen::Vector3d p = t.frame.X_WS * K.Unproject(u, v, z);
+        if (p.x() < box.min().x() || p.y() < box.min().y() || p.x() >= box.max().x() || p.y() >= box.max().y() ||
+            p.z() > box.max().z()) {
+          continue;
+        }
+        float& h = height.at<float>(std::min(ny - 1, static_cast<int>((p.y() - box.min().y()) / o.cell_m)),
+                                    std::min(nx - 1, static_cast<int>((p.x() - box.min().x()) / o.cell_m)));
+        h = std::max(h, static_cast<float>(std::max(0.0, p.z() - box.min().z())));
+      }
+    }
+    const cv::Mat free_cells = (height >= 0) & (height <= o.floor_tolerance_m);
+    found = 0;
+    for (int orientation = 0; orientation < 2 && !found; ++orientation) {
+      const Eigen::Vector2d f = orientation == 0 ? footprint.size_m : Eigen::Vector2d(footprint.size_m.y(), footprint.size_m.x());
+      const int kx = static_cast<int>(std::ceil((f.x() + 2 * o.clearance_m) / o.cell_m));
+      const int ky = static_cast<int>(std::ceil((f.y() + 2 * o.clearance_m) / o.cell_m));
+      cv::Mat fits;
+      // Anchor (0, 0): a cell stays set when the whole footprint starting there is free.
+      cv::erode(free_cells, fits, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(kx, ky)), cv::Point(0, 0), 1,
+                cv::BORDER_CONSTANT, cv::Scalar(0));
+      for (int j = 0; j < ny && !found; ++j) {
+        const std::uint8_t* row = fits.ptr<std::uint8_t>(j);
+        for (int i = 0; i < nx && !found; ++i) found = row[i] != 0;
+      }
+    }
+  }
+  state.counters["candidates"] = found;
+}
+
 BENCHMARK(BM_OctoMapInsert)->DenseRange(0, 1)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_OctoMapInsert_Baseline)->DenseRange(0, 1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
+BENCHMARK(BM_IntrusionDetect)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_IntrusionDetect_Baseline)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_DischargeDetect)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_DischargeDetect_Baseline)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 
