@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <fstream>
 
 #include "datasets/depth_sensor.h"
@@ -223,6 +224,8 @@ TEST(WsRecognizer, PublishesPresencePerAreaAndDecimatedPoints) {
   std::vector<spec::WsRecognitionResult> seen;
   auto subscription = ws.Subscribe([&](const spec::WsRecognitionResult& r) { seen.push_back(r); });
   const WsFrameReport report = ws.ProcessFrame("overhead", Render(s));
+  std::printf("VGA frame: %zu points, map %.1f ms, whole frame %.1f ms, %zu occupied voxels\n", report.insert.points,
+              report.insert.milliseconds, report.milliseconds, report.occupied_voxels);
   ASSERT_EQ(seen.size(), 1u);
   const auto& obstacles = seen[0].obstacles;
   ASSERT_GE(obstacles.size(), 2u);
