@@ -93,34 +93,6 @@ void Stock(octomap::OcTree& tree, const Frame& f) {
                         MapOptions().max_range_m, false, true);
 }
 
-// Agreement of two trees over every voxel either holds: occupied in either, free in either.
-std::pair<double, double> Agreement(const octomap::OcTree& a, const octomap::OcTree& b) {
-  std::size_t occ = 0, occ_same = 0, fre = 0, fre_same = 0;
-  auto visit = [&](const octomap::OcTree& x, const octomap::OcTree& y) {
-    for (auto it = x.begin_leafs(), end = x.end_leafs(); it != end; ++it) {
-      // Every finest voxel of the leaf.
-      const int n = 1 << (16 - it.getDepth());
-      const octomap::OcTreeKey k0 = it.getIndexKey();
-      const bool occupied = x.isNodeOccupied(*it);
-      for (int dz = 0; dz < n; ++dz) {
-        for (int dy = 0; dy < n; ++dy) {
-          for (int dx = 0; dx < n; ++dx) {
-            const octomap::OcTreeKey k(static_cast<octomap::key_type>(k0[0] + dx), static_cast<octomap::key_type>(k0[1] + dy),
-                                       static_cast<octomap::key_type>(k0[2] + dz));
-            const octomap::OcTreeNode* other = y.search(k);
-            const bool same = other != nullptr && y.isNodeOccupied(other) == occupied;
-            (occupied ? occ : fre) += 1;
-            (occupied ? occ_same : fre_same) += same;
-          }
-        }
-      }
-    }
-  };
-  visit(a, b);
-  visit(b, a);
-  return {occ == 0 ? 1.0 : static_cast<double>(occ_same) / occ, fre == 0 ? 1.0 : static_cast<double>(fre_same) / fre};
-}
-
 void BM_OctoMapInsert(benchmark::State& state) {
   const Frame& f = FrameFor(static_cast<int>(state.range(0)));
   perception::InsertStats stats;
@@ -134,11 +106,11 @@ void BM_OctoMapInsert(benchmark::State& state) {
   perception::internal::Octree stock(MapOptions().resolution_m);
   perception::internal::Configure(stock, MapOptions());
   Stock(stock, f);
-  const auto [occ, fre] = Agreement(map.impl().tree, stock);
+  const perception::internal::TreeAgreement agreement = perception::internal::CompareTrees(map.impl().tree, stock);
   state.counters["points"] = static_cast<double>(f.points_W.size());
   state.counters["endpoints"] = static_cast<double>(stats.endpoints);
-  state.counters["occ_agree"] = occ;
-  state.counters["free_agree"] = fre;
+  state.counters["occ_agree"] = agreement.occupied_share();
+  state.counters["free_agree"] = agreement.free_share();
   state.counters["nodes"] = static_cast<double>(map.size());
   state.counters["stock_nodes"] = static_cast<double>(stock.size());
 }

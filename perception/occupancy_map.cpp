@@ -43,6 +43,34 @@ void Configure(octomap::OcTree& tree, const OccupancyMapOptions& options) {
   tree.setOccupancyThres(options.occupied_threshold);
 }
 
+TreeAgreement CompareTrees(const octomap::OcTree& a, const octomap::OcTree& b) {
+  TreeAgreement g;
+  auto visit = [&g](const octomap::OcTree& x, const octomap::OcTree& y) {
+    const int depth = static_cast<int>(x.getTreeDepth());
+    for (auto it = x.begin_leafs(), end = x.end_leafs(); it != end; ++it) {
+      const int n = 1 << (depth - static_cast<int>(it.getDepth()));
+      const octomap::OcTreeKey k0 = it.getIndexKey();
+      const bool occupied = x.isNodeOccupied(*it);
+      for (int dz = 0; dz < n; ++dz) {
+        for (int dy = 0; dy < n; ++dy) {
+          for (int dx = 0; dx < n; ++dx) {
+            const octomap::OcTreeKey k(static_cast<octomap::key_type>(k0[0] + dx),
+                                       static_cast<octomap::key_type>(k0[1] + dy),
+                                       static_cast<octomap::key_type>(k0[2] + dz));
+            const octomap::OcTreeNode* other = y.search(k);
+            const bool same = other != nullptr && y.isNodeOccupied(other) == occupied;
+            (occupied ? g.occupied : g.free) += 1;
+            (occupied ? g.occupied_same : g.free_same) += same;
+          }
+        }
+      }
+    }
+  };
+  visit(a, b);
+  visit(b, a);
+  return g;
+}
+
 }  // namespace internal
 
 OccupancyMap::OccupancyMap(const OccupancyMapOptions& options) {

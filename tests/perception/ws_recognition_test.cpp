@@ -66,38 +66,6 @@ void StockInsert(octomap::OcTree& tree, const std::vector<Eigen::Vector3f>& poin
                         range, false, true);
 }
 
-// Share of the finest voxels either tree knows on which both agree (occupied, free), and how
-// many there were.
-struct Agreement {
-  std::size_t occupied = 0, occupied_same = 0, free = 0, free_same = 0;
-};
-Agreement Compare(const octomap::OcTree& a, const octomap::OcTree& b) {
-  Agreement g;
-  auto visit = [&](const octomap::OcTree& x, const octomap::OcTree& y) {
-    for (auto it = x.begin_leafs(), end = x.end_leafs(); it != end; ++it) {
-      const int n = 1 << (16 - it.getDepth());
-      const octomap::OcTreeKey k0 = it.getIndexKey();
-      const bool occupied = x.isNodeOccupied(*it);
-      for (int dz = 0; dz < n; ++dz) {
-        for (int dy = 0; dy < n; ++dy) {
-          for (int dx = 0; dx < n; ++dx) {
-            const octomap::OcTreeKey k(static_cast<octomap::key_type>(k0[0] + dx),
-                                       static_cast<octomap::key_type>(k0[1] + dy),
-                                       static_cast<octomap::key_type>(k0[2] + dz));
-            const octomap::OcTreeNode* other = y.search(k);
-            const bool same = other != nullptr && y.isNodeOccupied(other) == occupied;
-            (occupied ? g.occupied : g.free) += 1;
-            (occupied ? g.occupied_same : g.free_same) += same;
-          }
-        }
-      }
-    }
-  };
-  visit(a, b);
-  visit(b, a);
-  return g;
-}
-
 TEST(OccupancyMap, BuildsTheTreeOctoMapsInsertPointCloudBuilds) {
   // Two frames from two viewpoints (the second updates a map with pruned free space), a
   // range that cuts the table's far corners for the second.
@@ -114,11 +82,11 @@ TEST(OccupancyMap, BuildsTheTreeOctoMapsInsertPointCloudBuilds) {
     EXPECT_GT(stats.endpoints, 1000u);
     StockInsert(stock, points, at, options.max_range_m);
   }
-  const Agreement g = Compare(map.impl().tree, stock);
+  const internal::TreeAgreement g = internal::CompareTrees(map.impl().tree, stock);
   ASSERT_GT(g.occupied, 10000u);
   ASSERT_GT(g.free, 1000000u);
-  EXPECT_GE(static_cast<double>(g.occupied_same) / static_cast<double>(g.occupied), 0.99);
-  EXPECT_GE(static_cast<double>(g.free_same) / static_cast<double>(g.free), 0.99);
+  EXPECT_GE(g.occupied_share(), 0.99);
+  EXPECT_GE(g.free_share(), 0.99);
   // In fact the same tree.
   EXPECT_EQ(g.occupied_same, g.occupied);
   EXPECT_EQ(g.free_same, g.free);
