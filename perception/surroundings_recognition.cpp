@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <thread>
 
 #include "module/spec/crs.h"
 #include "module/spec/error.h"
@@ -247,6 +248,47 @@ spec::SurroundingRecognitionResult IntrusionDetector::ProcessFrame(const geometr
   }
   subscribers_->Publish(result);
   return result;
+}
+
+IntrusionDetector::RunStats IntrusionDetector::Run(DepthSource& source, const spec::StopCondition& stop, double hz) {
+  if (!(std::isfinite(hz) && hz > 0 && hz <= 1000)) throw spec::SpecError("hz", "must be in (0, 1000]");
+  const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(1.0 / hz));
+  RunStats stats;
+  auto next = std::chrono::steady_clock::now();
+  while (!stop.ShouldStop()) {
+    bool ok = false;
+    try {
+      const StampedDepthFrame frame = source.Capture(stop);
+      (void)ProcessFrame(frame.depth);
+      ok = true;
+    } catch (const std::exception&) {
+      ok = false;
+    }
+    if (!ok) {
+      // No usable frame: fail safe, and keep the heartbeat.
+      spec::SurroundingRecognitionResult result;
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        for (std::size_t c = 0; c < kCategories; ++c) {
+          intruded_[c] = true;
+          consecutive_in_[c] = 0;
+          consecutive_out_[c] = 0;
+          result.intrusions.push_back({kCategoryOf[c], true});
+        }
+      }
+      subscribers_->Publish(result);
+      ++stats.failed_frames;
+    }
+    ++stats.cycles;
+    next += period;
+    const auto now = std::chrono::steady_clock::now();
+    if (next < now) next = now;  // Late: do not try to catch up with a burst.
+    while (std::chrono::steady_clock::now() < next && !stop.ShouldStop()) {
+      std::this_thread::sleep_for(std::min<std::chrono::steady_clock::duration>(next - std::chrono::steady_clock::now(),
+                                                                              std::chrono::milliseconds(5)));
+    }
+  }
+  return stats;
 }
 
 spec::Subscription IntrusionDetector::Subscribe(

@@ -26,6 +26,7 @@
 #include "module/spec/interfaces.h"
 #include "perception/fixed_sensor.h"
 #include "perception/geometry/depth_image.h"
+#include "perception/work_detector.h"
 
 namespace binpick::perception {
 
@@ -73,6 +74,17 @@ class IntrusionDetector final : public spec::SurroundingsRecognizer {
   /// is not the sensor's (nothing changes then). NaN or negative depths count as no
   /// measurement.
   spec::SurroundingRecognitionResult ProcessFrame(const geometry::DepthImage& depth);
+
+  /// The subsystem's cycle: every 1/hz s (30 Hz by default) captures a frame from `source` and
+  /// processes it, until `stop` says so. A capture that fails (throws) or a frame of the wrong
+  /// size still publishes a cycle's result, with every category intruded (the sensor cannot
+  /// vouch for the areas), so the heartbeat never stops while the loop runs. Returns the cycles
+  /// run and how many of them had no usable frame.
+  struct RunStats {
+    std::size_t cycles = 0;
+    std::size_t failed_frames = 0;
+  };
+  RunStats Run(DepthSource& source, const spec::StopCondition& stop, double hz = 30.0);
 
   /// Forgets the background; the next `background_frames` frames learn it anew.
   void ResetBackground();

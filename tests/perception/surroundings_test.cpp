@@ -2,6 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <stdexcept>
+
 #include "module/spec/error.h"
 #include "tests/perception/surroundings_cell.h"
 
@@ -108,6 +113,59 @@ TEST(IntrusionDetector, ReportsAnObjectInItsAreaAfterTheDebounceAndClearsWhenItG
   EXPECT_FALSE(Intruded(r, spec::AreaCategory::kCollaborative));
   EXPECT_FALSE(Intruded(r, spec::AreaCategory::kNonCollaborative));
   EXPECT_GE(detector.last_report().clusters, 1u);
+}
+
+// Frames of the empty cell with fresh noise, or failures on demand.
+class CellSource final : public DepthSource {
+ public:
+  explicit CellSource(const SurroundingsCell& cell) : cell_(cell) {}
+  StampedDepthFrame Capture(const spec::StopCondition&) override {
+    if (fail) throw std::runtime_error("sensor unplugged");
+    StampedDepthFrame f;
+    f.depth = cell_.Render(seed_++);
+    f.K = cell_.camera.K;
+    f.X_WS = cell_.camera.X_WS;
+    return f;
+  }
+  bool fail = false;
+
+ private:
+  const SurroundingsCell& cell_;
+  std::uint64_t seed_ = 100;
+};
+
+TEST(IntrusionDetector, RunPublishesEveryCycleAndFailsSafeWithoutFrames) {
+  const SurroundingsCell cell;
+  SurroundingsOptions options = Fast();
+  options.leave_frames = 2;
+  IntrusionDetector detector(cell.Sensor(), options);
+  ASSERT_EQ(detector.SetMonitoringAreas(cell.Areas()).result, spec::SettingResult::kSucceeded);
+  std::vector<bool> beats;
+  std::atomic<bool> enough{false};
+  auto sub = detector.Subscribe([&](const spec::SurroundingRecognitionResult& r) {
+    beats.push_back(Intruded(r, spec::AreaCategory::kCollaborative));
+    if (beats.size() == 40) enough = true;
+  });
+  CellSource source(cell);
+  const auto t0 = std::chrono::steady_clock::now();
+  auto stats = detector.Run(source, spec::StopCondition::OnFlag(&enough));
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("40 cycles in %.2f s: %.1f Hz\n", seconds, 40 / seconds);  // Measured, not asserted.
+  EXPECT_EQ(stats.cycles, 40u);
+  EXPECT_EQ(stats.failed_frames, 0u);
+  ASSERT_EQ(beats.size(), 40u);
+  EXPECT_TRUE(beats.front());  // Learning: fail-safe.
+  EXPECT_FALSE(beats.back());  // Learned and clear.
+  // The sensor fails: every cycle still publishes, intruded.
+  source.fail = true;
+  beats.clear();
+  enough = false;
+  stats = detector.Run(source, spec::StopCondition::OnFlag(&enough));
+  EXPECT_EQ(stats.cycles, 40u);
+  EXPECT_EQ(stats.failed_frames, 40u);
+  ASSERT_EQ(beats.size(), 40u);
+  for (bool intruded : beats) EXPECT_TRUE(intruded);
+  EXPECT_THROW(detector.Run(source, {}, 0.0), spec::SpecError);
 }
 
 TEST(IntrusionDetector, BadInputGetsClearErrors) {
