@@ -34,6 +34,7 @@ add_subdirectory(perception/geometry)
 add_subdirectory(grasp)
 add_subdirectory(perception)
 add_subdirectory(datasets)
+add_subdirectory(planning)
 add_subdirectory(tools)
 
 if(BINPICK_BUILD_TESTS)

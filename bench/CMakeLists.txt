@@ -23,3 +23,7 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc)
 target_link_libraries(bench_ws PRIVATE binpick::perception binpick::datasets ${OCTOMAP_LIBRARIES} ${OpenCV_LIBS} benchmark::benchmark)
 target_include_directories(bench_ws SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 target_compile_definitions(bench_ws PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(bench_planning bench_planning.cpp)
+target_link_libraries(bench_planning PRIVATE binpick::planning benchmark::benchmark)
+target_compile_definitions(bench_planning PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

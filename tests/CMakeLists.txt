@@ -84,3 +84,7 @@ binpick_test(NAME milk_real_data_test LABEL integration
 binpick_test(NAME grasp_test LABEL unit
   SOURCES grasp/graspability_test.cpp grasp/gripper_test.cpp grasp/grasp_generation_test.cpp grasp/grasp_check_test.cpp
   LIBS binpick::grasp)
+
+binpick_test(NAME planning_test LABEL unit
+  SOURCES planning/kinematics_test.cpp
+  LIBS binpick::planning)
