@@ -1,0 +1,81 @@
+#pragma once
+/// @file
+/// The collision world of planning (FCL stays inside the .cpp): the robot's links at a joint
+/// configuration (their URDF collision meshes grown by a padding), the static cell (boxes and
+/// meshes), the obstacles WS recognition measured (occupied voxels as boxes), the part while it
+/// is held (its mesh moving with the tool), and the pairs allowed to touch.
+///
+/// Measured obstacles come in as the occupied voxels of a WS recognition snapshot
+/// (`perception::OccupancyMap::OccupiedVoxels`), each an axis-aligned box in one broad-phase
+/// tree, not as an `fcl::OcTree`: FCL 0.7's distances against an OcTree are known to be wrong
+/// (flexible-collision-library/fcl issues #640, #639, #504), and boxes give exact collision and
+/// distance with the same code as the rest of the cell.
+
+#include <memory>
+#include <optional>
+#include <set>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "perception/geometry/mesh.h"
+#include "planning/robot_model.h"
+
+namespace binpick::planning {
+
+struct CollisionWorldOptions {
+  double link_padding_m = 0.01;  ///< Robot link meshes grown by this along their normals, m.
+  double part_padding_m = 0.005; ///< The held part's mesh grown by this, m.
+};
+
+/// What touches what (the first pair found).
+struct Contact {
+  std::string a, b;  ///< Link names, static object names, "occupancy", "attached_part".
+};
+
+class CollisionWorld {
+ public:
+  /// The links along `chain` (those with collision geometry: meshes loaded through
+  /// geometry::LoadMesh in metres, boxes, spheres, cylinders), the chain's base at X_WB in the
+  /// world. Adjacent links along the chain may touch. Throws geometry::GeometryError for a mesh
+  /// that cannot be read, spec::SpecError for bad options.
+  CollisionWorld(const RobotModel& model, const KinematicChain& chain, const Eigen::Isometry3d& X_WB,
+                 const CollisionWorldOptions& options = {});
+  ~CollisionWorld();
+  CollisionWorld(CollisionWorld&&) noexcept;
+  CollisionWorld& operator=(CollisionWorld&&) noexcept;
+
+  /// A fixed box (edge lengths `size`, centred at X_WO) or mesh of the cell. Names must be new.
+  void AddBox(const std::string& name, const Eigen::Isometry3d& X_WO, const Eigen::Vector3d& size);
+  void AddMesh(const std::string& name, const geometry::TriangleMesh& mesh, const Eigen::Isometry3d& X_WO);
+  /// Replaces the measured obstacles: occupied voxels (centre, edge) in the world frame.
+  void SetOccupancy(const std::vector<std::pair<Eigen::Vector3d, double>>& voxels);
+  /// The held part: its mesh at X_TP in the chain's tip frame (nullopt: nothing held).
+  void SetAttachedPart(const std::optional<std::pair<geometry::TriangleMesh, Eigen::Isometry3d>>& part);
+  /// Lets two named things touch (links, objects, "occupancy", "attached_part"), e.g. the
+  /// fingers and the target while grasping; Forbid undoes it.
+  void Allow(const std::string& a, const std::string& b);
+  void Forbid(const std::string& a, const std::string& b);
+
+  /// Whether the robot at q (and the held part) touches the cell, the measured obstacles or
+  /// itself (non-adjacent links), outside the allowed pairs. Throws spec::SpecError for a bad q.
+  [[nodiscard]] bool InCollision(const Eigen::VectorXd& q, Contact* contact = nullptr) const;
+  /// The smallest distance between the robot (and the held part) and the cell and measured
+  /// obstacles, outside the allowed pairs (0 when touching), m, capped at `cap`.
+  [[nodiscard]] double Clearance(const Eigen::VectorXd& q, double cap = 1.0) const;
+
+  /// Names of the links with geometry, in chain order.
+  [[nodiscard]] std::vector<std::string> link_names() const;
+  [[nodiscard]] const KinematicChain& chain() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// A mesh grown by `padding` along its area-weighted vertex normals (0: unchanged).
+geometry::TriangleMesh Inflated(const geometry::TriangleMesh& mesh, double padding);
+
+}  // namespace binpick::planning
