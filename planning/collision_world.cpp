@@ -66,6 +66,7 @@ struct CollisionWorld::Impl {
     std::string name;
     std::size_t pose_index = 0;  // Into KinematicChain::LinkPoses.
     std::vector<std::pair<Geometry, Eigen::Isometry3d>> shapes;  // (geometry, X_LG)
+    double radius = 0;  // Farthest geometry point from the link origin.
   };
   std::vector<LinkGeometry> links;
   struct Fixed {
@@ -76,6 +77,7 @@ struct CollisionWorld::Impl {
   std::vector<std::unique_ptr<fcl::CollisionObjectd>> voxels;
   std::unique_ptr<fcl::DynamicAABBTreeCollisionManagerd> occupancy;
   std::optional<std::pair<Geometry, Eigen::Isometry3d>> attached;  // (geometry, X_TP)
+  double attached_radius = 0;
   std::set<std::pair<std::string, std::string>> allowed;
 
   [[nodiscard]] bool Allowed(const std::string& a, const std::string& b) const { return allowed.count(Key(a, b)) != 0; }
@@ -85,22 +87,32 @@ struct CollisionWorld::Impl {
     std::string name;
     std::unique_ptr<fcl::CollisionObjectd> object;
   };
-  [[nodiscard]] std::vector<Posed> Pose(const Eigen::VectorXd& q) const {
+  // The objects are made once (an fcl::CollisionObject recomputes its geometry's local box
+  // over every vertex when constructed: that was a third of a planning run) and moved per query.
+  mutable std::vector<Posed> posed;
+  mutable bool posed_with_attached = false;
+  const std::vector<Posed>& Pose(const Eigen::VectorXd& q) const {
     const std::vector<Eigen::Isometry3d> poses = chain.LinkPoses(q);
-    std::vector<Posed> out;
+    if (posed.empty() || posed_with_attached != attached.has_value()) {
+      posed.clear();
+      for (const LinkGeometry& link : links) {
+        for (const auto& shape : link.shapes) posed.push_back({link.name, std::make_unique<fcl::CollisionObjectd>(shape.first)});
+      }
+      if (attached) posed.push_back({"attached_part", std::make_unique<fcl::CollisionObjectd>(attached->first)});
+      posed_with_attached = attached.has_value();
+    }
+    std::size_t k = 0;
     for (const LinkGeometry& link : links) {
       for (const auto& [geometry, X_LG] : link.shapes) {
-        auto object = std::make_unique<fcl::CollisionObjectd>(geometry, ToFcl(X_WB * poses[link.pose_index] * X_LG));
-        object->computeAABB();
-        out.push_back({link.name, std::move(object)});
+        posed[k].object->setTransform(ToFcl(X_WB * poses[link.pose_index] * X_LG));
+        posed[k++].object->computeAABB();
       }
     }
     if (attached) {
-      auto object = std::make_unique<fcl::CollisionObjectd>(attached->first, ToFcl(X_WB * poses.back() * attached->second));
-      object->computeAABB();
-      out.push_back({"attached_part", std::move(object)});
+      posed[k].object->setTransform(ToFcl(X_WB * poses.back() * attached->second));
+      posed[k].object->computeAABB();
     }
-    return out;
+    return posed;
   }
 };
 
@@ -165,17 +177,22 @@ CollisionWorld::CollisionWorld(const RobotModel& model, const KinematicChain& ch
         case CollisionShape::Kind::kMesh: {
           geometry::TriangleMesh mesh = geometry::LoadMesh(s.mesh_path, geometry::LengthUnit::kMetre);
           for (auto& v : mesh.vertices) v = v.cwiseProduct(s.mesh_scale);
-          geometry = MeshGeometry(Inflated(mesh, pad));
+          mesh = Inflated(mesh, pad);
+          for (const auto& v : mesh.vertices) g.radius = std::max(g.radius, (s.X_LG * v).norm());
+          geometry = MeshGeometry(mesh);
           break;
         }
         case CollisionShape::Kind::kBox:
           geometry = std::make_shared<fcl::Boxd>(s.size.x() + 2 * pad, s.size.y() + 2 * pad, s.size.z() + 2 * pad);
+          g.radius = std::max(g.radius, s.X_LG.translation().norm() + (0.5 * s.size + Eigen::Vector3d::Constant(pad)).norm());
           break;
         case CollisionShape::Kind::kSphere:
           geometry = std::make_shared<fcl::Sphered>(s.size.x() + pad);
+          g.radius = std::max(g.radius, s.X_LG.translation().norm() + s.size.x() + pad);
           break;
         case CollisionShape::Kind::kCylinder:
           geometry = std::make_shared<fcl::Cylinderd>(s.size.x() + pad, s.size.y() + 2 * pad);
+          g.radius = std::max(g.radius, s.X_LG.translation().norm() + std::hypot(s.size.x() + pad, 0.5 * s.size.y() + pad));
           break;
       }
       g.shapes.emplace_back(geometry, s.X_LG);
@@ -185,7 +202,7 @@ CollisionWorld::CollisionWorld(const RobotModel& model, const KinematicChain& ch
   // Neighbours along the chain may touch; so may links that touch when the arm is at zero (they
   // are built that way: padding makes some wrist links overlap there).
   for (std::size_t i = 0; i + 1 < impl_->links.size(); ++i) Allow(impl_->links[i].name, impl_->links[i + 1].name);
-  const auto posed = impl_->Pose(Eigen::VectorXd::Zero(chain.dof()));
+  const auto& posed = impl_->Pose(Eigen::VectorXd::Zero(chain.dof()));
   for (std::size_t i = 0; i < posed.size(); ++i) {
     for (std::size_t j = i + 1; j < posed.size(); ++j) {
       if (posed[i].name != posed[j].name && Touch(*posed[i].object, *posed[j].object)) Allow(posed[i].name, posed[j].name);
@@ -249,11 +266,16 @@ void CollisionWorld::SetOccupancy(const std::vector<std::pair<Eigen::Vector3d, d
 void CollisionWorld::SetAttachedPart(const std::optional<std::pair<geometry::TriangleMesh, Eigen::Isometry3d>>& part) {
   if (!part) {
     impl_->attached.reset();
+    impl_->posed.clear();
     return;
   }
   if (part->first.triangles.empty()) throw spec::SpecError("attached_part", "the mesh is empty");
   if (!part->second.matrix().allFinite()) throw spec::SpecError("attached_part", "X_TP is not finite");
-  impl_->attached.emplace(MeshGeometry(Inflated(part->first, impl_->options.part_padding_m)), part->second);
+  const geometry::TriangleMesh inflated = Inflated(part->first, impl_->options.part_padding_m);
+  impl_->attached_radius = 0;
+  for (const auto& v : inflated.vertices) impl_->attached_radius = std::max(impl_->attached_radius, (part->second * v).norm());
+  impl_->attached.emplace(MeshGeometry(inflated), part->second);
+  impl_->posed.clear();  // Rebuilt with the new part's geometry.
   // The part sits in the hand: it may touch the last link.
   if (!impl_->links.empty()) Allow("attached_part", impl_->links.back().name);
 }
@@ -262,7 +284,7 @@ void CollisionWorld::Allow(const std::string& a, const std::string& b) { impl_->
 void CollisionWorld::Forbid(const std::string& a, const std::string& b) { impl_->allowed.erase(Key(a, b)); }
 
 bool CollisionWorld::InCollision(const Eigen::VectorXd& q, Contact* contact) const {
-  const auto posed = impl_->Pose(q);
+  const auto& posed = impl_->Pose(q);
   auto report = [contact](const std::string& a, const std::string& b) {
     if (contact != nullptr) *contact = {a, b};
     return true;
@@ -285,7 +307,7 @@ bool CollisionWorld::InCollision(const Eigen::VectorXd& q, Contact* contact) con
 }
 
 double CollisionWorld::Clearance(const Eigen::VectorXd& q, double cap) const {
-  const auto posed = impl_->Pose(q);
+  const auto& posed = impl_->Pose(q);
   double best = cap;
   for (const auto& [name, object] : posed) {
     for (const auto& f : impl_->fixed) {
@@ -306,6 +328,13 @@ double CollisionWorld::Clearance(const Eigen::VectorXd& q, double cap) const {
     }
   }
   return best;
+}
+
+std::vector<std::pair<std::size_t, double>> CollisionWorld::GeometryRadii() const {
+  std::vector<std::pair<std::size_t, double>> out;
+  for (const auto& l : impl_->links) out.emplace_back(l.pose_index, l.radius);
+  if (impl_->attached) out.emplace_back(impl_->chain.link_names().size() - 1, impl_->attached_radius);
+  return out;
 }
 
 std::vector<std::string> CollisionWorld::link_names() const {

@@ -35,6 +35,7 @@ struct Contact {
   std::string a, b;  ///< Link names, static object names, "occupancy", "attached_part".
 };
 
+/// Not thread-safe: queries move one set of collision objects (make one world per thread).
 class CollisionWorld {
  public:
   /// The links along `chain` (those with collision geometry: meshes loaded through
@@ -65,6 +66,11 @@ class CollisionWorld {
   /// The smallest distance between the robot (and the held part) and the cell and measured
   /// obstacles, outside the allowed pairs (0 when touching), m, capped at `cap`.
   [[nodiscard]] double Clearance(const Eigen::VectorXd& q, double cap = 1.0) const;
+
+  /// For planning's motion bound: per link along the chain (index into KinematicChain::
+  /// LinkPoses), the farthest point of its geometry from the link's origin, m; the held part
+  /// counts for the tip.
+  [[nodiscard]] std::vector<std::pair<std::size_t, double>> GeometryRadii() const;
 
   /// Names of the links with geometry, in chain order.
   [[nodiscard]] std::vector<std::string> link_names() const;

@@ -86,5 +86,5 @@ binpick_test(NAME grasp_test LABEL unit
   LIBS binpick::grasp)
 
 binpick_test(NAME planning_test LABEL unit
-  SOURCES planning/kinematics_test.cpp planning/collision_world_test.cpp
+  SOURCES planning/kinematics_test.cpp planning/collision_world_test.cpp planning/joint_planner_test.cpp
   LIBS binpick::planning)

@@ -1,0 +1,278 @@
+#include "planning/joint_planner.h"
+
+#include <chrono>
+#include <cmath>
+#include <memory>
+
+#include <ompl/base/MotionValidator.h>
+#include <ompl/base/SpaceInformation.h>
+#include <ompl/base/spaces/RealVectorStateSpace.h>
+#include <ompl/geometric/PathSimplifier.h>
+#include <ompl/geometric/SimpleSetup.h>
+#include <ompl/geometric/planners/kpiece/KPIECE1.h>
+#include <ompl/geometric/planners/prm/PRM.h>
+#include <ompl/geometric/planners/rrt/BiTRRT.h>
+#include <ompl/geometric/planners/rrt/RRT.h>
+#include <ompl/geometric/planners/rrt/RRTConnect.h>
+#include <ompl/util/Console.h>
+#include <ompl/util/RandomNumbers.h>
+
+#include "module/spec/error.h"
+
+namespace binpick::planning {
+
+namespace ob = ompl::base;
+namespace og = ompl::geometric;
+
+namespace {
+
+// Per joint, how far a robot point can be from the joint's axis (the motion bound's factors).
+Eigen::VectorXd Reach(const CollisionWorld& world) {
+  const KinematicChain& chain = world.chain();
+  const std::vector<Eigen::Isometry3d> poses = chain.LinkPoses(Eigen::VectorXd::Zero(chain.dof()));
+  const auto radii = world.GeometryRadii();
+  // The link each movable joint moves first (its child), by position along the chain.
+  std::vector<std::size_t> child;
+  for (const Joint& j : chain.joints()) {
+    for (std::size_t k = 0; k < chain.link_names().size(); ++k) {
+      if (chain.link_names()[k] == j.child_link) child.push_back(k);
+    }
+  }
+  Eigen::VectorXd reach = Eigen::VectorXd::Zero(chain.dof());
+  for (int i = 0; i < chain.dof(); ++i) {
+    const std::size_t c = child[static_cast<std::size_t>(i)];
+    for (const auto& [link, radius] : radii) {
+      if (link < c) continue;
+      double along = 0;  // Path length from the joint's origin to the link's origin.
+      for (std::size_t k = c + 1; k <= link; ++k) along += (poses[k].translation() - poses[k - 1].translation()).norm();
+      reach[i] = std::max(reach[i], along + radius);
+    }
+    if (chain.joints()[static_cast<std::size_t>(i)].type == JointType::kPrismatic) reach[i] = 1.0;  // m per m.
+  }
+  return reach;
+}
+
+Eigen::VectorXd ToVector(const ob::State* s, int n) {
+  const auto* r = s->as<ob::RealVectorStateSpace::StateType>();
+  Eigen::VectorXd q(n);
+  for (int i = 0; i < n; ++i) q[i] = r->values[i];
+  return q;
+}
+
+// Checks a motion at states no farther apart than the motion bound allows.
+class BoundedMotionValidator final : public ob::MotionValidator {
+ public:
+  BoundedMotionValidator(const ob::SpaceInformationPtr& si, const JointPlanner& planner) : ob::MotionValidator(si), planner_(planner) {}
+  bool checkMotion(const ob::State* s1, const ob::State* s2) const override {
+    const int n = static_cast<int>(si_->getStateDimension());
+    const bool ok = planner_.MotionFree(ToVector(s1, n), ToVector(s2, n));
+    if (ok) {
+      ++valid_;
+    } else {
+      ++invalid_;
+    }
+    return ok;
+  }
+  bool checkMotion(const ob::State* s1, const ob::State* s2, std::pair<ob::State*, double>& last_valid) const override {
+    // Bisect for the last valid fraction (used by some planners); coarse is fine here.
+    const int n = static_cast<int>(si_->getStateDimension());
+    const Eigen::VectorXd a = ToVector(s1, n), b = ToVector(s2, n);
+    if (planner_.MotionFree(a, b)) return true;
+    double lo = 0, hi = 1;
+    for (int it = 0; it < 10; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      (planner_.MotionFree(a, a + mid * (b - a)) ? lo : hi) = mid;
+    }
+    if (last_valid.first != nullptr) si_->getStateSpace()->interpolate(s1, s2, lo, last_valid.first);
+    last_valid.second = lo;
+    return false;
+  }
+
+ private:
+  const JointPlanner& planner_;
+};
+
+}  // namespace
+
+PlannerKind ParsePlannerKind(const std::string& name) {
+  if (name == "rrtconnect") return PlannerKind::kRRTConnect;
+  if (name == "rrt") return PlannerKind::kRRT;
+  if (name == "kpiece1") return PlannerKind::kKPIECE1;
+  if (name == "bitrrt") return PlannerKind::kBiTRRT;
+  if (name == "prm") return PlannerKind::kPRM;
+  throw spec::SpecError("planner", "unknown planner '" + name + "' (known: rrtconnect, rrt, kpiece1, bitrrt, prm)");
+}
+
+std::string PlannerName(PlannerKind kind) {
+  switch (kind) {
+    case PlannerKind::kRRTConnect: return "rrtconnect";
+    case PlannerKind::kRRT: return "rrt";
+    case PlannerKind::kKPIECE1: return "kpiece1";
+    case PlannerKind::kBiTRRT: return "bitrrt";
+    case PlannerKind::kPRM: return "prm";
+  }
+  return "?";
+}
+
+std::string PlanStatusName(PlanStatus status) {
+  switch (status) {
+    case PlanStatus::kSuccess: return "success";
+    case PlanStatus::kStartInCollision: return "start in collision";
+    case PlanStatus::kGoalInCollision: return "goal in collision";
+    case PlanStatus::kOutOfLimits: return "out of joint limits";
+    case PlanStatus::kTimeout: return "timeout";
+    case PlanStatus::kNoPath: return "no path";
+    case PlanStatus::kCancelled: return "cancelled";
+  }
+  return "?";
+}
+
+void JointPlannerOptions::Validate() const {
+  if (!(std::isfinite(max_point_travel_m) && max_point_travel_m > 0)) {
+    throw spec::SpecError("max_point_travel_m", "must be positive");
+  }
+  if (!(std::isfinite(timeout_s) && timeout_s > 0)) throw spec::SpecError("timeout_s", "must be positive");
+}
+
+JointPlanner::JointPlanner(const CollisionWorld& world, JointPlannerOptions options) : world_(world), options_(options) {
+  options_.Validate();
+  reach_ = Reach(world_);
+  ompl::msg::setLogLevel(ompl::msg::LOG_WARN);
+}
+
+JointPlanner::~JointPlanner() = default;
+
+bool JointPlanner::MotionFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b) const {
+  const double travel = reach_.dot((b - a).cwiseAbs());
+  const int steps = std::max(1, static_cast<int>(std::ceil(travel / options_.max_point_travel_m)));
+  // The end first, then the states in bisection order (coarse to fine), as OMPL's discrete
+  // validator does: a blocked motion is usually found after a few checks.
+  if (world_.InCollision(b)) return false;
+  std::vector<std::pair<int, int>> intervals = {{0, steps}};
+  for (std::size_t head = 0; head < intervals.size(); ++head) {
+    const auto [lo, hi] = intervals[head];
+    if (hi - lo < 2) continue;
+    const int mid = (lo + hi) / 2;
+    if (world_.InCollision(a + (b - a) * (static_cast<double>(mid) / steps))) return false;
+    intervals.emplace_back(lo, mid);
+    intervals.emplace_back(mid, hi);
+  }
+  return true;
+}
+
+JointPath JointPlanner::Plan(const Eigen::VectorXd& start, const Eigen::VectorXd& goal, const spec::StopCondition& stop) const {
+  const auto t0 = std::chrono::steady_clock::now();
+  const KinematicChain& chain = world_.chain();
+  const int n = chain.dof();
+  if (start.size() != n || goal.size() != n || !start.allFinite() || !goal.allFinite()) {
+    throw spec::SpecError("start/goal", "need " + std::to_string(n) + " finite joint values each");
+  }
+  JointPath result;
+  auto done = [&](PlanStatus status, std::string detail) {
+    result.status = status;
+    result.detail = std::move(detail);
+    result.planning_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    return result;
+  };
+  if (!chain.WithinLimits(start)) return done(PlanStatus::kOutOfLimits, "the start is outside the joint limits");
+  if (!chain.WithinLimits(goal)) return done(PlanStatus::kOutOfLimits, "the goal is outside the joint limits");
+  Contact contact;
+  if (world_.InCollision(start, &contact)) return done(PlanStatus::kStartInCollision, contact.a + " touches " + contact.b);
+  if (world_.InCollision(goal, &contact)) return done(PlanStatus::kGoalInCollision, contact.a + " touches " + contact.b);
+  // The direct motion first: most short moves need no search.
+  if (MotionFree(start, goal)) {
+    result.waypoints = {start, goal};
+    return done(PlanStatus::kSuccess, "direct");
+  }
+
+  auto space = std::make_shared<ob::RealVectorStateSpace>(static_cast<unsigned>(n));
+  ob::RealVectorBounds bounds(static_cast<unsigned>(n));
+  for (int i = 0; i < n; ++i) {
+    bounds.setLow(static_cast<unsigned>(i), std::max(chain.lower()[i], -4 * M_PI));
+    bounds.setHigh(static_cast<unsigned>(i), std::min(chain.upper()[i], 4 * M_PI));
+  }
+  space->setBounds(bounds);
+  og::SimpleSetup setup(space);
+  const ob::SpaceInformationPtr si = setup.getSpaceInformation();
+  setup.setStateValidityChecker([this, n](const ob::State* s) { return !world_.InCollision(ToVector(s, n)); });
+  si->setMotionValidator(std::make_shared<BoundedMotionValidator>(si, *this));
+  if (options_.seed != 0) ompl::RNG::setSeed(options_.seed);
+  switch (options_.planner) {
+    case PlannerKind::kRRTConnect: setup.setPlanner(std::make_shared<og::RRTConnect>(si)); break;
+    case PlannerKind::kRRT: setup.setPlanner(std::make_shared<og::RRT>(si)); break;
+    case PlannerKind::kKPIECE1: setup.setPlanner(std::make_shared<og::KPIECE1>(si)); break;
+    case PlannerKind::kBiTRRT: setup.setPlanner(std::make_shared<og::BiTRRT>(si)); break;
+    case PlannerKind::kPRM: setup.setPlanner(std::make_shared<og::PRM>(si)); break;
+  }
+  ob::ScopedState<> s(space), g(space);
+  for (int i = 0; i < n; ++i) {
+    s[static_cast<unsigned>(i)] = start[i];
+    g[static_cast<unsigned>(i)] = goal[i];
+  }
+  setup.setStartAndGoalStates(s, g);
+  setup.setup();
+  const auto deadline = t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(options_.timeout_s));
+  const ob::PlannerTerminationCondition ptc([&] { return stop.ShouldStop() || std::chrono::steady_clock::now() >= deadline; });
+  const ob::PlannerStatus status = setup.getPlanner()->solve(ptc);
+  if (status != ob::PlannerStatus::EXACT_SOLUTION) {
+    if (stop.ShouldStop()) return done(PlanStatus::kCancelled, "stopped by the caller");
+    return done(std::chrono::steady_clock::now() >= deadline ? PlanStatus::kTimeout : PlanStatus::kNoPath,
+                "no collision-free path found in " + std::to_string(options_.timeout_s) + " s");
+  }
+  og::PathGeometric& path = setup.getSolutionPath();
+  if (options_.simplify) {
+    og::PathSimplifier simplifier(si);
+    simplifier.reduceVertices(path);
+    simplifier.shortcutPath(path);
+    simplifier.smoothBSpline(path, 3);
+    // Smoothing can cut corners; keep only a path whose every motion the validator passes.
+    bool valid = true;
+    for (std::size_t k = 0; k + 1 < path.getStateCount() && valid; ++k) {
+      valid = MotionFree(ToVector(path.getState(k), n), ToVector(path.getState(k + 1), n));
+    }
+    if (!valid) {
+      path = setup.getSolutionPath();
+      og::PathSimplifier(si).reduceVertices(path);
+    }
+  }
+  for (std::size_t k = 0; k < path.getStateCount(); ++k) result.waypoints.push_back(ToVector(path.getState(k), n));
+  return done(PlanStatus::kSuccess, PlannerName(options_.planner));
+}
+
+int DenseCheck(const CollisionWorld& world, const std::vector<Eigen::VectorXd>& path, double tcp_step_m, std::string* failure) {
+  const KinematicChain& chain = world.chain();
+  int checked = 0;
+  auto fail = [&](const std::string& why) {
+    if (failure != nullptr) *failure = why;
+    return -1;
+  };
+  for (std::size_t k = 0; k < path.size(); ++k) {
+    if (!chain.WithinLimits(path[k])) return fail("waypoint " + std::to_string(k) + " is outside the joint limits");
+  }
+  for (std::size_t k = 0; k + 1 < path.size(); ++k) {
+    // Subdivide [0, 1] until the tool moves at most tcp_step between neighbouring samples.
+    std::vector<double> ts = {0.0, 1.0};
+    std::vector<Eigen::Vector3d> tool = {chain.Forward(path[k]).translation(), chain.Forward(path[k + 1]).translation()};
+    for (std::size_t i = 0; i + 1 < ts.size();) {
+      if ((tool[i + 1] - tool[i]).norm() > tcp_step_m && ts[i + 1] - ts[i] > 1e-9) {
+        const double mid = 0.5 * (ts[i] + ts[i + 1]);
+        ts.insert(ts.begin() + static_cast<std::ptrdiff_t>(i + 1), mid);
+        tool.insert(tool.begin() + static_cast<std::ptrdiff_t>(i + 1),
+                    chain.Forward(path[k] + mid * (path[k + 1] - path[k])).translation());
+      } else {
+        ++i;
+      }
+    }
+    for (double t : ts) {
+      const Eigen::VectorXd q = path[k] + t * (path[k + 1] - path[k]);
+      Contact contact;
+      if (world.InCollision(q, &contact)) {
+        return fail("segment " + std::to_string(k) + " at " + std::to_string(t) + ": " + contact.a + " touches " + contact.b);
+      }
+      ++checked;
+    }
+  }
+  return checked;
+}
+
+}  // namespace binpick::planning

@@ -1,0 +1,78 @@
+#pragma once
+/// @file
+/// Collision-free joint-space motions with OMPL (RRTConnect by default), checked by a motion
+/// validator whose resolution bounds how far any point of the robot (and the held part) moves
+/// between two checks, then shortened and smoothed; and the independent dense check every
+/// returned path passes. OMPL stays inside the .cpp.
+///
+/// The motion bound: a point of a link after joint i is at most r_i from joint i's axis, r_i
+/// being the chain's length from joint i to the tip plus the farthest geometry from the tip (the
+/// held part included), so a joint step dq moves every point by at most sum_i r_i |dq_i|; a
+/// motion is checked at states no farther apart than `max_point_travel_m` by that bound.
+
+#include <atomic>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "module/spec/stop_condition.h"
+#include "planning/collision_world.h"
+
+namespace binpick::planning {
+
+enum class PlannerKind { kRRTConnect, kRRT, kKPIECE1, kBiTRRT, kPRM };
+/// "rrtconnect", "rrt", "kpiece1", "bitrrt", "prm"; throws spec::SpecError naming the known ones.
+PlannerKind ParsePlannerKind(const std::string& name);
+std::string PlannerName(PlannerKind kind);
+
+struct JointPlannerOptions {
+  PlannerKind planner = PlannerKind::kRRTConnect;
+  double max_point_travel_m = 0.005;  ///< Between two collision checks along a motion.
+  double timeout_s = 1.0;             ///< Per Plan call (the stop condition may end it sooner).
+  bool simplify = true;               ///< Shortcut, then smooth (B-spline), keeping validity.
+  unsigned seed = 0;                  ///< OMPL's random seed (0: OMPL's own); makes runs repeatable.
+  void Validate() const;
+};
+
+enum class PlanStatus { kSuccess, kStartInCollision, kGoalInCollision, kOutOfLimits, kTimeout, kNoPath, kCancelled };
+std::string PlanStatusName(PlanStatus status);
+
+struct JointPath {
+  PlanStatus status = PlanStatus::kNoPath;
+  std::string detail;                   ///< What collided, which joint, ...
+  std::vector<Eigen::VectorXd> waypoints;  ///< Start first, goal last (on success).
+  double planning_ms = 0;
+  int collision_checks = 0;
+};
+
+class JointPlanner {
+ public:
+  /// The world must outlive the planner. Throws spec::SpecError for bad options.
+  JointPlanner(const CollisionWorld& world, JointPlannerOptions options = {});
+  ~JointPlanner();
+
+  /// A collision-free path from `start` to `goal` (joint vectors of the world's chain). Throws
+  /// spec::SpecError for a wrong size or NaN; everything else is a status.
+  [[nodiscard]] JointPath Plan(const Eigen::VectorXd& start, const Eigen::VectorXd& goal,
+                               const spec::StopCondition& stop = {}) const;
+
+  /// Whether the straight joint-space motion a -> b is free at the motion bound's resolution.
+  [[nodiscard]] bool MotionFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b) const;
+  /// The motion bound: per joint, the farthest a robot point can be from its axis, m.
+  [[nodiscard]] const Eigen::VectorXd& reach() const { return reach_; }
+
+ private:
+  const CollisionWorld& world_;
+  JointPlannerOptions options_;
+  Eigen::VectorXd reach_;
+};
+
+/// The independent check of a returned path: between consecutive waypoints, joints linearly
+/// interpolated with the tool's point moving at most `tcp_step_m` between checks (bisection on
+/// the tool's position), every state within the limits and collision-free. Returns the number
+/// of states checked, or -1 at the first failure (with `failure` describing it).
+int DenseCheck(const CollisionWorld& world, const std::vector<Eigen::VectorXd>& path, double tcp_step_m = 0.001,
+               std::string* failure = nullptr);
+
+}  // namespace binpick::planning
