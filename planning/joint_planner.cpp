@@ -196,7 +196,14 @@ JointPath JointPlanner::Plan(const Eigen::VectorXd& start, const Eigen::VectorXd
   const ob::SpaceInformationPtr si = setup.getSpaceInformation();
   setup.setStateValidityChecker([this, n](const ob::State* s) { return !world_.InCollision(ToVector(s, n)); });
   si->setMotionValidator(std::make_shared<BoundedMotionValidator>(si, *this));
-  if (options_.seed != 0) ompl::RNG::setSeed(options_.seed);
+  if (options_.seed != 0) {
+    // OMPL takes one seed per process, before its first random number.
+    static const bool seeded = [seed = options_.seed] {
+      ompl::RNG::setSeed(seed);
+      return true;
+    }();
+    (void)seeded;
+  }
   switch (options_.planner) {
     case PlannerKind::kRRTConnect: setup.setPlanner(std::make_shared<og::RRTConnect>(si)); break;
     case PlannerKind::kRRT: setup.setPlanner(std::make_shared<og::RRT>(si)); break;
@@ -221,19 +228,12 @@ JointPath JointPlanner::Plan(const Eigen::VectorXd& start, const Eigen::VectorXd
   }
   og::PathGeometric& path = setup.getSolutionPath();
   if (options_.simplify) {
+    // Shortcutting only: B-spline smoothing inserted dozens of states, each motion between them
+    // checked, and cost two to three times the search itself (time parameterisation smooths).
+    // Each try checks a long motion (a few hundred states when it is free): bounded effort.
     og::PathSimplifier simplifier(si);
-    simplifier.reduceVertices(path);
-    simplifier.shortcutPath(path);
-    simplifier.smoothBSpline(path, 3);
-    // Smoothing can cut corners; keep only a path whose every motion the validator passes.
-    bool valid = true;
-    for (std::size_t k = 0; k + 1 < path.getStateCount() && valid; ++k) {
-      valid = MotionFree(ToVector(path.getState(k), n), ToVector(path.getState(k + 1), n));
-    }
-    if (!valid) {
-      path = setup.getSolutionPath();
-      og::PathSimplifier(si).reduceVertices(path);
-    }
+    simplifier.reduceVertices(path, 10, 5);
+    simplifier.shortcutPath(path, 10, 5);
   }
   for (std::size_t k = 0; k < path.getStateCount(); ++k) result.waypoints.push_back(ToVector(path.getState(k), n));
   return done(PlanStatus::kSuccess, PlannerName(options_.planner));

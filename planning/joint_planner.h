@@ -2,7 +2,7 @@
 /// @file
 /// Collision-free joint-space motions with OMPL (RRTConnect by default), checked by a motion
 /// validator whose resolution bounds how far any point of the robot (and the held part) moves
-/// between two checks, then shortened and smoothed; and the independent dense check every
+/// between two checks, then shortened; and the independent dense check every
 /// returned path passes. OMPL stays inside the .cpp.
 ///
 /// The motion bound: a point of a link after joint i is at most r_i from joint i's axis, r_i
@@ -30,8 +30,10 @@ struct JointPlannerOptions {
   PlannerKind planner = PlannerKind::kRRTConnect;
   double max_point_travel_m = 0.005;  ///< Between two collision checks along a motion.
   double timeout_s = 1.0;             ///< Per Plan call (the stop condition may end it sooner).
-  bool simplify = true;               ///< Shortcut, then smooth (B-spline), keeping validity.
-  unsigned seed = 0;                  ///< OMPL's random seed (0: OMPL's own); makes runs repeatable.
+  bool simplify = true;               ///< Shortcut the path (vertex reduction, random shortcuts).
+  /// OMPL's random seed (0: OMPL's own). OMPL takes one seed per process: the first planner
+  /// that plans with a seed sets it.
+  unsigned seed = 0;
   void Validate() const;
 };
 
