@@ -3,26 +3,17 @@
 #include <gtest/gtest.h>
 
 #include "module/spec/error.h"
+#include "tests/planning/ur5e.h"
 
 namespace binpick::planning {
 namespace {
 
-const std::string kUr5e = std::string(BINPICK_SOURCE_DIR) + "/data/robots/ur5e/ur5e.urdf";
-
-struct Arm {
-  RobotModel model = RobotModel::FromUrdfFile(kUr5e);
-  KinematicChain chain = model.Chain("base_link", "tool0");
-};
-const Arm& Ur5e() {
-  static const Arm arm;
+const testing::Ur5eArm& Ur5e() {
+  static const testing::Ur5eArm arm;
   return arm;
 }
 
-Eigen::VectorXd Home() {
-  Eigen::VectorXd q(6);
-  q << 0, -M_PI / 2, M_PI / 2, -M_PI / 2, -M_PI / 2, 0;  // Upright, tool pointing down.
-  return q;
-}
+Eigen::VectorXd Home() { return testing::Ur5eHome(); }
 
 geometry::TriangleMesh Cube(double edge) {
   geometry::TriangleMesh m;

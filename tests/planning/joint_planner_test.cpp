@@ -8,15 +8,12 @@
 
 #include "module/spec/error.h"
 #include "planning/ur_kinematics.h"
+#include "tests/planning/ur5e.h"
 
 namespace binpick::planning {
 namespace {
 
-const std::string kUr5e = std::string(BINPICK_SOURCE_DIR) + "/data/robots/ur5e/ur5e.urdf";
-
-struct Cell {
-  RobotModel model = RobotModel::FromUrdfFile(kUr5e);
-  KinematicChain chain = model.Chain("base_link", "tool0");
+struct Cell : testing::Ur5eArm {
   CollisionWorld world{model, chain, Eigen::Isometry3d::Identity()};
   UrInverseKinematics ik{chain, UrDhParameters::Ur5e()};
   Cell() {
@@ -30,8 +27,7 @@ struct Cell {
     Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
     X.translation() = p;
     X.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
-    Eigen::VectorXd home(6);
-    home << 0, -M_PI / 2, M_PI / 2, -M_PI / 2, -M_PI / 2, 0;
+    const Eigen::VectorXd home = testing::Ur5eHome();
     const IkResult r = ik.Solve(X, &home);
     EXPECT_FALSE(r.solutions.empty()) << r.reason;
     return r.solutions.empty() ? home : r.solutions.front();

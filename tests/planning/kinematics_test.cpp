@@ -8,15 +8,14 @@
 #include "perception/geometry/errors.h"
 #include "planning/robot_model.h"
 #include "planning/ur_kinematics.h"
+#include "tests/planning/ur5e.h"
 
 namespace binpick::planning {
 namespace {
 
-const std::string kUr5e = std::string(BINPICK_SOURCE_DIR) + "/data/robots/ur5e/ur5e.urdf";
-
 const RobotModel& Ur5e() {
-  static const RobotModel model = RobotModel::FromUrdfFile(kUr5e);
-  return model;
+  static const testing::Ur5eArm arm;
+  return arm.model;
 }
 
 Eigen::VectorXd RandomQ(const KinematicChain& chain, std::mt19937_64& rng) {
