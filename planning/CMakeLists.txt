@@ -5,7 +5,7 @@ find_package(fcl REQUIRED)
 find_package(ompl REQUIRED)
 binpick_library(NAME planning
   SOURCES robot_model.cpp ur_kinematics.cpp collision_world.cpp joint_planner.cpp time_parameterization.cpp
-          cartesian_path.cpp
+          cartesian_path.cpp pick_place.cpp
   PUBLIC_DEPS binpick::spec binpick::geometry
   PRIVATE_DEPS ${urdfdom_LIBRARIES} fcl ${OMPL_LIBRARIES})
 target_include_directories(binpick_planning SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS} ${OMPL_INCLUDE_DIRS})

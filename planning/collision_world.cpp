@@ -344,5 +344,7 @@ std::vector<std::string> CollisionWorld::link_names() const {
 }
 
 const KinematicChain& CollisionWorld::chain() const { return impl_->chain; }
+const Eigen::Isometry3d& CollisionWorld::X_WB() const { return impl_->X_WB; }
+bool CollisionWorld::holding() const { return impl_->attached.has_value(); }
 
 }  // namespace binpick::planning

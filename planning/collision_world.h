@@ -75,6 +75,10 @@ class CollisionWorld {
   /// Names of the links with geometry, in chain order.
   [[nodiscard]] std::vector<std::string> link_names() const;
   [[nodiscard]] const KinematicChain& chain() const;
+  /// The chain's base in the world.
+  [[nodiscard]] const Eigen::Isometry3d& X_WB() const;
+  /// Whether a part is held.
+  [[nodiscard]] bool holding() const;
 
  private:
   struct Impl;

@@ -1,0 +1,112 @@
+#include "planning/pick_place.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdio>
+
+#include "module/spec/error.h"
+#include "tests/planning/ur5e.h"
+
+namespace binpick::planning {
+namespace {
+
+geometry::TriangleMesh Cube(double edge) {
+  geometry::TriangleMesh m;
+  for (int i = 0; i < 8; ++i) m.vertices.emplace_back((i & 1 ? 0.5 : -0.5) * edge, (i & 2 ? 0.5 : -0.5) * edge, (i & 4 ? 0.5 : -0.5) * edge);
+  const int f[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
+                        {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+  for (const auto& t : f) m.triangles.emplace_back(t[0], t[1], t[2]);
+  return m;
+}
+
+// A table, an open bin in front of the robot (left) and a tray (right).
+struct Cell : testing::Ur5eArm {
+  CollisionWorld world{model, chain, Eigen::Isometry3d::Identity()};
+  UrInverseKinematics ik{chain, UrDhParameters::Ur5e()};
+  Eigen::Vector3d bin{0.45, 0.30, 0.0}, tray{0.45, -0.30, 0.0};
+  Cell() {
+    world.AddBox("table", Eigen::Isometry3d(Eigen::Translation3d(0, 0, -0.05)), {2.0, 2.0, 0.1});
+    world.Allow("base_link_inertia", "table");
+    const auto box = [&](const std::string& name, const Eigen::Vector3d& c, const Eigen::Vector3d& size) {
+      world.AddBox(name, Eigen::Isometry3d(Eigen::Translation3d(c)), size);
+    };
+    // Bin: 30 x 20 x 15 cm, 1 cm walls; tray: 30 x 20 x 3 cm.
+    box("bin_px", bin + Eigen::Vector3d(0.145, 0, 0.075), {0.01, 0.2, 0.15});
+    box("bin_nx", bin + Eigen::Vector3d(-0.145, 0, 0.075), {0.01, 0.2, 0.15});
+    box("bin_py", bin + Eigen::Vector3d(0, 0.095, 0.075), {0.3, 0.01, 0.15});
+    box("bin_ny", bin + Eigen::Vector3d(0, -0.095, 0.075), {0.3, 0.01, 0.15});
+    box("tray_px", tray + Eigen::Vector3d(0.145, 0, 0.015), {0.01, 0.2, 0.03});
+    box("tray_nx", tray + Eigen::Vector3d(-0.145, 0, 0.015), {0.01, 0.2, 0.03});
+  }
+  static Eigen::Isometry3d ToolDown(const Eigen::Vector3d& p) {
+    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+    X.translation() = p;
+    X.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    return X;
+  }
+};
+
+TEST(PickPlacePlanner, PlansEveryStageAndEveryPathPassesTheDenseCheck) {
+  Cell cell;
+  PickPlacePlanner planner(cell.world, cell.ik);
+  PickPlaceRequest request;
+  request.q_current = testing::Ur5eHome();
+  // The flange 2 cm above the bin's rim (the gripper, not modelled here, reaches in), the
+  // part held 15 cm below it.
+  request.X_WG = Cell::ToolDown(cell.bin + Eigen::Vector3d(0.02, -0.01, 0.17));
+  request.X_WP = Cell::ToolDown(cell.tray + Eigen::Vector3d(0, 0.02, 0.20));
+  request.part = std::make_pair(Cube(0.03), Eigen::Isometry3d(Eigen::Translation3d(0, 0, 0.15)));
+  const PickPlacePlan plan = planner.Plan(request);
+  ASSERT_TRUE(plan.ok) << StageName(plan.failed_stage) << ": " << plan.cause;
+  ASSERT_EQ(plan.segments.size(), 6u);
+  const PickPlaceStage order[] = {PickPlaceStage::kPreGrasp, PickPlaceStage::kApproach, PickPlaceStage::kLift,
+                                  PickPlaceStage::kTransfer, PickPlaceStage::kPlace,    PickPlaceStage::kRetreat};
+  for (std::size_t k = 0; k < plan.segments.size(); ++k) {
+    const auto& seg = plan.segments[k];
+    EXPECT_EQ(seg.stage, order[k]);
+    EXPECT_EQ(seg.holding, k >= 2 && k <= 4) << StageName(seg.stage);
+    cell.world.SetAttachedPart(seg.holding ? request.part : std::nullopt);
+    std::string failure;
+    EXPECT_GT(DenseCheck(cell.world, seg.path, 0.001, &failure), 0) << StageName(seg.stage) << ": " << failure;
+    if (k > 0) {
+      EXPECT_LT((seg.path.front() - plan.segments[k - 1].path.back()).norm(), 1e-12);
+    }
+  }
+  EXPECT_LT((cell.chain.Forward(plan.segments[1].path.back()).translation() - request.X_WG.translation()).norm(), 1e-9);
+  EXPECT_LT((cell.chain.Forward(plan.segments[4].path.back()).translation() - request.X_WP.translation()).norm(), 1e-9);
+  std::printf("pick and place: planned in %.1f ms, %.2f s to execute at 250 mm/s\n", plan.planning_ms, plan.duration());
+}
+
+TEST(PickPlacePlanner, FailuresNameTheStageAndTheCause) {
+  Cell cell;
+  PickPlacePlanner planner(cell.world, cell.ik);
+  PickPlaceRequest request;
+  request.q_current = testing::Ur5eHome();
+  request.X_WG = Cell::ToolDown(cell.bin + Eigen::Vector3d(0, 0, 0.17));
+  request.X_WP = Cell::ToolDown(Eigen::Vector3d(1.5, 0, 0.1));  // Out of reach.
+  PickPlacePlan plan = planner.Plan(request);
+  EXPECT_FALSE(plan.ok);
+  EXPECT_EQ(plan.failed_stage, PickPlaceStage::kPrePlace);
+  EXPECT_NE(plan.cause.find("no IK"), std::string::npos) << plan.cause;
+  EXPECT_EQ(plan.segments.size(), 3u);  // Up to the lift.
+  // A grasp inside the bin's wall.
+  request.X_WP = Cell::ToolDown(cell.tray + Eigen::Vector3d(0, 0, 0.20));
+  request.X_WG = Cell::ToolDown(cell.bin + Eigen::Vector3d(0.145, 0, 0.10));  // In the wall.
+  request.approach_m = 0;
+  plan = planner.Plan(request);
+  EXPECT_FALSE(plan.ok);
+  EXPECT_EQ(plan.failed_stage, PickPlaceStage::kPreGrasp);
+  EXPECT_NE(plan.cause.find("collides"), std::string::npos) << plan.cause;
+  EXPECT_FALSE(cell.world.holding());
+  std::atomic<bool> cancel{true};
+  request.X_WG = Cell::ToolDown(cell.bin + Eigen::Vector3d(0, 0, 0.17));
+  request.approach_m = 0.08;
+  plan = planner.Plan(request, spec::StopCondition::OnFlag(&cancel));
+  EXPECT_FALSE(plan.ok);
+  request.q_current = Eigen::VectorXd::Zero(5);
+  EXPECT_THROW((void)planner.Plan(request), spec::SpecError);
+}
+
+}  // namespace
+}  // namespace binpick::planning
