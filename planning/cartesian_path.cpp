@@ -13,7 +13,48 @@ void CartesianOptions::Validate() const {
   if (!(std::isfinite(max_joint_jump_rad) && max_joint_jump_rad > 0)) {
     throw spec::SpecError("max_joint_jump_rad", "must be positive");
   }
+  if (!(std::isfinite(max_deviation_m) && max_deviation_m >= 0)) {
+    throw spec::SpecError("max_deviation_m", "must be finite and >= 0");
+  }
 }
+
+namespace {
+
+// Greedy thinning: from each kept waypoint, the farthest later one that a straight joint motion
+// reaches with the tool within `tolerance` of the line (checked at the dense steps between, and
+// halfway between them) and free of collisions.
+std::vector<Eigen::VectorXd> Thin(const KinematicChain& chain, const JointPlanner& planner,
+                                  const std::vector<Eigen::VectorXd>& dense, const Eigen::Isometry3d& X0,
+                                  const Eigen::Isometry3d& X1, double tolerance) {
+  const Eigen::Vector3d p0 = X0.translation(), p1 = X1.translation();
+  const double length = (p1 - p0).norm();
+  auto off_line = [&](const Eigen::Vector3d& p) {
+    if (length < 1e-12) return (p - p0).norm();
+    const Eigen::Vector3d u = (p1 - p0) / length;
+    const Eigen::Vector3d r = p - p0;
+    return (r - r.dot(u) * u).norm();
+  };
+  auto reachable = [&](std::size_t i, std::size_t j) {
+    for (std::size_t k = i; k < j; ++k) {
+      for (double half : {0.0, 0.5}) {
+        const double t = (static_cast<double>(k - i) + half) / static_cast<double>(j - i);
+        if (off_line(chain.Forward(dense[i] + t * (dense[j] - dense[i])).translation()) > tolerance) return false;
+      }
+    }
+    return planner.MotionFree(dense[i], dense[j]);
+  };
+  std::vector<Eigen::VectorXd> kept = {dense.front()};
+  std::size_t i = 0;
+  while (i + 1 < dense.size()) {
+    std::size_t j = i + 1;
+    while (j + 1 < dense.size() && reachable(i, j + 1)) ++j;
+    kept.push_back(dense[j]);
+    i = j;
+  }
+  return kept;
+}
+
+}  // namespace
 
 CartesianPath StraightLine(const UrInverseKinematics& ik, const JointPlanner& planner, const Eigen::VectorXd& q_start,
                            const Eigen::Isometry3d& X_BT_goal, const CartesianOptions& options) {
@@ -61,6 +102,7 @@ CartesianPath StraightLine(const UrInverseKinematics& ik, const JointPlanner& pl
   }
   path.ok = true;
   path.fraction = 1;
+  if (options.max_deviation_m > 0) path.waypoints = Thin(chain, planner, path.waypoints, X0, X_BT_goal, options.max_deviation_m);
   return path;
 }
 

@@ -20,13 +20,16 @@ struct CartesianOptions {
   double step_m = 0.002;             ///< Tool translation per step, m.
   double step_rad = 0.02;            ///< Tool rotation per step, rad.
   double max_joint_jump_rad = 0.2;   ///< A step moving any joint more than this fails.
+  /// The steps are then thinned: consecutive kept waypoints are joined by straight joint
+  /// motions along which the tool stays within this distance of the line, m (0: keep all).
+  double max_deviation_m = 0.001;
   void Validate() const;
 };
 
 struct CartesianPath {
   bool ok = false;
   double fraction = 0;                     ///< Of the line achieved (1 when ok).
-  std::vector<Eigen::VectorXd> waypoints;  ///< Start first; on failure, up to the last good step.
+  std::vector<Eigen::VectorXd> waypoints;  ///< Start first, thinned; on failure, up to the last good step.
   std::string reason;                      ///< Why it stopped short.
 };
 

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include "module/spec/error.h"
 #include "tests/planning/ur5e.h"
 
@@ -26,14 +28,27 @@ TEST(StraightLine, MovesTheToolOnALineAndStopsAtTheTable) {
   down.translation().z() -= 0.15;  // 15 cm along the tool axis (it points down).
   const CartesianPath p = StraightLine(cell.ik, planner, home, down);
   ASSERT_TRUE(p.ok) << p.reason;
-  EXPECT_GE(p.waypoints.size(), 76u);  // 2 mm steps.
-  double off_line = 0;
-  for (const auto& q : p.waypoints) {
-    const Eigen::Isometry3d X = cell.chain.Forward(q);
-    off_line = std::max(off_line, (X.translation() - X0.translation()).head<2>().norm());
-    off_line = std::max(off_line, Eigen::AngleAxisd(X.linear().transpose() * X0.linear()).angle());
+  // Thinned from 76 steps of 2 mm; between the kept waypoints the tool stays within 1 mm of the
+  // line (joints interpolated, 1000 samples a segment).
+  EXPECT_LT(p.waypoints.size(), 20u);
+  double at_waypoints = 0, between = 0;
+  for (std::size_t k = 0; k < p.waypoints.size(); ++k) {
+    const Eigen::Isometry3d X = cell.chain.Forward(p.waypoints[k]);
+    at_waypoints = std::max(at_waypoints, (X.translation() - X0.translation()).head<2>().norm());
+    at_waypoints = std::max(at_waypoints, Eigen::AngleAxisd(X.linear().transpose() * X0.linear()).angle());
+    if (k + 1 == p.waypoints.size()) break;
+    for (int s = 0; s <= 1000; ++s) {
+      const Eigen::VectorXd q = p.waypoints[k] + (s / 1000.0) * (p.waypoints[k + 1] - p.waypoints[k]);
+      between = std::max(between, (cell.chain.Forward(q).translation() - X0.translation()).head<2>().norm());
+    }
   }
-  EXPECT_LT(off_line, 1e-9);
+  std::printf("15 cm down: %zu waypoints, off the line %.2e at them, %.2e m between\n", p.waypoints.size(), at_waypoints,
+              between);
+  EXPECT_LT(at_waypoints, 1e-9);
+  EXPECT_LT(between, 0.0011);
+  CartesianOptions all;
+  all.max_deviation_m = 0;
+  EXPECT_GE(StraightLine(cell.ik, planner, home, down, all).waypoints.size(), 76u);  // 2 mm steps.
   EXPECT_LT((cell.chain.Forward(p.waypoints.back()).translation() - down.translation()).norm(), 1e-9);
   // Through the table: it stops short and says why.
   Eigen::Isometry3d through = X0;

@@ -57,6 +57,7 @@ TEST(PickPlacePlanner, PlansEveryStageAndEveryPathPassesTheDenseCheck) {
   request.X_WG = Cell::ToolDown(cell.bin + Eigen::Vector3d(0.02, -0.01, 0.17));
   request.X_WP = Cell::ToolDown(cell.tray + Eigen::Vector3d(0, 0.02, 0.20));
   request.part = std::make_pair(Cube(0.03), Eigen::Isometry3d(Eigen::Translation3d(0, 0, 0.15)));
+  request.lift_m = 0.20;  // The part clears the rim.
   const PickPlacePlan plan = planner.Plan(request);
   ASSERT_TRUE(plan.ok) << StageName(plan.failed_stage) << ": " << plan.cause;
   ASSERT_EQ(plan.segments.size(), 6u);
@@ -75,7 +76,21 @@ TEST(PickPlacePlanner, PlansEveryStageAndEveryPathPassesTheDenseCheck) {
   }
   EXPECT_LT((cell.chain.Forward(plan.segments[1].path.back()).translation() - request.X_WG.translation()).norm(), 1e-9);
   EXPECT_LT((cell.chain.Forward(plan.segments[4].path.back()).translation() - request.X_WP.translation()).norm(), 1e-9);
-  std::printf("pick and place: planned in %.1f ms, %.2f s to execute at 250 mm/s\n", plan.planning_ms, plan.duration());
+  std::printf("pick and place: planned in %.1f ms, %.2f s to execute at 250 mm/s:", plan.planning_ms, plan.duration());
+  for (const auto& seg : plan.segments) {
+    double tcp = 0, joints = 0;
+    for (std::size_t k = 0; k + 1 < seg.path.size(); ++k) {
+      joints += (seg.path[k + 1] - seg.path[k]).cwiseAbs().maxCoeff();
+      for (int s2 = 0; s2 < 100; ++s2) {
+        const auto qa = seg.path[k] + (s2 / 100.0) * (seg.path[k + 1] - seg.path[k]);
+        const auto qb = seg.path[k] + ((s2 + 1) / 100.0) * (seg.path[k + 1] - seg.path[k]);
+        tcp += (cell.chain.Forward(qb).translation() - cell.chain.Forward(qa).translation()).norm();
+      }
+    }
+    std::printf(" %s %zu waypoints %.2f m %.2f rad %.2f s;", StageName(seg.stage).c_str(), seg.path.size(), tcp, joints,
+                seg.trajectory.duration());
+  }
+  std::printf("\n");
 }
 
 TEST(PickPlacePlanner, FailuresNameTheStageAndTheCause) {
