@@ -136,14 +136,23 @@ void JointPlannerOptions::Validate() const {
 
 JointPlanner::JointPlanner(const CollisionWorld& world, JointPlannerOptions options) : world_(world), options_(options) {
   options_.Validate();
-  reach_ = Reach(world_);
+  (void)reach();
   ompl::msg::setLogLevel(ompl::msg::LOG_WARN);
+}
+
+const Eigen::VectorXd& JointPlanner::reach() const {
+  std::vector<std::pair<std::size_t, double>> radii = world_.GeometryRadii();
+  if (reach_.size() == 0 || radii != radii_) {
+    radii_ = std::move(radii);
+    reach_ = Reach(world_);
+  }
+  return reach_;
 }
 
 JointPlanner::~JointPlanner() = default;
 
 bool JointPlanner::MotionFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b) const {
-  const double travel = reach_.dot((b - a).cwiseAbs());
+  const double travel = reach().dot((b - a).cwiseAbs());
   const int steps = std::max(1, static_cast<int>(std::ceil(travel / options_.max_point_travel_m)));
   // The end first, then the states in bisection order (coarse to fine), as OMPL's discrete
   // validator does: a blocked motion is usually found after a few checks.

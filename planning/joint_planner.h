@@ -61,13 +61,15 @@ class JointPlanner {
 
   /// Whether the straight joint-space motion a -> b is free at the motion bound's resolution.
   [[nodiscard]] bool MotionFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b) const;
-  /// The motion bound: per joint, the farthest a robot point can be from its axis, m.
-  [[nodiscard]] const Eigen::VectorXd& reach() const { return reach_; }
+  /// The motion bound: per joint, the farthest a robot point (or the held part's) can be from
+  /// its axis, m. Follows the world: recomputed when a part is attached or released.
+  [[nodiscard]] const Eigen::VectorXd& reach() const;
 
  private:
   const CollisionWorld& world_;
   JointPlannerOptions options_;
-  Eigen::VectorXd reach_;
+  mutable std::vector<std::pair<std::size_t, double>> radii_;  // What reach_ was computed for.
+  mutable Eigen::VectorXd reach_;
 };
 
 /// The independent check of a returned path: between consecutive waypoints, joints linearly

@@ -91,6 +91,20 @@ TEST(JointPlanner, TheMotionBoundKeepsEveryRobotPointWithinFiveMillimetres) {
   EXPECT_LE(worst_ratio, 1.0);
 }
 
+TEST(JointPlanner, TheMotionBoundGrowsWithAHeldPart) {
+  Cell cell;
+  const JointPlanner planner(cell.world);
+  const Eigen::VectorXd bare = planner.reach();
+  geometry::TriangleMesh rod;  // A 30 cm rod held along the tool axis.
+  rod.vertices = {{0, 0, 0}, {0.01, 0, 0}, {0, 0.01, 0}, {0, 0, 0.3}};
+  rod.triangles = {{0, 2, 1}, {0, 1, 3}, {1, 2, 3}, {0, 3, 2}};
+  cell.world.SetAttachedPart(std::make_pair(rod, Eigen::Isometry3d::Identity()));
+  const Eigen::VectorXd held = planner.reach();
+  EXPECT_GT(held[5], bare[5] + 0.2);  // The last joint now swings the rod's far end.
+  cell.world.SetAttachedPart(std::nullopt);
+  EXPECT_LT((planner.reach() - bare).norm(), 1e-12);
+}
+
 TEST(JointPlanner, FailuresAreStatusesThatNameTheCause) {
   const Cell cell;
   const Eigen::VectorXd kLeft = cell.ToolDownAt({0.45, 0.3, 0.25}), kRight = cell.ToolDownAt({0.45, -0.3, 0.25});

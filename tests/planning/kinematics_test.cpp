@@ -40,8 +40,8 @@ TEST(RobotModel, ReadsTheUr5eUrdf) {
   ASSERT_EQ(upper_arm.collision.size(), 1u);
   EXPECT_EQ(upper_arm.collision[0].kind, CollisionShape::Kind::kMesh);
   EXPECT_NE(upper_arm.collision[0].mesh_path.find("data/robots/ur5e/collision/upperarm.stl"), std::string::npos);
-  // Zero pose: the arm stretched along base_link's +x... UR's zero is along -x of its DH base,
-  // which base_link turns by pi: the flange ends up at x = a2 + a3 (negative) in DH, positive here.
+  // Zero pose: the arm stretched out along the DH base's -x (a2 + a3 < 0), which is base_link's
+  // +x (base_link is the DH base turned by pi).
   const Eigen::Isometry3d X = chain.Forward(Eigen::VectorXd::Zero(6));
   EXPECT_NEAR(X.translation().x(), 0.425 + 0.3922, 1e-9);
   EXPECT_NEAR(X.translation().y(), 0.1333 + 0.0996, 1e-9);
