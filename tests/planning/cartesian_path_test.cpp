@@ -10,14 +10,7 @@
 namespace binpick::planning {
 namespace {
 
-struct Cell : testing::Ur5eArm {
-  CollisionWorld world{model, chain, Eigen::Isometry3d::Identity()};
-  UrInverseKinematics ik{chain, UrDhParameters::Ur5e()};
-  Cell() {
-    world.AddBox("table", Eigen::Isometry3d(Eigen::Translation3d(0, 0, -0.05)), {2.0, 2.0, 0.1});
-    world.Allow("base_link_inertia", "table");
-  }
-};
+using Cell = testing::Ur5eOnTable;
 
 TEST(StraightLine, MovesTheToolOnALineAndStopsAtTheTable) {
   const Cell cell;

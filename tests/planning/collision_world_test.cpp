@@ -15,14 +15,6 @@ const testing::Ur5eArm& Ur5e() {
 
 Eigen::VectorXd Home() { return testing::Ur5eHome(); }
 
-geometry::TriangleMesh Cube(double edge) {
-  geometry::TriangleMesh m;
-  for (int i = 0; i < 8; ++i) m.vertices.emplace_back((i & 1 ? 0.5 : -0.5) * edge, (i & 2 ? 0.5 : -0.5) * edge, (i & 4 ? 0.5 : -0.5) * edge);
-  const int f[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
-                        {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
-  for (const auto& t : f) m.triangles.emplace_back(t[0], t[1], t[2]);
-  return m;
-}
 
 TEST(CollisionWorld, TheArmAloneIsFreeAtHomeAndHitsItselfWhenFolded) {
   const CollisionWorld world(Ur5e().model, Ur5e().chain, Eigen::Isometry3d::Identity());
@@ -104,7 +96,7 @@ TEST(CollisionWorld, TheHeldPartMovesWithTheTool) {
   world.AddBox("bin_wall", Eigen::Isometry3d(Eigen::Translation3d(tool + Eigen::Vector3d(0, 0, -0.16))), {0.3, 0.3, 0.02});
   EXPECT_FALSE(world.InCollision(Home()));
   // A 10 cm cube held 10 cm below the flange reaches the wall.
-  world.SetAttachedPart(std::make_pair(Cube(0.1), Eigen::Isometry3d(Eigen::Translation3d(0, 0, 0.10))));
+  world.SetAttachedPart(std::make_pair(testing::CubeMesh(0.1), Eigen::Isometry3d(Eigen::Translation3d(0, 0, 0.10))));
   Contact contact;
   ASSERT_TRUE(world.InCollision(Home(), &contact));
   EXPECT_EQ(contact.a, "attached_part");

@@ -13,12 +13,8 @@
 namespace binpick::planning {
 namespace {
 
-struct Cell : testing::Ur5eArm {
-  CollisionWorld world{model, chain, Eigen::Isometry3d::Identity()};
-  UrInverseKinematics ik{chain, UrDhParameters::Ur5e()};
+struct Cell : testing::Ur5eOnTable {
   Cell() {
-    world.AddBox("table", Eigen::Isometry3d(Eigen::Translation3d(0, 0, -0.05)), {2.0, 2.0, 0.1});
-    world.Allow("base_link_inertia", "table");
     // A wall in front of the robot, between the two places the tool goes to.
     world.AddBox("wall", Eigen::Isometry3d(Eigen::Translation3d(0.45, 0, 0.225)), {0.2, 0.06, 0.45});
   }

@@ -11,23 +11,11 @@
 namespace binpick::planning {
 namespace {
 
-geometry::TriangleMesh Cube(double edge) {
-  geometry::TriangleMesh m;
-  for (int i = 0; i < 8; ++i) m.vertices.emplace_back((i & 1 ? 0.5 : -0.5) * edge, (i & 2 ? 0.5 : -0.5) * edge, (i & 4 ? 0.5 : -0.5) * edge);
-  const int f[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
-                        {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
-  for (const auto& t : f) m.triangles.emplace_back(t[0], t[1], t[2]);
-  return m;
-}
 
 // A table, an open bin in front of the robot (left) and a tray (right).
-struct Cell : testing::Ur5eArm {
-  CollisionWorld world{model, chain, Eigen::Isometry3d::Identity()};
-  UrInverseKinematics ik{chain, UrDhParameters::Ur5e()};
+struct Cell : testing::Ur5eOnTable {
   Eigen::Vector3d bin{0.45, 0.30, 0.0}, tray{0.45, -0.30, 0.0};
   Cell() {
-    world.AddBox("table", Eigen::Isometry3d(Eigen::Translation3d(0, 0, -0.05)), {2.0, 2.0, 0.1});
-    world.Allow("base_link_inertia", "table");
     const auto box = [&](const std::string& name, const Eigen::Vector3d& c, const Eigen::Vector3d& size) {
       world.AddBox(name, Eigen::Isometry3d(Eigen::Translation3d(c)), size);
     };
@@ -56,7 +44,7 @@ TEST(PickPlacePlanner, PlansEveryStageAndEveryPathPassesTheDenseCheck) {
   // part held 15 cm below it.
   request.X_WG = Cell::ToolDown(cell.bin + Eigen::Vector3d(0.02, -0.01, 0.17));
   request.X_WP = Cell::ToolDown(cell.tray + Eigen::Vector3d(0, 0.02, 0.20));
-  request.part = std::make_pair(Cube(0.03), Eigen::Isometry3d(Eigen::Translation3d(0, 0, 0.15)));
+  request.part = std::make_pair(testing::CubeMesh(0.03), Eigen::Isometry3d(Eigen::Translation3d(0, 0, 0.15)));
   request.lift_m = 0.20;  // The part clears the rim.
   const PickPlacePlan plan = planner.Plan(request);
   ASSERT_TRUE(plan.ok) << StageName(plan.failed_stage) << ": " << plan.cause;
