@@ -495,10 +495,8 @@ InsertStats InsertPoints(OccupancyMap& map, const std::vector<Eigen::Vector3f>& 
   // there too).
   std::vector<OcTreeKey> ends;
   ends.reserve(keys.size() / 4);
-  std::vector<std::int64_t> index(keys.size());
   for (std::size_t i = 0; i < keys.size(); ++i) {
-    index[i] = grid.Index(keys[i]);
-    std::uint8_t& c = grid.cell(index[i]);
+    std::uint8_t& c = grid.cell(grid.Index(keys[i]));
     if (!dropped[i]) {
       if (!(c & (kEndpoint | kDropped))) ends.push_back(keys[i]);
       c |= kEndpoint;

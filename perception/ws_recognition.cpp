@@ -39,8 +39,7 @@ void FixedSensor::Validate(const std::string& path) const {
   if (!X_WS.matrix().allFinite()) throw spec::SpecError(path + ".X_WS", "pose is not finite");
 }
 
-bool FilterShape::Contains(const Eigen::Vector3d& p_W) const {
-  const Eigen::Vector3d p = X_WB.inverse() * p_W;
+bool FilterShape::ContainsLocal(const Eigen::Vector3d& p) const {
   switch (kind) {
     case Kind::kSphere:
       return p.norm() <= size.x() + padding_m;
@@ -165,11 +164,15 @@ WsFrameReport WsRecognizer::ProcessFrame(const std::string& sensor, const geomet
     std::vector<bool> drop;
     const bool filtering = !robot_shapes_.empty() || held_part_.has_value();
     if (filtering) {
+      // Each shape's inverse pose once per frame, not once per point.
+      std::vector<std::pair<const FilterShape*, Eigen::Isometry3d>> shapes;
+      if (held_part_) shapes.emplace_back(&*held_part_, held_part_->X_WB.inverse());
+      for (const FilterShape& shape : robot_shapes_) shapes.emplace_back(&shape, shape.X_WB.inverse());
       drop.assign(points_W.size(), false);
       for (std::size_t i = 0; i < points_W.size(); ++i) {
         const Eigen::Vector3d p = points_W[i].cast<double>();
-        bool inside = held_part_ && held_part_->Contains(p);
-        for (std::size_t k = 0; k < robot_shapes_.size() && !inside; ++k) inside = robot_shapes_[k].Contains(p);
+        bool inside = false;
+        for (std::size_t k = 0; k < shapes.size() && !inside; ++k) inside = shapes[k].first->ContainsLocal(shapes[k].second * p);
         drop[i] = inside;
       }
     }

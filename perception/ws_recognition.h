@@ -42,7 +42,9 @@ struct FilterShape {
   double padding_m = 0.01;  ///< Grown by this much on every side, m.
 
   /// Whether p_W lies inside the padded shape.
-  [[nodiscard]] bool Contains(const Eigen::Vector3d& p_W) const;
+  [[nodiscard]] bool Contains(const Eigen::Vector3d& p_W) const { return ContainsLocal(X_WB.inverse() * p_W); }
+  /// The same for a point already in the shape's frame B (for many points: invert X_WB once).
+  [[nodiscard]] bool ContainsLocal(const Eigen::Vector3d& p_B) const;
   /// Throws spec::SpecError naming the bad field.
   void Validate() const;
 };

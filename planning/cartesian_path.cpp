@@ -22,7 +22,9 @@ namespace {
 
 // Greedy thinning: from each kept waypoint, the farthest later one that a straight joint motion
 // reaches with the tool within `tolerance` of the line (checked at the dense steps between, and
-// halfway between them) and free of collisions.
+// halfway between them), backed off while that motion collides. The collision check runs once
+// per kept waypoint, not once per candidate: checking every longer motion on the way cost eight
+// times the line itself. (One step is always free: the line was checked step by step.)
 std::vector<Eigen::VectorXd> Thin(const KinematicChain& chain, const JointPlanner& planner,
                                   const std::vector<Eigen::VectorXd>& dense, const Eigen::Isometry3d& X0,
                                   const Eigen::Isometry3d& X1, double tolerance) {
@@ -34,20 +36,21 @@ std::vector<Eigen::VectorXd> Thin(const KinematicChain& chain, const JointPlanne
     const Eigen::Vector3d r = p - p0;
     return (r - r.dot(u) * u).norm();
   };
-  auto reachable = [&](std::size_t i, std::size_t j) {
+  auto near_line = [&](std::size_t i, std::size_t j) {
     for (std::size_t k = i; k < j; ++k) {
       for (double half : {0.0, 0.5}) {
         const double t = (static_cast<double>(k - i) + half) / static_cast<double>(j - i);
         if (off_line(chain.Forward(dense[i] + t * (dense[j] - dense[i])).translation()) > tolerance) return false;
       }
     }
-    return planner.MotionFree(dense[i], dense[j]);
+    return true;
   };
   std::vector<Eigen::VectorXd> kept = {dense.front()};
   std::size_t i = 0;
   while (i + 1 < dense.size()) {
     std::size_t j = i + 1;
-    while (j + 1 < dense.size() && reachable(i, j + 1)) ++j;
+    while (j + 1 < dense.size() && near_line(i, j + 1)) ++j;
+    while (j > i + 1 && !planner.MotionFree(dense[i], dense[j])) --j;
     kept.push_back(dense[j]);
     i = j;
   }

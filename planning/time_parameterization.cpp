@@ -110,7 +110,6 @@ Trajectory TimeParameterize(const KinematicChain& chain, const std::vector<Eigen
       seg.accel_time = s_dot / s_ddot;
       seg.duration = 2 * seg.accel_time + (1.0 - s_dot * seg.accel_time) / s_dot;
     }
-    seg.s_dot_max = s_ddot * seg.accel_time;
     traj.segments_.push_back(seg);
     traj.times_.push_back(seg.t0 + seg.duration);
   }

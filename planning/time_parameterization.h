@@ -41,7 +41,7 @@ class Trajectory {
   friend Trajectory TimeParameterize(const KinematicChain&, const std::vector<Eigen::VectorXd>&, const TimingLimits&);
   struct Segment {
     double t0 = 0, duration = 0;
-    double accel_time = 0, s_dot_max = 0, s_ddot = 0;  // Profile of s in [0, 1].
+    double accel_time = 0, s_ddot = 0;  // Profile of s in [0, 1].
   };
   // s(t) and ds/dt on segment k at local time tau.
   [[nodiscard]] std::pair<double, double> Profile(const Segment& seg, double tau) const;
