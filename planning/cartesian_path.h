@@ -2,7 +2,7 @@
 /// @file
 /// Straight-line tool motions (approach, lift, place, retreat along the gripper axis): the tool
 /// pose interpolated from where it is to a goal (position linearly, orientation by slerp) in
-/// small steps, each solved by the UR IK seeded with the previous joints, so that the arm stays
+/// small steps, each solved by the IK seeded with the previous joints, so that the arm stays
 /// on one solution branch; a step whose joints jump (a branch switch or a singularity) or whose
 /// motion collides ends it.
 
@@ -12,7 +12,7 @@
 #include <Eigen/Geometry>
 
 #include "planning/joint_planner.h"
-#include "planning/ur_kinematics.h"
+#include "planning/inverse_kinematics.h"
 
 namespace binpick::planning {
 
@@ -30,13 +30,14 @@ struct CartesianPath {
   bool ok = false;
   double fraction = 0;                     ///< Of the line achieved (1 when ok).
   std::vector<Eigen::VectorXd> waypoints;  ///< Start first, thinned; on failure, up to the last good step.
+  /// On failure, the tool's pose at the last good step is fraction of the way to the goal.
   std::string reason;                      ///< Why it stopped short.
 };
 
 /// The tool from FK(q_start) to X_BT_goal on a straight line. Collisions are checked with the
 /// planner's motion validator (its world, its 5 mm bound). Throws spec::SpecError for a bad
 /// start or goal.
-CartesianPath StraightLine(const UrInverseKinematics& ik, const JointPlanner& planner, const Eigen::VectorXd& q_start,
+CartesianPath StraightLine(const InverseKinematics& ik, const JointPlanner& planner, const Eigen::VectorXd& q_start,
                            const Eigen::Isometry3d& X_BT_goal, const CartesianOptions& options = {});
 
 }  // namespace binpick::planning

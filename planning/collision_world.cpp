@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <cstdint>
 #include <map>
 
 #include <fcl/broadphase/broadphase_dynamic_AABB_tree.h>
@@ -66,50 +67,109 @@ struct CollisionWorld::Impl {
     std::string name;
     std::size_t pose_index = 0;  // Into KinematicChain::LinkPoses.
     std::vector<std::pair<Geometry, Eigen::Isometry3d>> shapes;  // (geometry, X_LG)
+    std::vector<Geometry> self_shapes;  // The same grown by self_padding_m, for link-to-link checks.
     double radius = 0;  // Farthest geometry point from the link origin.
   };
   std::vector<LinkGeometry> links;
   struct Fixed {
     std::string name;
     std::unique_ptr<fcl::CollisionObjectd> object;
+    bool enabled = true;
   };
   std::vector<Fixed> fixed;
   std::vector<std::unique_ptr<fcl::CollisionObjectd>> voxels;
   std::unique_ptr<fcl::DynamicAABBTreeCollisionManagerd> occupancy;
   std::optional<std::pair<Geometry, Eigen::Isometry3d>> attached;  // (geometry, X_TP)
   double attached_radius = 0;
+  Eigen::AlignedBox3d attached_box;  // The padded part's bounds in its own frame.
+  // The held part's grown geometries by mesh and padding (a pick attaches one part at two or
+  // three paddings, and building a BVH over a T-LESS part takes milliseconds): the last few.
+  struct PartGeometry {
+    geometry::TriangleMesh mesh;
+    double padding = 0;
+    Geometry geometry;
+    Eigen::AlignedBox3d box;
+    std::vector<Eigen::Vector3d> vertices;  // Grown, part frame.
+  };
+  std::vector<PartGeometry> part_cache;
+  struct ToolShape {
+    std::string name;
+    Geometry geometry;
+    Eigen::Isometry3d X_TB;
+  };
+  std::vector<ToolShape> tool;
+  std::vector<ToolBox> tool_boxes;  // As given.
+  double tool_radius = 0;
   std::set<std::pair<std::string, std::string>> allowed;
 
   [[nodiscard]] bool Allowed(const std::string& a, const std::string& b) const { return allowed.count(Key(a, b)) != 0; }
+  // Changes with every change of the allowed pairs or the fixed objects: the pair tables below
+  // are rebuilt on the next query after one (looking pairs up by name cost two thirds of a query).
+  std::uint64_t version = 0;
+  mutable std::uint64_t tables_version = ~std::uint64_t{0};
+  mutable std::vector<char> check_fixed;  // [posed i * fixed.size() + f]: the pair is checked.
+  mutable std::vector<char> check_self;   // [i * posed.size() + j]: the pair is checked.
+  void UpdateTables() const {
+    if (tables_version == version && check_fixed.size() == posed.size() * fixed.size() &&
+        check_self.size() == posed.size() * posed.size()) {
+      return;
+    }
+    check_fixed.assign(posed.size() * fixed.size(), 0);
+    check_self.assign(posed.size() * posed.size(), 0);
+    for (std::size_t i = 0; i < posed.size(); ++i) {
+      for (std::size_t f = 0; f < fixed.size(); ++f) check_fixed[i * fixed.size() + f] = !Allowed(posed[i].name, fixed[f].name);
+      for (std::size_t j = 0; j < posed.size(); ++j) {
+        check_self[i * posed.size() + j] = posed[i].name != posed[j].name && !Allowed(posed[i].name, posed[j].name);
+      }
+    }
+    tables_version = version;
+  }
 
   // The robot's (and the held part's) collision objects at q, in the world.
   struct Posed {
     std::string name;
     std::unique_ptr<fcl::CollisionObjectd> object;
+    std::unique_ptr<fcl::CollisionObjectd> self;  // Links' self-check geometry (null: object).
+    [[nodiscard]] const fcl::CollisionObjectd& Self() const { return self ? *self : *object; }
   };
   // The objects are made once (an fcl::CollisionObject recomputes its geometry's local box
   // over every vertex when constructed: that was a third of a planning run) and moved per query.
+  // Cleared whenever the tool or the held part changes. Order: link shapes, tool, held part.
   mutable std::vector<Posed> posed;
-  mutable bool posed_with_attached = false;
   const std::vector<Posed>& Pose(const Eigen::VectorXd& q) const {
     const std::vector<Eigen::Isometry3d> poses = chain.LinkPoses(q);
-    if (posed.empty() || posed_with_attached != attached.has_value()) {
-      posed.clear();
+    if (posed.empty()) {
       for (const LinkGeometry& link : links) {
-        for (const auto& shape : link.shapes) posed.push_back({link.name, std::make_unique<fcl::CollisionObjectd>(shape.first)});
+        for (std::size_t s = 0; s < link.shapes.size(); ++s) {
+          posed.push_back({link.name, std::make_unique<fcl::CollisionObjectd>(link.shapes[s].first),
+                           link.self_shapes[s] != link.shapes[s].first
+                               ? std::make_unique<fcl::CollisionObjectd>(link.self_shapes[s])
+                               : nullptr});
+        }
       }
-      if (attached) posed.push_back({"attached_part", std::make_unique<fcl::CollisionObjectd>(attached->first)});
-      posed_with_attached = attached.has_value();
+      for (const ToolShape& t : tool) posed.push_back({t.name, std::make_unique<fcl::CollisionObjectd>(t.geometry), nullptr});
+      if (attached) posed.push_back({"attached_part", std::make_unique<fcl::CollisionObjectd>(attached->first), nullptr});
     }
     std::size_t k = 0;
     for (const LinkGeometry& link : links) {
       for (const auto& [geometry, X_LG] : link.shapes) {
-        posed[k].object->setTransform(ToFcl(X_WB * poses[link.pose_index] * X_LG));
-        posed[k++].object->computeAABB();
+        const fcl::Transform3d T = ToFcl(X_WB * poses[link.pose_index] * X_LG);
+        posed[k].object->setTransform(T);
+        posed[k].object->computeAABB();
+        if (posed[k].self) {
+          posed[k].self->setTransform(T);
+          posed[k].self->computeAABB();
+        }
+        ++k;
       }
     }
+    const Eigen::Isometry3d X_WT = X_WB * poses.back();
+    for (const ToolShape& t : tool) {
+      posed[k].object->setTransform(ToFcl(X_WT * t.X_TB));
+      posed[k++].object->computeAABB();
+    }
     if (attached) {
-      posed[k].object->setTransform(ToFcl(X_WB * poses.back() * attached->second));
+      posed[k].object->setTransform(ToFcl(X_WT * attached->second));
       posed[k].object->computeAABB();
     }
     return posed;
@@ -159,6 +219,12 @@ CollisionWorld::CollisionWorld(const RobotModel& model, const KinematicChain& ch
   if (!(std::isfinite(options.part_padding_m) && options.part_padding_m >= 0)) {
     throw spec::SpecError("part_padding_m", "must be finite and >= 0");
   }
+  if (!(std::isfinite(options.tool_padding_m) && options.tool_padding_m >= 0)) {
+    throw spec::SpecError("tool_padding_m", "must be finite and >= 0");
+  }
+  if (!(std::isfinite(options.self_padding_m) && options.self_padding_m >= 0)) {
+    throw spec::SpecError("self_padding_m", "must be finite and >= 0");
+  }
   if (!X_WB.matrix().allFinite()) throw spec::SpecError("X_WB", "pose is not finite");
   impl_->chain = chain;
   impl_->X_WB = X_WB;
@@ -172,30 +238,31 @@ CollisionWorld::CollisionWorld(const RobotModel& model, const KinematicChain& ch
     g.name = link.name;
     g.pose_index = i;
     for (const CollisionShape& s : link.collision) {
-      Geometry geometry;
-      switch (s.kind) {
-        case CollisionShape::Kind::kMesh: {
-          geometry::TriangleMesh mesh = geometry::LoadMesh(s.mesh_path, geometry::LengthUnit::kMetre);
-          for (auto& v : mesh.vertices) v = v.cwiseProduct(s.mesh_scale);
-          mesh = Inflated(mesh, pad);
-          for (const auto& v : mesh.vertices) g.radius = std::max(g.radius, (s.X_LG * v).norm());
-          geometry = MeshGeometry(mesh);
-          break;
+      // The shape grown by `pad`; its farthest point from the link's origin into g.radius.
+      const auto make = [&s, &g](double grow) -> Geometry {
+        switch (s.kind) {
+          case CollisionShape::Kind::kMesh: {
+            geometry::TriangleMesh mesh = geometry::LoadMesh(s.mesh_path, geometry::LengthUnit::kMetre);
+            for (auto& v : mesh.vertices) v = v.cwiseProduct(s.mesh_scale);
+            mesh = Inflated(mesh, grow);
+            for (const auto& v : mesh.vertices) g.radius = std::max(g.radius, (s.X_LG * v).norm());
+            return MeshGeometry(mesh);
+          }
+          case CollisionShape::Kind::kBox:
+            g.radius = std::max(g.radius, s.X_LG.translation().norm() + (0.5 * s.size + Eigen::Vector3d::Constant(grow)).norm());
+            return std::make_shared<fcl::Boxd>(s.size.x() + 2 * grow, s.size.y() + 2 * grow, s.size.z() + 2 * grow);
+          case CollisionShape::Kind::kSphere:
+            g.radius = std::max(g.radius, s.X_LG.translation().norm() + s.size.x() + grow);
+            return std::make_shared<fcl::Sphered>(s.size.x() + grow);
+          case CollisionShape::Kind::kCylinder:
+            g.radius = std::max(g.radius, s.X_LG.translation().norm() + std::hypot(s.size.x() + grow, 0.5 * s.size.y() + grow));
+            return std::make_shared<fcl::Cylinderd>(s.size.x() + grow, s.size.y() + 2 * grow);
         }
-        case CollisionShape::Kind::kBox:
-          geometry = std::make_shared<fcl::Boxd>(s.size.x() + 2 * pad, s.size.y() + 2 * pad, s.size.z() + 2 * pad);
-          g.radius = std::max(g.radius, s.X_LG.translation().norm() + (0.5 * s.size + Eigen::Vector3d::Constant(pad)).norm());
-          break;
-        case CollisionShape::Kind::kSphere:
-          geometry = std::make_shared<fcl::Sphered>(s.size.x() + pad);
-          g.radius = std::max(g.radius, s.X_LG.translation().norm() + s.size.x() + pad);
-          break;
-        case CollisionShape::Kind::kCylinder:
-          geometry = std::make_shared<fcl::Cylinderd>(s.size.x() + pad, s.size.y() + 2 * pad);
-          g.radius = std::max(g.radius, s.X_LG.translation().norm() + std::hypot(s.size.x() + pad, 0.5 * s.size.y() + pad));
-          break;
-      }
+        return nullptr;
+      };
+      const Geometry geometry = make(pad);
       g.shapes.emplace_back(geometry, s.X_LG);
+      g.self_shapes.push_back(options.self_padding_m == pad ? geometry : make(options.self_padding_m));
     }
     impl_->links.push_back(std::move(g));
   }
@@ -205,9 +272,11 @@ CollisionWorld::CollisionWorld(const RobotModel& model, const KinematicChain& ch
   const auto& posed = impl_->Pose(Eigen::VectorXd::Zero(chain.dof()));
   for (std::size_t i = 0; i < posed.size(); ++i) {
     for (std::size_t j = i + 1; j < posed.size(); ++j) {
-      if (posed[i].name != posed[j].name && Touch(*posed[i].object, *posed[j].object)) Allow(posed[i].name, posed[j].name);
+      if (posed[i].name != posed[j].name && Touch(posed[i].Self(), posed[j].Self())) Allow(posed[i].name, posed[j].name);
     }
   }
+  impl_->posed.clear();
+  ++impl_->version;
   impl_->occupancy = std::make_unique<fcl::DynamicAABBTreeCollisionManagerd>();
 }
 
@@ -224,6 +293,7 @@ void CollisionWorld::AddBox(const std::string& name, const Eigen::Isometry3d& X_
   auto object = std::make_unique<fcl::CollisionObjectd>(std::make_shared<fcl::Boxd>(size.x(), size.y(), size.z()), ToFcl(X_WO));
   object->computeAABB();
   impl_->fixed.push_back({name, std::move(object)});
+  ++impl_->version;
 }
 
 void CollisionWorld::AddMesh(const std::string& name, const geometry::TriangleMesh& mesh, const Eigen::Isometry3d& X_WO) {
@@ -235,6 +305,7 @@ void CollisionWorld::AddMesh(const std::string& name, const geometry::TriangleMe
   auto object = std::make_unique<fcl::CollisionObjectd>(MeshGeometry(mesh), ToFcl(X_WO));
   object->computeAABB();
   impl_->fixed.push_back({name, std::move(object)});
+  ++impl_->version;
 }
 
 void CollisionWorld::SetOccupancy(const std::vector<std::pair<Eigen::Vector3d, double>>& voxels) {
@@ -263,44 +334,144 @@ void CollisionWorld::SetOccupancy(const std::vector<std::pair<Eigen::Vector3d, d
   impl_->occupancy = std::move(manager);
 }
 
-void CollisionWorld::SetAttachedPart(const std::optional<std::pair<geometry::TriangleMesh, Eigen::Isometry3d>>& part) {
+void CollisionWorld::SetAttachedPart(const std::optional<std::pair<geometry::TriangleMesh, Eigen::Isometry3d>>& part,
+                                     double padding_m) {
   if (!part) {
     impl_->attached.reset();
     impl_->posed.clear();
+    ++impl_->version;
     return;
   }
   if (part->first.triangles.empty()) throw spec::SpecError("attached_part", "the mesh is empty");
+  const auto finite = [](const Eigen::Vector3d& v) { return v.allFinite(); };
+  if (!std::all_of(part->first.vertices.begin(), part->first.vertices.end(), finite)) {
+    throw spec::SpecError("attached_part", "the mesh has non-finite vertices");
+  }
   if (!part->second.matrix().allFinite()) throw spec::SpecError("attached_part", "X_TP is not finite");
-  const geometry::TriangleMesh inflated = Inflated(part->first, impl_->options.part_padding_m);
+  if (std::isnan(padding_m) || std::isinf(padding_m)) throw spec::SpecError("attached_part", "padding must be finite");
+  const double padding = padding_m < 0 ? impl_->options.part_padding_m : padding_m;
+  auto& cache = impl_->part_cache;
+  auto it = std::find_if(cache.begin(), cache.end(), [&](const Impl::PartGeometry& g) {
+    return g.padding == padding && g.mesh.vertices == part->first.vertices && g.mesh.triangles == part->first.triangles;
+  });
+  if (it == cache.end()) {
+    Impl::PartGeometry g;
+    g.mesh = part->first;
+    g.padding = padding;
+    const geometry::TriangleMesh inflated = Inflated(part->first, padding);
+    g.geometry = MeshGeometry(inflated);
+    g.box.setEmpty();
+    for (const auto& v : inflated.vertices) g.box.extend(v);
+    g.vertices = inflated.vertices;
+    if (cache.size() >= 4) cache.erase(cache.begin());
+    cache.push_back(std::move(g));
+    it = std::prev(cache.end());
+  }
   impl_->attached_radius = 0;
-  for (const auto& v : inflated.vertices) impl_->attached_radius = std::max(impl_->attached_radius, (part->second * v).norm());
-  impl_->attached.emplace(MeshGeometry(inflated), part->second);
+  for (const auto& v : it->vertices) impl_->attached_radius = std::max(impl_->attached_radius, (part->second * v).norm());
+  impl_->attached_box = it->box;
+  impl_->attached.emplace(it->geometry, part->second);
   impl_->posed.clear();  // Rebuilt with the new part's geometry.
-  // The part sits in the hand: it may touch the last link.
+  ++impl_->version;
+  // The part sits in the hand: it may touch the last link and the tool.
   if (!impl_->links.empty()) Allow("attached_part", impl_->links.back().name);
+  for (const auto& t : impl_->tool) Allow("attached_part", t.name);
 }
 
-void CollisionWorld::Allow(const std::string& a, const std::string& b) { impl_->allowed.insert(Key(a, b)); }
-void CollisionWorld::Forbid(const std::string& a, const std::string& b) { impl_->allowed.erase(Key(a, b)); }
+void CollisionWorld::SetTool(const std::vector<ToolBox>& boxes) {
+  const double pad = impl_->options.tool_padding_m;
+  std::vector<Impl::ToolShape> tool;
+  double radius = 0;
+  std::set<std::string> names;
+  for (std::size_t i = 0; i < boxes.size(); ++i) {
+    const ToolBox& b = boxes[i];
+    const std::string where = "tool[" + std::to_string(i) + "]";
+    if (b.name.empty() || b.name == "attached_part" || b.name == "occupancy") {
+      throw spec::SpecError(where + ".name", "needs a name of its own (not empty, \"attached_part\" or \"occupancy\")");
+    }
+    if (!names.insert(b.name).second) throw spec::SpecError(where + ".name", "\"" + b.name + "\" is used twice");
+    for (const auto& l : impl_->links) {
+      if (l.name == b.name) throw spec::SpecError(where + ".name", "\"" + b.name + "\" is a link's name");
+    }
+    for (const auto& f : impl_->fixed) {
+      if (f.name == b.name) throw spec::SpecError(where + ".name", "\"" + b.name + "\" is an object's name");
+    }
+    if (!(b.size.allFinite() && b.size.minCoeff() > 0)) throw spec::SpecError(where + ".size", "a box needs three positive edges");
+    if (!b.X_TB.matrix().allFinite()) throw spec::SpecError(where + ".X_TB", "pose is not finite");
+    const Eigen::Vector3d size = b.size + Eigen::Vector3d::Constant(2 * pad);
+    tool.push_back({b.name, std::make_shared<fcl::Boxd>(size.x(), size.y(), size.z()), b.X_TB});
+    radius = std::max(radius, b.X_TB.translation().norm() + 0.5 * size.norm());
+  }
+  for (const auto& t : impl_->tool) {  // The old tool's allowances go with it.
+    ++impl_->version;
+    for (auto it = impl_->allowed.begin(); it != impl_->allowed.end();) {
+      it = (it->first == t.name || it->second == t.name) ? impl_->allowed.erase(it) : std::next(it);
+    }
+  }
+  impl_->tool = std::move(tool);
+  impl_->tool_boxes = boxes;
+  impl_->tool_radius = radius;
+  impl_->posed.clear();
+  ++impl_->version;
+  for (std::size_t i = 0; i < impl_->tool.size(); ++i) {
+    if (!impl_->links.empty()) Allow(impl_->tool[i].name, impl_->links.back().name);
+    if (impl_->attached) Allow(impl_->tool[i].name, "attached_part");
+    for (std::size_t j = 0; j < i; ++j) Allow(impl_->tool[i].name, impl_->tool[j].name);
+  }
+}
+
+void CollisionWorld::SetEnabled(const std::string& object, bool enabled) {
+  for (auto& f : impl_->fixed) {
+    if (f.name == object) {
+      f.enabled = enabled;
+      return;
+    }
+  }
+  throw spec::SpecError(object, "no fixed object of this name in the world");
+}
+
+std::vector<std::string> CollisionWorld::TouchingObjects(const Eigen::VectorXd& q, const std::string& what) const {
+  std::vector<std::string> out;
+  for (const auto& [name, object, self] : impl_->Pose(q)) {
+    (void)self;
+    if (name != what) continue;
+    for (const auto& f : impl_->fixed) {
+      if (f.enabled && Touch(*object, *f.object) && std::find(out.begin(), out.end(), f.name) == out.end()) out.push_back(f.name);
+    }
+  }
+  return out;
+}
+
+void CollisionWorld::Allow(const std::string& a, const std::string& b) {
+  impl_->allowed.insert(Key(a, b));
+  ++impl_->version;
+}
+void CollisionWorld::Forbid(const std::string& a, const std::string& b) {
+  impl_->allowed.erase(Key(a, b));
+  ++impl_->version;
+}
+bool CollisionWorld::Allowed(const std::string& a, const std::string& b) const { return impl_->Allowed(a, b); }
 
 bool CollisionWorld::InCollision(const Eigen::VectorXd& q, Contact* contact) const {
   const auto& posed = impl_->Pose(q);
+  impl_->UpdateTables();
   auto report = [contact](const std::string& a, const std::string& b) {
     if (contact != nullptr) *contact = {a, b};
     return true;
   };
   for (std::size_t i = 0; i < posed.size(); ++i) {
-    const auto& [name, object] = posed[i];
-    for (const auto& f : impl_->fixed) {
-      if (!impl_->Allowed(name, f.name) && Touch(*object, *f.object)) return report(name, f.name);
+    const std::string& name = posed[i].name;
+    const auto& object = posed[i].object;
+    const std::size_t nf = impl_->fixed.size();
+    for (std::size_t f = 0; f < nf; ++f) {
+      const auto& fixed = impl_->fixed[f];
+      if (fixed.enabled && impl_->check_fixed[i * nf + f] && Touch(*object, *fixed.object)) return report(name, fixed.name);
     }
     if (!impl_->voxels.empty() && !impl_->Allowed(name, "occupancy") && TouchesAny(*object, *impl_->occupancy)) {
       return report(name, "occupancy");
     }
     for (std::size_t j = i + 1; j < posed.size(); ++j) {
-      const auto& [other, other_object] = posed[j];
-      if (other == name || impl_->Allowed(name, other)) continue;
-      if (Touch(*object, *other_object)) return report(name, other);
+      if (impl_->check_self[i * posed.size() + j] && Touch(posed[i].Self(), posed[j].Self())) return report(name, posed[j].name);
     }
   }
   return false;
@@ -309,9 +480,10 @@ bool CollisionWorld::InCollision(const Eigen::VectorXd& q, Contact* contact) con
 double CollisionWorld::Clearance(const Eigen::VectorXd& q, double cap) const {
   const auto& posed = impl_->Pose(q);
   double best = cap;
-  for (const auto& [name, object] : posed) {
+  for (const auto& [name, object, self] : posed) {
+    (void)self;
     for (const auto& f : impl_->fixed) {
-      if (!impl_->Allowed(name, f.name)) best = std::min(best, Distance(*object, *f.object, best));
+      if (f.enabled && !impl_->Allowed(name, f.name)) best = std::min(best, Distance(*object, *f.object, best));
     }
     if (!impl_->voxels.empty() && !impl_->Allowed(name, "occupancy")) {
       struct Data {
@@ -333,8 +505,30 @@ double CollisionWorld::Clearance(const Eigen::VectorXd& q, double cap) const {
 std::vector<std::pair<std::size_t, double>> CollisionWorld::GeometryRadii() const {
   std::vector<std::pair<std::size_t, double>> out;
   for (const auto& l : impl_->links) out.emplace_back(l.pose_index, l.radius);
+  if (!impl_->tool.empty()) out.emplace_back(impl_->chain.link_names().size() - 1, impl_->tool_radius);
   if (impl_->attached) out.emplace_back(impl_->chain.link_names().size() - 1, impl_->attached_radius);
   return out;
+}
+
+const std::vector<ToolBox>& CollisionWorld::tool() const { return impl_->tool_boxes; }
+
+std::vector<Eigen::Vector3d> CollisionWorld::TipPoints() const {
+  std::vector<Eigen::Vector3d> out = {Eigen::Vector3d::Zero()};
+  const double pad = impl_->options.tool_padding_m;
+  for (const ToolBox& b : impl_->tool_boxes) {
+    const Eigen::Vector3d half = 0.5 * b.size + Eigen::Vector3d::Constant(pad);
+    for (int c = 0; c < 8; ++c) {
+      out.push_back(b.X_TB * Eigen::Vector3d(c & 1 ? half.x() : -half.x(), c & 2 ? half.y() : -half.y(), c & 4 ? half.z() : -half.z()));
+    }
+  }
+  if (impl_->attached) {
+    for (int c = 0; c < 8; ++c) out.push_back(impl_->attached->second * impl_->attached_box.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c)));
+  }
+  return out;
+}
+
+bool CollisionWorld::HasObject(const std::string& name) const {
+  return std::any_of(impl_->fixed.begin(), impl_->fixed.end(), [&](const Impl::Fixed& f) { return f.name == name; });
 }
 
 std::vector<std::string> CollisionWorld::link_names() const {

@@ -151,18 +151,18 @@ const Eigen::VectorXd& JointPlanner::reach() const {
 
 JointPlanner::~JointPlanner() = default;
 
-bool JointPlanner::MotionFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b) const {
+bool JointPlanner::MotionFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b, Contact* contact) const {
   const double travel = reach().dot((b - a).cwiseAbs());
   const int steps = std::max(1, static_cast<int>(std::ceil(travel / options_.max_point_travel_m)));
   // The end first, then the states in bisection order (coarse to fine), as OMPL's discrete
   // validator does: a blocked motion is usually found after a few checks.
-  if (world_.InCollision(b)) return false;
+  if (world_.InCollision(b, contact)) return false;
   std::vector<std::pair<int, int>> intervals = {{0, steps}};
   for (std::size_t head = 0; head < intervals.size(); ++head) {
     const auto [lo, hi] = intervals[head];
     if (hi - lo < 2) continue;
     const int mid = (lo + hi) / 2;
-    if (world_.InCollision(a + (b - a) * (static_cast<double>(mid) / steps))) return false;
+    if (world_.InCollision(a + (b - a) * (static_cast<double>(mid) / steps), contact)) return false;
     intervals.emplace_back(lo, mid);
     intervals.emplace_back(mid, hi);
   }
@@ -189,7 +189,7 @@ JointPath JointPlanner::Plan(const Eigen::VectorXd& start, const Eigen::VectorXd
   if (world_.InCollision(start, &contact)) return done(PlanStatus::kStartInCollision, contact.a + " touches " + contact.b);
   if (world_.InCollision(goal, &contact)) return done(PlanStatus::kGoalInCollision, contact.a + " touches " + contact.b);
   // The direct motion first: most short moves need no search.
-  if (MotionFree(start, goal)) {
+  if (!options_.ompl_defaults && MotionFree(start, goal)) {
     result.waypoints = {start, goal};
     return done(PlanStatus::kSuccess, "direct");
   }
@@ -204,7 +204,7 @@ JointPath JointPlanner::Plan(const Eigen::VectorXd& start, const Eigen::VectorXd
   og::SimpleSetup setup(space);
   const ob::SpaceInformationPtr si = setup.getSpaceInformation();
   setup.setStateValidityChecker([this, n](const ob::State* s) { return !world_.InCollision(ToVector(s, n)); });
-  si->setMotionValidator(std::make_shared<BoundedMotionValidator>(si, *this));
+  if (!options_.ompl_defaults) si->setMotionValidator(std::make_shared<BoundedMotionValidator>(si, *this));
   if (options_.seed != 0) {
     // OMPL takes one seed per process, before its first random number.
     static const bool seeded = [seed = options_.seed] {
@@ -236,7 +236,9 @@ JointPath JointPlanner::Plan(const Eigen::VectorXd& start, const Eigen::VectorXd
                 "no collision-free path found in " + std::to_string(options_.timeout_s) + " s");
   }
   og::PathGeometric& path = setup.getSolutionPath();
-  if (options_.simplify) {
+  if (options_.ompl_defaults) {
+    setup.simplifySolution(ptc);
+  } else if (options_.simplify) {
     // Shortcutting only: B-spline smoothing inserted dozens of states, each motion between them
     // checked, and cost two to three times the search itself (time parameterisation smooths).
     // Each try checks a long motion (a few hundred states when it is free): bounded effort.
@@ -258,16 +260,22 @@ int DenseCheck(const CollisionWorld& world, const std::vector<Eigen::VectorXd>& 
   for (std::size_t k = 0; k < path.size(); ++k) {
     if (!chain.WithinLimits(path[k])) return fail("waypoint " + std::to_string(k) + " is outside the joint limits");
   }
+  const std::vector<Eigen::Vector3d> points = world.TipPoints();
+  // The largest move of any tip point between two tip poses.
+  const auto moved = [&points](const Eigen::Isometry3d& X0, const Eigen::Isometry3d& X1) {
+    double d = 0;
+    for (const auto& p : points) d = std::max(d, (X1 * p - X0 * p).norm());
+    return d;
+  };
   for (std::size_t k = 0; k + 1 < path.size(); ++k) {
-    // Subdivide [0, 1] until the tool moves at most tcp_step between neighbouring samples.
+    // Subdivide [0, 1] until no tip point moves more than tcp_step between neighbouring samples.
     std::vector<double> ts = {0.0, 1.0};
-    std::vector<Eigen::Vector3d> tool = {chain.Forward(path[k]).translation(), chain.Forward(path[k + 1]).translation()};
+    std::vector<Eigen::Isometry3d> tip = {chain.Forward(path[k]), chain.Forward(path[k + 1])};
     for (std::size_t i = 0; i + 1 < ts.size();) {
-      if ((tool[i + 1] - tool[i]).norm() > tcp_step_m && ts[i + 1] - ts[i] > 1e-9) {
+      if (moved(tip[i], tip[i + 1]) > tcp_step_m && ts[i + 1] - ts[i] > 1e-9) {
         const double mid = 0.5 * (ts[i] + ts[i + 1]);
         ts.insert(ts.begin() + static_cast<std::ptrdiff_t>(i + 1), mid);
-        tool.insert(tool.begin() + static_cast<std::ptrdiff_t>(i + 1),
-                    chain.Forward(path[k] + mid * (path[k + 1] - path[k])).translation());
+        tip.insert(tip.begin() + static_cast<std::ptrdiff_t>(i + 1), chain.Forward(path[k] + mid * (path[k + 1] - path[k])));
       } else {
         ++i;
       }

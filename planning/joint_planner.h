@@ -31,6 +31,10 @@ struct JointPlannerOptions {
   double max_point_travel_m = 0.005;  ///< Between two collision checks along a motion.
   double timeout_s = 1.0;             ///< Per Plan call (the stop condition may end it sooner).
   bool simplify = true;               ///< Shortcut the path (vertex reduction, random shortcuts).
+  /// For comparison only (the benchmark's baseline): OMPL as its documentation sets it up, with
+  /// its own discrete motion validator at its default resolution (1% of the state space's
+  /// extent), its default simplifySolution, no direct motion tried first.
+  bool ompl_defaults = false;
   /// OMPL's random seed (0: OMPL's own). OMPL takes one seed per process: the first planner
   /// that plans with a seed sets it.
   unsigned seed = 0;
@@ -59,8 +63,9 @@ class JointPlanner {
   [[nodiscard]] JointPath Plan(const Eigen::VectorXd& start, const Eigen::VectorXd& goal,
                                const spec::StopCondition& stop = {}) const;
 
-  /// Whether the straight joint-space motion a -> b is free at the motion bound's resolution.
-  [[nodiscard]] bool MotionFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b) const;
+  /// Whether the straight joint-space motion a -> b is free at the motion bound's resolution
+  /// (when not, `contact` names what touched at the first colliding state found).
+  [[nodiscard]] bool MotionFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b, Contact* contact = nullptr) const;
   /// The motion bound: per joint, the farthest a robot point (or the held part's) can be from
   /// its axis, m. Follows the world: recomputed when a part is attached or released.
   [[nodiscard]] const Eigen::VectorXd& reach() const;
@@ -73,9 +78,11 @@ class JointPlanner {
 };
 
 /// The independent check of a returned path: between consecutive waypoints, joints linearly
-/// interpolated with the tool's point moving at most `tcp_step_m` between checks (bisection on
-/// the tool's position), every state within the limits and collision-free. Returns the number
-/// of states checked, or -1 at the first failure (with `failure` describing it).
+/// interpolated, subdivided (bisection) until no point of the tip's load (the world's
+/// TipPoints: the flange, the tool's corners, the TCP between the fingers, the held part's box)
+/// moves more than `tcp_step_m` between neighbouring checks, every state within the limits and
+/// collision-free. Returns the number of states checked, or -1 at the first failure (with
+/// `failure` describing it).
 int DenseCheck(const CollisionWorld& world, const std::vector<Eigen::VectorXd>& path, double tcp_step_m = 0.001,
                std::string* failure = nullptr);
 

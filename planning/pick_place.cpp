@@ -26,7 +26,7 @@ double PickPlacePlan::duration() const {
   return d;
 }
 
-PickPlacePlanner::PickPlacePlanner(CollisionWorld& world, const UrInverseKinematics& ik, JointPlannerOptions planner,
+PickPlacePlanner::PickPlacePlanner(CollisionWorld& world, const InverseKinematics& ik, JointPlannerOptions planner,
                                    TimingLimits timing)
     : world_(world), ik_(ik), planner_options_(planner), timing_(std::move(timing)) {
   planner_options_.Validate();
@@ -49,18 +49,50 @@ PickPlacePlan PickPlacePlanner::Plan(const PickPlaceRequest& request, const spec
   }
   if (!request.X_WG.matrix().allFinite()) throw spec::SpecError("X_WG", "grasp pose is not finite");
   if (!request.X_WP.matrix().allFinite()) throw spec::SpecError("X_WP", "place pose is not finite");
-  for (double d : {request.approach_m, request.lift_m, request.place_approach_m, request.retreat_m}) {
+  for (double d : {request.approach_m, request.min_approach_m, request.lift_m, request.place_approach_m, request.retreat_m,
+                   request.lift_touch_margin_m}) {
     if (!(std::isfinite(d) && d >= 0)) throw spec::SpecError("approach/lift/retreat", "distances must be finite and >= 0");
   }
+  if (request.min_approach_m > request.approach_m) throw spec::SpecError("min_approach_m", "must not exceed approach_m");
   const Eigen::Isometry3d X_BW = world_.X_WB().inverse();
   PickPlacePlan plan;
   const JointPlanner planner(world_, planner_options_);
-  struct Restore {  // The world's held part as it was, whatever happens.
+  if (!request.target_object.empty() && !world_.HasObject(request.target_object)) {
+    throw spec::SpecError("target_object", "no object \"" + request.target_object + "\" in the world");
+  }
+  for (const auto& name : request.place_support) {
+    if (!world_.HasObject(name)) throw spec::SpecError("place_support", "no object \"" + name + "\" in the world");
+  }
+  // Whatever happens, the world is left as it was: nothing held, its own tool, the target back,
+  // no stage's allowances.
+  struct Restore {
     CollisionWorld& world;
-    ~Restore() { world.SetAttachedPart(std::nullopt); }
-  } restore{world_};
+    std::vector<ToolBox> tool;
+    std::string target;
+    std::vector<std::pair<std::string, std::string>> allowed;
+    ~Restore() {
+      world.SetAttachedPart(std::nullopt);
+      world.SetTool(tool);
+      if (!target.empty()) world.SetEnabled(target, true);
+      for (const auto& [a, b] : allowed) world.Forbid(a, b);
+    }
+  } restore{world_, world_.tool(), request.target_object, {}};
+  if (request.tool) world_.SetTool(*request.tool);  // Throws before anything else changed.
   world_.SetAttachedPart(std::nullopt);
+  // Allows a pair for one stage (pairs the world already allowed are left alone).
+  auto allow = [&](const std::string& a, const std::string& b) {
+    if (world_.Allowed(a, b)) return;
+    world_.Allow(a, b);
+    restore.allowed.emplace_back(a, b);
+  };
+  auto forbid_stage = [&]() {
+    for (const auto& [a, b] : restore.allowed) world_.Forbid(a, b);
+    restore.allowed.clear();
+  };
 
+  bool target_held = false;
+  double part_padding = -1;
+  auto t_segment = t0;
   auto fail = [&](PickPlaceStage stage, std::string cause) {
     plan.ok = false;
     plan.failed_stage = stage;
@@ -69,8 +101,11 @@ PickPlacePlan PickPlacePlanner::Plan(const PickPlaceRequest& request, const spec
     return plan;
   };
   auto add = [&](PickPlaceStage stage, std::vector<Eigen::VectorXd> path) {
-    PickPlaceSegment seg{stage, std::move(path), world_.holding(), {}};
+    PickPlaceSegment seg{stage, std::move(path), world_.holding(), target_held, part_padding, restore.allowed, {}, 0};
     seg.trajectory = TimeParameterize(chain, seg.path, timing_);
+    const auto now = std::chrono::steady_clock::now();
+    seg.planning_ms = std::chrono::duration<double, std::milli>(now - t_segment).count();
+    t_segment = now;
     plan.segments.push_back(std::move(seg));
   };
   // A collision-free IK solution for a world pose, nearest `seed`.
@@ -113,30 +148,134 @@ PickPlacePlan PickPlacePlanner::Plan(const PickPlaceRequest& request, const spec
   };
 
   std::string why;
-  // Pre-grasp, and the transit to it.
-  const Eigen::Isometry3d X_WPreGrasp = AlongToolZ(request.X_WG, -request.approach_m);
-  const auto q_pregrasp = solve(X_WPreGrasp, request.q_current, why);
-  if (!q_pregrasp) return fail(PickPlaceStage::kPreGrasp, why);
-  if (!joint_move(PickPlaceStage::kPreGrasp, request.q_current, *q_pregrasp)) return plan;
-  Eigen::VectorXd q = *q_pregrasp;
-  if (!line(PickPlaceStage::kApproach, q, request.X_WG, q)) return plan;
-  // Grasped: the part goes with the tool.
-  world_.SetAttachedPart(request.part);
-  Eigen::Isometry3d X_WLift = request.X_WG;
-  X_WLift.translation().z() += request.lift_m;
-  if (!line(PickPlaceStage::kLift, q, X_WLift, q)) return plan;
+  // The grasp configurations (free with the tool touching the target), nearest the current
+  // joints first; from each, the approach backwards along the tool's axis as far as it is free.
+  // The first whose free part reaches min_approach_m gives the pre-grasp.
+  if (!request.target_object.empty()) {
+    for (const auto& t : world_.tool()) allow(t.name, request.target_object);
+  }
+  const IkResult grasp_ik = ik_.Solve(X_BW * request.X_WG, &request.q_current);
+  if (grasp_ik.solutions.empty()) return fail(PickPlaceStage::kPreGrasp, "no IK at the grasp: " + grasp_ik.reason);
+  const double length = request.approach_m;
+  std::vector<Eigen::VectorXd> approach;  // Pre-grasp first, grasp last.
+  std::string approach_why;
+  Contact grasp_contact;
+  bool any_free = false;
+  for (const auto& q_grasp : grasp_ik.solutions) {
+    if (world_.InCollision(q_grasp)) continue;
+    any_free = true;
+    if (stop.ShouldStop()) return fail(PickPlaceStage::kApproach, "cancelled");
+    const CartesianPath back = StraightLine(ik_, planner, q_grasp, X_BW * AlongToolZ(request.X_WG, -length));
+    if (back.ok || back.fraction * length >= request.min_approach_m - 1e-9) {
+      approach.assign(back.waypoints.rbegin(), back.waypoints.rend());
+      break;
+    }
+    approach_why = "the approach is blocked " + std::to_string(static_cast<int>(std::round(1000 * back.fraction * length))) +
+                   " mm from the grasp (" + back.reason + ")";
+  }
+  if (!any_free) {
+    (void)world_.InCollision(grasp_ik.solutions.front(), &grasp_contact);
+    return fail(PickPlaceStage::kPreGrasp, "every IK solution at the grasp collides (nearest: " + grasp_contact.a + " touches " +
+                                               grasp_contact.b + ")");
+  }
+  if (approach.empty()) return fail(PickPlaceStage::kApproach, approach_why);
+  forbid_stage();  // The transit keeps the tool off the target.
+  if (!joint_move(PickPlaceStage::kPreGrasp, request.q_current, approach.front())) return plan;
+  if (!request.target_object.empty()) {
+    for (const auto& t : world_.tool()) allow(t.name, request.target_object);
+  }
+  add(PickPlaceStage::kApproach, approach);
+  Eigen::VectorXd q = approach.back();
+  forbid_stage();
+  // Grasped: the part goes with the tool, out of the world; it may leave what it rests on.
+  if (!request.target_object.empty()) world_.SetEnabled(request.target_object, false);
+  target_held = !request.target_object.empty();
+  part_padding = request.lift_part_padding_m;
+  if (request.part) {
+    world_.SetAttachedPart(request.part, request.lift_touch_margin_m);
+    for (const auto& name : world_.TouchingObjects(q, "attached_part")) allow("attached_part", name);
+  }
+  world_.SetAttachedPart(request.part, part_padding);
+  // Straight up; where that drags the part or the fingers into a neighbour, back out along the
+  // approach (the way the tool came in) to the same height, then up and 30 degrees aside in four
+  // directions (out from under an overhanging neighbour).
+  if (stop.ShouldStop()) return fail(PickPlaceStage::kLift, "cancelled");
+  CartesianPath lift;
+  std::string lift_why;
+  const double up = -request.X_WG.linear().col(2).z();  // Height gained per metre back along the approach.
+  for (int attempt = 0; attempt < 6 && !lift.ok; ++attempt) {
+    Eigen::Isometry3d X_WLift = request.X_WG;
+    if (attempt == 1) {
+      if (up <= 0.2) continue;
+      X_WLift = AlongToolZ(request.X_WG, -request.lift_m / up);
+    } else {
+      const double azimuth = (attempt - 2) * M_PI / 2, tilt = attempt == 0 ? 0.0 : M_PI / 6;
+      X_WLift.translation() += request.lift_m * Eigen::Vector3d(std::tan(tilt) * std::cos(azimuth), std::tan(tilt) * std::sin(azimuth), 1);
+    }
+    lift = StraightLine(ik_, planner, q, X_BW * X_WLift);
+    if (!lift.ok) {
+      static const char* kNames[] = {"up", "back along the approach", "up and +x", "up and +y", "up and -x", "up and -y"};
+      lift_why += (lift_why.empty() ? "" : "; ") + std::string(kNames[attempt]) + ": " + lift.reason;
+    }
+  }
+  if (!lift.ok) lift.reason = lift_why;
+  if (!lift.ok) return fail(PickPlaceStage::kLift, lift.reason);
+  q = lift.waypoints.back();
+  add(PickPlaceStage::kLift, lift.waypoints);
+  forbid_stage();
+  if (part_padding >= 0) {  // Out of the bin: the world's padding from here on.
+    part_padding = -1;
+    world_.SetAttachedPart(request.part);
+    Contact c;
+    if (request.part && world_.InCollision(q, &c)) {
+      return fail(PickPlaceStage::kLift, "at the end of the lift the part is too close: " + c.a + " touches " + c.b);
+    }
+  }
   const Eigen::Isometry3d X_WPrePlace = AlongToolZ(request.X_WP, -request.place_approach_m);
   const auto q_preplace = solve(X_WPrePlace, q, why);
   if (!q_preplace) return fail(PickPlaceStage::kPrePlace, why);
   if (!joint_move(PickPlaceStage::kTransfer, q, *q_preplace)) return plan;
   q = *q_preplace;
+  for (const auto& name : request.place_support) allow("attached_part", name);
   if (!line(PickPlaceStage::kPlace, q, request.X_WP, q)) return plan;
+  forbid_stage();
   // Released.
   world_.SetAttachedPart(std::nullopt);
   if (!line(PickPlaceStage::kRetreat, q, AlongToolZ(request.X_WP, -request.retreat_m), q)) return plan;
   plan.ok = true;
   plan.planning_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return plan;
+}
+
+int CheckPlan(CollisionWorld& world, const PickPlaceRequest& request, const PickPlacePlan& plan, double tcp_step_m,
+              std::string* failure) {
+  const std::vector<ToolBox> tool = world.tool();
+  int states = 0;
+  for (const PickPlaceSegment& seg : plan.segments) {
+    if (request.tool) world.SetTool(*request.tool);
+    world.SetAttachedPart(seg.holding ? request.part : std::nullopt, seg.part_padding_m);
+    if (!request.target_object.empty()) world.SetEnabled(request.target_object, !seg.target_removed);
+    std::vector<std::pair<std::string, std::string>> added;
+    for (const auto& [a, b] : seg.allowed) {
+      if (!world.Allowed(a, b)) {
+        world.Allow(a, b);
+        added.emplace_back(a, b);
+      }
+    }
+    std::string why;
+    const int n = DenseCheck(world, seg.path, tcp_step_m, &why);
+    for (const auto& [a, b] : added) world.Forbid(a, b);
+    if (n < 0) {
+      states = -1;
+      if (failure != nullptr) *failure = StageName(seg.stage) + ": " + why;
+      break;
+    }
+    states += n;
+  }
+  world.SetAttachedPart(std::nullopt);
+  world.SetTool(tool);
+  if (!request.target_object.empty()) world.SetEnabled(request.target_object, true);
+  return states;
 }
 
 }  // namespace binpick::planning

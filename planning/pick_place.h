@@ -1,9 +1,14 @@
 #pragma once
 /// @file
 /// A pick-and-place plan from the arm's current state: transit to the pre-grasp pose, approach
-/// along the tool axis, grasp, lift, transfer (holding the part) to the pre-place pose, place
+/// along the tool axis (planned backwards from a collision-free grasp configuration, so that the
+/// pre-grasp lies as far out of the clutter as the line is free), grasp, lift, transfer (holding the part) to the pre-place pose, place
 /// along the tool axis, release, retreat. Straight segments use StraightLine, free motions the
 /// JointPlanner; each stage is timed. A failure names the stage and the cause.
+///
+/// Allowed contacts, each only for its stage: the tool and the target on the approach; the held
+/// part and whatever lies within lift_touch_margin_m of it at the grasp (the parts it rests on
+/// and leans against) on the lift; the held part and the request's place supports on the place.
 
 #include <optional>
 #include <string>
@@ -18,7 +23,7 @@
 #include "planning/collision_world.h"
 #include "planning/joint_planner.h"
 #include "planning/time_parameterization.h"
-#include "planning/ur_kinematics.h"
+#include "planning/inverse_kinematics.h"
 
 namespace binpick::planning {
 
@@ -26,12 +31,32 @@ struct PickPlaceRequest {
   Eigen::VectorXd q_current;
   Eigen::Isometry3d X_WG = Eigen::Isometry3d::Identity();  ///< Tool (chain tip) pose at the grasp.
   Eigen::Isometry3d X_WP = Eigen::Isometry3d::Identity();  ///< Tool pose at the place.
-  double approach_m = 0.08;  ///< Pre-grasp: this far back along the tool's z.
-  double lift_m = 0.10;      ///< Straight up (world z) after grasping.
+  /// Pre-grasp: this far back along the tool's z from the grasp, or as far back as the line is
+  /// free (found backwards from the grasp), but no less than min_approach_m.
+  double approach_m = 0.08;
+  double min_approach_m = 0.02;
+  /// Straight up (world z) after grasping; where that is blocked, back along the approach to
+  /// the same height, or up and 30 degrees aside (+x, +y, -x, -y).
+  double lift_m = 0.10;
   double place_approach_m = 0.08;
   double retreat_m = 0.08;
   /// The part as held: its mesh and its pose in the tool frame (nullopt: nothing is attached).
   std::optional<std::pair<geometry::TriangleMesh, Eigen::Isometry3d>> part;
+  /// The part being picked as a fixed object of the world ("" when it is not one): the tool may
+  /// touch it on the approach, and it leaves the world once held (and is back after planning).
+  std::string target_object;
+  /// The tool for this pick (e.g. the gripper open to the grasp's opening); the world's own
+  /// tool is used when unset, and is back after planning.
+  std::optional<std::vector<ToolBox>> tool;
+  /// Fixed objects the held part may touch while it is set down (e.g. "tray_floor").
+  std::vector<std::string> place_support;
+  /// The held part's padding on the lift, out from among the parts it lay with (the grasp check
+  /// keeps the gripper 2 mm clear of them; the world's part_padding_m holds from the transfer
+  /// on). Negative: the world's everywhere.
+  double lift_part_padding_m = 0.002;
+  /// On the lift the held part may touch what lay within this of it at the grasp (the parts it
+  /// rests on and leans against: drawing it out grazes them).
+  double lift_touch_margin_m = 0.005;
 };
 
 enum class PickPlaceStage { kPreGrasp, kApproach, kLift, kPrePlace, kTransfer, kPlace, kRetreat };
@@ -41,7 +66,11 @@ struct PickPlaceSegment {
   PickPlaceStage stage;
   std::vector<Eigen::VectorXd> path;  ///< Joint waypoints (checked).
   bool holding = false;               ///< Whether the part was attached on this segment.
+  bool target_removed = false;        ///< Whether the target object was out of the world.
+  double part_padding_m = -1;         ///< The held part's padding (negative: the world's).
+  std::vector<std::pair<std::string, std::string>> allowed;  ///< This stage's extra allowed pairs.
   Trajectory trajectory;
+  double planning_ms = 0;  ///< Since the previous segment was planned (or the call began).
 };
 
 struct PickPlacePlan {
@@ -53,11 +82,18 @@ struct PickPlacePlan {
   [[nodiscard]] double duration() const;
 };
 
+/// The independent check of a whole plan: every segment through DenseCheck (TCP steps of at most
+/// `tcp_step_m`) in the world as that segment had it (the request's tool and part, the target
+/// out once held, the stage's allowed pairs); the world is restored afterwards. Returns the
+/// states checked, or -1 with `failure` naming the stage and what collided.
+int CheckPlan(CollisionWorld& world, const PickPlaceRequest& request, const PickPlacePlan& plan,
+              double tcp_step_m = 0.001, std::string* failure = nullptr);
+
 class PickPlacePlanner {
  public:
   /// The world (its held part is set while planning and cleared at the end) and the IK must
   /// outlive the planner.
-  PickPlacePlanner(CollisionWorld& world, const UrInverseKinematics& ik, JointPlannerOptions planner = {},
+  PickPlacePlanner(CollisionWorld& world, const InverseKinematics& ik, JointPlannerOptions planner = {},
                    TimingLimits timing = {});
   /// Throws spec::SpecError for a malformed request (sizes, NaN); everything else is the plan's
   /// status.
@@ -65,7 +101,7 @@ class PickPlacePlanner {
 
  private:
   CollisionWorld& world_;
-  const UrInverseKinematics& ik_;
+  const InverseKinematics& ik_;
   JointPlannerOptions planner_options_;
   TimingLimits timing_;
 };

@@ -33,14 +33,6 @@ Eigen::Isometry3d UrDhParameters::Forward(const Eigen::VectorXd& q) const {
   return T;
 }
 
-Eigen::Matrix<double, 6, 1> PoseError(const Eigen::Isometry3d& X_target, const Eigen::Isometry3d& X) {
-  Eigen::Matrix<double, 6, 1> e;
-  e.head<3>() = X_target.translation() - X.translation();
-  const Eigen::AngleAxisd aa(X_target.linear() * X.linear().transpose());
-  e.tail<3>() = aa.axis() * aa.angle();
-  return e;
-}
-
 UrInverseKinematics::UrInverseKinematics(KinematicChain chain, UrDhParameters dh) : chain_(std::move(chain)), dh_(dh) {
   if (chain_.dof() != 6) {
     throw spec::SpecError("chain", "a UR arm has 6 joints; the chain " + chain_.base() + " to " + chain_.tip() + " has " +

@@ -16,6 +16,7 @@
 
 #include <Eigen/Geometry>
 
+#include "planning/inverse_kinematics.h"
 #include "planning/robot_model.h"
 
 namespace binpick::planning {
@@ -28,12 +29,7 @@ struct UrDhParameters {
   [[nodiscard]] Eigen::Isometry3d Forward(const Eigen::VectorXd& q) const;
 };
 
-struct IkResult {
-  std::vector<Eigen::VectorXd> solutions;  ///< Nearest to the seed first.
-  std::string reason;                      ///< Why there is none (empty when there are).
-};
-
-class UrInverseKinematics {
+class UrInverseKinematics final : public InverseKinematics {
  public:
   /// `chain`: a UR arm from its base link to its tool flange. Finds the fixed frames between the
   /// chain's base and tip and the DH ones and checks that the chain is this arm (their forward
@@ -46,9 +42,9 @@ class UrInverseKinematics {
   /// seed, duplicates merged. Each agrees with the chain's Forward to 1e-12 m and rad. Throws
   /// spec::SpecError for a non-finite pose or a seed of the wrong size; a target out of reach
   /// is no solution with the reason.
-  [[nodiscard]] IkResult Solve(const Eigen::Isometry3d& X_BT, const Eigen::VectorXd* seed = nullptr) const;
+  [[nodiscard]] IkResult Solve(const Eigen::Isometry3d& X_BT, const Eigen::VectorXd* seed = nullptr) const override;
 
-  [[nodiscard]] const KinematicChain& chain() const { return chain_; }
+  [[nodiscard]] const KinematicChain& chain() const override { return chain_; }
   /// The DH base in the chain's base frame, and the chain's tip in the DH flange frame.
   [[nodiscard]] const Eigen::Isometry3d& X_BD() const { return X_BD_; }
   [[nodiscard]] const Eigen::Isometry3d& X_FT() const { return X_FT_; }
@@ -59,8 +55,5 @@ class UrInverseKinematics {
   Eigen::Isometry3d X_BD_ = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d X_FT_ = Eigen::Isometry3d::Identity();
 };
-
-/// The 6-vector error (position, rotation as angle-axis) between two poses, as X_target * X^-1.
-Eigen::Matrix<double, 6, 1> PoseError(const Eigen::Isometry3d& X_target, const Eigen::Isometry3d& X);
 
 }  // namespace binpick::planning

@@ -18,14 +18,6 @@ const RobotModel& Ur5e() {
   return arm.model;
 }
 
-Eigen::VectorXd RandomQ(const KinematicChain& chain, std::mt19937_64& rng) {
-  Eigen::VectorXd q(chain.dof());
-  for (int i = 0; i < chain.dof(); ++i) {
-    q[i] = std::uniform_real_distribution<double>(chain.lower()[i], chain.upper()[i])(rng);
-  }
-  return q;
-}
-
 TEST(RobotModel, ReadsTheUr5eUrdf) {
   const RobotModel& m = Ur5e();
   EXPECT_EQ(m.name(), "ur5e");
@@ -55,7 +47,7 @@ TEST(RobotModel, ForwardKinematicsAgreesWithThePublicDhParameters) {
   std::mt19937_64 rng(11);
   double worst_p = 0, worst_r = 0;
   for (int k = 0; k < 1000; ++k) {
-    const Eigen::VectorXd q = RandomQ(chain, rng);
+    const Eigen::VectorXd q = testing::RandomJoints(chain, rng);
     const Eigen::Isometry3d dh_flange = X_BD * dh.Forward(q);
     const Eigen::Isometry3d urdf_tool0 = chain.Forward(q);
     worst_p = std::max(worst_p, (dh_flange.translation() - urdf_tool0.translation()).norm());
@@ -69,7 +61,7 @@ TEST(RobotModel, ForwardKinematicsAgreesWithThePublicDhParameters) {
 TEST(RobotModel, JacobianMatchesFiniteDifferences) {
   const KinematicChain chain = Ur5e().Chain("base_link", "tool0");
   std::mt19937_64 rng(12);
-  const Eigen::VectorXd q = RandomQ(chain, rng);
+  const Eigen::VectorXd q = testing::RandomJoints(chain, rng);
   const auto J = chain.Jacobian(q);
   for (int i = 0; i < 6; ++i) {
     Eigen::VectorXd dq = Eigen::VectorXd::Zero(6);
@@ -87,7 +79,7 @@ TEST(UrInverseKinematics, AgreesWithForwardKinematicsOverTenThousandPoses) {
   int found_original = 0, total_solutions = 0;
   const auto t0 = std::chrono::steady_clock::now();
   for (int k = 0; k < 10000; ++k) {
-    const Eigen::VectorXd q = RandomQ(chain, rng);
+    const Eigen::VectorXd q = testing::RandomJoints(chain, rng);
     const Eigen::Isometry3d target = chain.Forward(q);
     const IkResult r = ik.Solve(target, &q);
     ASSERT_FALSE(r.solutions.empty()) << r.reason << " at q = " << q.transpose();

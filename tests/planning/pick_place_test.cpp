@@ -97,6 +97,7 @@ TEST(PickPlacePlanner, FailuresNameTheStageAndTheCause) {
   request.X_WP = Cell::ToolDown(cell.tray + Eigen::Vector3d(0, 0, 0.20));
   request.X_WG = Cell::ToolDown(cell.bin + Eigen::Vector3d(0.145, 0, 0.10));  // In the wall.
   request.approach_m = 0;
+  request.min_approach_m = 0;
   plan = planner.Plan(request);
   EXPECT_FALSE(plan.ok);
   EXPECT_EQ(plan.failed_stage, PickPlaceStage::kPreGrasp);

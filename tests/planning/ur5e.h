@@ -1,7 +1,8 @@
 #pragma once
 // The repo's UR5e for the planning tests: its model, the base_link-to-tool0 chain, the upright
-// home configuration.
+// home configuration; random joint values for any chain.
 
+#include <random>
 #include <string>
 
 #include "perception/geometry/mesh.h"
@@ -36,6 +37,15 @@ inline geometry::TriangleMesh CubeMesh(double edge) {
                         {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
   for (const auto& t : f) m.triangles.emplace_back(t[0], t[1], t[2]);
   return m;
+}
+
+/// Joint values drawn uniformly within the chain's limits.
+inline Eigen::VectorXd RandomJoints(const planning::KinematicChain& chain, std::mt19937_64& rng) {
+  Eigen::VectorXd q(chain.dof());
+  for (int i = 0; i < chain.dof(); ++i) {
+    q[i] = std::uniform_real_distribution<double>(chain.lower()[i], chain.upper()[i])(rng);
+  }
+  return q;
 }
 
 /// Upright, tool pointing down.

@@ -1,0 +1,92 @@
+#pragma once
+/// @file
+/// The robot cell planning works in, from the cell file's "robot" and "cell" sections: the arm
+/// (a URDF, its base and tip links, where it stands, its home joints, the gripper it carries),
+/// the table, the bin parts are picked from, the tray they are placed on and any other fixed
+/// boxes. `data/cells/tless_bin.json` is the repo's default: a UR5e with the 2F-85-class
+/// gripper on a table, a KLT bin in front of it and a tray to its right.
+///
+///   "robot": {"urdf": "../robots/ur5e/ur5e.urdf", "base_link": "base_link", "tip_link": "tool0",
+///             "X_WB": [12 numbers], "home": [6 numbers], "gripper": "robotiq_2f85_class"},
+///   "cell": {"table": {"center": [x, y, z], "size": [x, y, z]},
+///            "bin":  {"center": [x, y, z], "outer_size_m": [x, y, z], "wall_m": 0.005, "floor_m": 0.005},
+///            "tray": {... as the bin ...},
+///            "boxes": [{"name": "camera_post", "center": [...], "size": [...]}]}
+///
+/// Centres of the bin and tray are the middle of their bottom face; boxes are axis-aligned in
+/// the world. Paths are relative to the cell file's folder.
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "grasp/gripper.h"
+#include "planning/collision_world.h"
+#include "planning/inverse_kinematics.h"
+#include "planning/robot_model.h"
+
+namespace binpick::planning {
+
+/// An open box (bin or tray): walls and floor standing on its bottom face's centre.
+struct OpenBox {
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();  ///< Middle of the bottom face, world.
+  Eigen::Vector3d outer_size_m{0.4, 0.3, 0.147};
+  double wall_m = 0.005;
+  double floor_m = 0.005;
+  /// The free volume inside, world.
+  [[nodiscard]] Eigen::AlignedBox3d Inner() const;
+};
+
+struct CellBox {
+  std::string name;
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();
+};
+
+struct PlanningCell {
+  std::string urdf;  ///< Resolved path.
+  std::string base_link = "base_link";
+  std::string tip_link = "tool0";
+  Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
+  Eigen::VectorXd home;
+  grasp::Gripper gripper;  ///< From the file's "grippers", by the robot's "gripper" name.
+  CellBox table;
+  OpenBox bin, tray;
+  std::vector<CellBox> boxes;  ///< Other fixed boxes.
+
+  /// Every fixed box: "table", the bin's and the tray's floor and walls ("bin_floor",
+  /// "bin_wall_px", ...), then `boxes`.
+  [[nodiscard]] std::vector<CellBox> AllBoxes() const;
+};
+
+/// Reads and checks the cell: every failure is a spec::SpecError naming the file and the field
+/// (missing sections, unknown keys, bad numbers, a gripper or URDF that is not there, home
+/// joints of the wrong count or out of the URDF's limits).
+PlanningCell PlanningCellFromFile(const std::string& file);
+
+/// A parallel gripper's palm and fingers in the flange frame, the fingers `opening_m` apart
+/// (the names "gripper_palm", "finger_left", "finger_right"). Throws spec::SpecError for a bad
+/// gripper or an opening outside its stroke.
+std::vector<ToolBox> ParallelGripperTool(const grasp::ParallelGripper& gripper, double opening_m);
+/// A suction gripper's cup and bellows and its body up to the flange ("suction_cup",
+/// "suction_body").
+std::vector<ToolBox> SuctionGripperTool(const grasp::SuctionGripper& gripper);
+/// Either kind (a parallel one open `opening_m`).
+std::vector<ToolBox> GripperTool(const grasp::Gripper& gripper, double opening_m);
+
+/// The arm of the cell in a world with the cell's boxes, its base allowed to stand on the table;
+/// the gripper (parallel: open to its stroke) on the tip. Throws what the URDF and mesh readers
+/// throw.
+struct CellWorld {
+  RobotModel model;
+  KinematicChain chain;
+  CollisionWorld world;
+};
+CellWorld MakeCellWorld(const PlanningCell& cell, const CollisionWorldOptions& options = {});
+
+/// The chain's IK: the analytic UR solver when the chain is a UR5e, else the numeric one.
+std::unique_ptr<InverseKinematics> MakeInverseKinematics(const KinematicChain& chain);
+
+}  // namespace binpick::planning
