@@ -25,5 +25,5 @@ target_include_directories(bench_ws SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 target_compile_definitions(bench_ws PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_executable(bench_planning bench_planning.cpp)
-target_link_libraries(bench_planning PRIVATE binpick::planning benchmark::benchmark)
+target_link_libraries(bench_planning PRIVATE binpick::planning binpick::datasets binpick::grasp benchmark::benchmark)
 target_compile_definitions(bench_planning PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

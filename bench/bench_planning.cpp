@@ -1,4 +1,18 @@
-// Planning (issue 7), the first part: UR5e inverse kinematics from the repo's URDF.
+// Planning (issue 7).
+// - BM_PickPlace/<planner>: 200 pick-and-place problems in the default cell
+//   (data/cells/tless_bin.json: the UR5e with the 2F-85-class gripper, the KLT bin, the tray),
+//   piles of 30 settled T-LESS parts (7 piles of obj_04, 7 of obj_19, 6 of obj_25, 10 problems
+//   each, seed 7700), a grasp on each problem's part that holds it at its true pose, a place on
+//   the tray: the whole plan from the home joints (pre-grasp to retreat); one iteration plans
+//   every problem once (Time: the whole set). planner: 0 RRTConnect (the default), 1 RRT, 2 KPIECE1, 3 BiTRRT. Counters:
+//   success_rate (plans over problems whose goals have collision-free IK), eligible, median_ms
+//   and p95_ms of the planning time, dense_failures (plans failing the independent 1 mm check),
+//   execution_s (mean trajectory duration at 250 mm/s).
+// - BM_PickPlace_Baseline/<planner>: the same problems and pipeline with OMPL set up as its
+//   documentation does (its discrete motion validator at the default 1% resolution, its
+//   simplifySolution, no direct motion first): what the bounded motion validator and the
+//   direct-first search buy.
+// UR5e inverse kinematics from the repo's URDF:
 // - BM_UrIk: planning::UrInverseKinematics::Solve (all solutions within the limits, polished on
 //   the URDF's kinematics) for 1000 random reachable poses (fixed seed), against
 //   BM_UrIk_Baseline: damped least squares on the same chain from the zero configuration (the
@@ -8,8 +22,15 @@
 //   the 0.95 m reach): the time to refuse one.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <cstdio>
+#include <map>
+#include <memory>
 #include <random>
 
+#include "datasets/pick_problems.h"
+#include "grasp/grasp_generation.h"
+#include "planning/cell.h"
 #include "planning/robot_model.h"
 #include "planning/ur_kinematics.h"
 
@@ -81,6 +102,91 @@ void BM_UrIk(benchmark::State& s) { Run(s, true, false); }
 void BM_UrIk_Baseline(benchmark::State& s) { Run(s, true, true); }
 void BM_UrIkOutOfReach(benchmark::State& s) { Run(s, false, false); }
 void BM_UrIkOutOfReach_Baseline(benchmark::State& s) { Run(s, false, true); }
+
+// The problem sets, with one runner per part (made once: settling the piles takes a while).
+struct PartProblems {
+  std::unique_ptr<datasets::PickProblemRunner> runner;
+  std::vector<datasets::PickProblem> problems;
+};
+std::vector<PartProblems>& Problems() {
+  static std::vector<PartProblems> sets = [] {
+    const std::string root = BINPICK_SOURCE_DIR;
+    const planning::PlanningCell cell = planning::PlanningCellFromFile(root + "/data/cells/tless_bin.json");
+    std::vector<PartProblems> out;
+    const std::pair<const char*, int> parts[] = {{"obj_04", 70}, {"obj_19", 70}, {"obj_25", 60}};
+    for (const auto& [name, count] : parts) {
+      const auto mesh = geometry::LoadMesh(root + "/data/parts/tless/" + name + ".stl", geometry::LengthUnit::kMillimetre);
+      const auto grasps = grasp::GenerateGrasps(mesh, cell.gripper.parallel);
+      datasets::PickProblemOptions options;
+      options.problems = count;
+      options.seed = 7700;
+      PartProblems set{std::make_unique<datasets::PickProblemRunner>(cell, mesh), {}};
+      int refused = 0;
+      set.problems = datasets::MakePickProblems(
+          cell, mesh, grasps, options, {}, [&](const datasets::PickProblem& p) { return set.runner->Eligible(p); }, &refused);
+      std::fprintf(stderr, "%s: %zu problems (%d more grasps that hold had a goal without collision-free IK)\n", name,
+                   set.problems.size(), refused);
+      out.push_back(std::move(set));
+    }
+    return out;
+  }();
+  return sets;
+}
+
+void PickPlace(benchmark::State& state, bool ompl_defaults) {
+  auto& sets = Problems();
+  std::vector<std::pair<std::size_t, std::size_t>> problems;  // (set, problem)
+  for (std::size_t r = 0; r < sets.size(); ++r) {
+    for (std::size_t k = 0; k < sets[r].problems.size(); ++k) problems.emplace_back(r, k);
+  }
+  planning::JointPlannerOptions options;
+  options.planner = static_cast<planning::PlannerKind>(state.range(0));
+  options.ompl_defaults = ompl_defaults;
+  options.seed = 7701;
+  std::vector<double> ms;
+  int eligible = 0, planned = 0, dense_failures = 0;
+  double execution = 0;
+  std::map<std::string, int> failures;
+  for (auto _ : state) {  // One iteration: every problem once.
+    for (const auto& [r, k] : problems) {
+      const datasets::PickRun run = sets[r].runner->Run(sets[r].problems[k], options);
+      state.PauseTiming();  // The dense check and the bookkeeping are not planning.
+      if (!run.eligible) ++failures["not eligible: " + run.not_eligible];
+      if (run.eligible) {
+        ms.push_back(run.planning_ms);
+        ++eligible;
+        if (run.ok) {
+          ++planned;
+        } else {
+          ++failures[run.failure.substr(0, run.failure.find(':', run.failure.find(':') + 1))];
+        }
+      }
+      if (run.ok) {
+        execution += run.execution_s;
+        if (!run.dense_ok) {
+          ++dense_failures;
+          std::fprintf(stderr, "dense check failed: %s\n", run.dense_failure.c_str());
+        }
+      }
+      state.ResumeTiming();
+    }
+  }
+  std::sort(ms.begin(), ms.end());
+  const auto at = [&ms](double f) { return ms.empty() ? 0.0 : ms[std::min(ms.size() - 1, static_cast<std::size_t>(f * ms.size()))]; };
+  state.counters["success_rate"] = eligible > 0 ? static_cast<double>(planned) / eligible : 0.0;
+  state.counters["problems"] = static_cast<double>(problems.size());
+  state.counters["eligible"] = eligible;
+  state.counters["median_ms"] = at(0.5);
+  state.counters["p95_ms"] = at(0.95);
+  state.counters["dense_failures"] = dense_failures;
+  state.counters["execution_s"] = planned > 0 ? execution / planned : 0.0;
+  for (const auto& [why, n] : failures) std::fprintf(stderr, "  %s x%d\n", why.c_str(), n);
+}
+
+void BM_PickPlace(benchmark::State& s) { PickPlace(s, false); }
+void BM_PickPlace_Baseline(benchmark::State& s) { PickPlace(s, true); }
+BENCHMARK(BM_PickPlace)->DenseRange(0, 3)->Iterations(1)->Unit(benchmark::kSecond);
+BENCHMARK(BM_PickPlace_Baseline)->DenseRange(0, 3)->Iterations(1)->Unit(benchmark::kSecond);
 
 BENCHMARK(BM_UrIk)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_UrIk_Baseline)->Unit(benchmark::kMicrosecond);
