@@ -90,6 +90,9 @@ binpick_test(NAME planning_test LABEL unit
           planning/time_parameterization_test.cpp planning/cartesian_path_test.cpp
           planning/pick_place_test.cpp planning/numeric_ik_test.cpp planning/cell_test.cpp
   LIBS binpick::planning)
+binpick_test(NAME occupancy_planning_test LABEL integration
+  SOURCES planning/occupancy_planning_test.cpp
+  LIBS binpick::planning binpick::perception binpick::datasets)
 binpick_test(NAME pick_place_accuracy_test LABEL accuracy
   SOURCES planning/pick_place_accuracy_test.cpp
   LIBS binpick::planning binpick::datasets binpick::grasp)
