@@ -1,13 +1,15 @@
 // Planning (issue 7).
 // - BM_PickPlace/<planner>: 200 pick-and-place problems in the default cell
-//   (data/cells/tless_bin.json: the UR5e with the 2F-85-class gripper, the KLT bin, the tray),
-//   piles of 30 settled T-LESS parts (7 piles of obj_04, 7 of obj_19, 6 of obj_25, 10 problems
-//   each, seed 7700), a grasp on each problem's part that holds it at its true pose, a place on
-//   the tray: the whole plan from the home joints (pre-grasp to retreat); one iteration plans
-//   every problem once (Time: the whole set). planner: 0 RRTConnect (the default), 1 RRT, 2 KPIECE1, 3 BiTRRT. Counters:
-//   success_rate (plans over problems whose goals have collision-free IK), eligible, median_ms
-//   and p95_ms of the planning time, dense_failures (plans failing the independent 1 mm check),
-//   execution_s (mean trajectory duration at 250 mm/s).
+//   (data/cells/tless_bin.json: the UR5e with the 2F-85-class gripper, the KLT bin, the tray):
+//   piles of 30 settled T-LESS parts (seed 7700; 30 problems on obj_04, 90 on obj_19, 80 on
+//   obj_25, at most 10 a pile; a part short of its count leaves the rest to the next), a grasp
+//   on a part no other lies on that holds it at its true pose, with collision-free IK at every
+//   goal (the others are counted and left out), a place on the tray. The whole plan from the
+//   home joints (pre-grasp to retreat); one iteration plans every problem once (Time: the whole
+//   set). planner: 0 RRTConnect (the default), 1 RRT, 2 KPIECE1, 3 BiTRRT. Counters:
+//   success_rate (plans over problems), problems, eligible, median_ms and p95_ms of the planning
+//   time, dense_failures (plans failing the independent 1 mm check), execution_s (mean
+//   trajectory duration at 250 mm/s).
 // - BM_PickPlace_Baseline/<planner>: the same problems and pipeline with OMPL set up as its
 //   documentation does (its discrete motion validator at the default 1% resolution, its
 //   simplifySolution, no direct motion first): what the bounded motion validator and the
@@ -113,8 +115,12 @@ std::vector<PartProblems>& Problems() {
     const std::string root = BINPICK_SOURCE_DIR;
     const planning::PlanningCell cell = planning::PlanningCellFromFile(root + "/data/cells/tless_bin.json");
     std::vector<PartProblems> out;
-    const std::pair<const char*, int> parts[] = {{"obj_04", 70}, {"obj_19", 70}, {"obj_25", 60}};
-    for (const auto& [name, count] : parts) {
+    // 200 in all: a part whose piles give fewer (obj_04: grasps on its round body are often
+    // too close to a neighbour for the padded gripper) leaves the rest to the next.
+    const std::pair<const char*, int> parts[] = {{"obj_04", 30}, {"obj_19", 90}, {"obj_25", 80}};
+    int short_by = 0;
+    for (const auto& [name, wanted] : parts) {
+      const int count = wanted + short_by;
       const auto mesh = geometry::LoadMesh(root + "/data/parts/tless/" + name + ".stl", geometry::LengthUnit::kMillimetre);
       const auto grasps = grasp::GenerateGrasps(mesh, cell.gripper.parallel);
       datasets::PickProblemOptions options;
@@ -126,6 +132,7 @@ std::vector<PartProblems>& Problems() {
           cell, mesh, grasps, options, {}, [&](const datasets::PickProblem& p) { return set.runner->Eligible(p); }, &refused);
       std::fprintf(stderr, "%s: %zu problems (%d more grasps that hold had a goal without collision-free IK)\n", name,
                    set.problems.size(), refused);
+      short_by = count - static_cast<int>(set.problems.size());
       out.push_back(std::move(set));
     }
     return out;

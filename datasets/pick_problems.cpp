@@ -260,7 +260,7 @@ bool GoalsHaveFreeIk(planning::CollisionWorld& world, const planning::InverseKin
     ok = ok && free_ik(along_z(request.X_WP, -request.retreat_m), "retreat", nullptr);
     if (!request.target_object.empty()) world.SetEnabled(request.target_object, true);
   }
-  world.SetTool(tool);
+  if (request.tool) world.SetTool(tool);
   return ok;
 }
 

@@ -71,8 +71,9 @@ class CollisionWorld {
   /// `padding_m` (negative: the options' part_padding_m).
   void SetAttachedPart(const std::optional<std::pair<geometry::TriangleMesh, Eigen::Isometry3d>>& part,
                        double padding_m = -1);
-  /// The tool on the tip (replacing any before; empty: none). Its boxes may touch the tip's link,
-  /// each other and the held part. Throws spec::SpecError for a bad box or a name in use.
+  /// The tool on the tip (replacing any before, and every allowed pair that named the old tool's
+  /// boxes; empty: none). Its boxes may touch the tip's link, each other and the held part.
+  /// Throws spec::SpecError for a bad box or a name in use; nothing changes then.
   void SetTool(const std::vector<ToolBox>& boxes);
   /// Takes a fixed object out of the checks (false) or puts it back, e.g. the part being picked
   /// once it is held. Throws spec::SpecError for an unknown name.

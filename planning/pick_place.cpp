@@ -67,16 +67,16 @@ PickPlacePlan PickPlacePlanner::Plan(const PickPlaceRequest& request, const spec
   // no stage's allowances.
   struct Restore {
     CollisionWorld& world;
-    std::vector<ToolBox> tool;
+    std::optional<std::vector<ToolBox>> tool;  // The world's own, when the request brought one.
     std::string target;
     std::vector<std::pair<std::string, std::string>> allowed;
     ~Restore() {
       world.SetAttachedPart(std::nullopt);
-      world.SetTool(tool);
+      if (tool) world.SetTool(*tool);
       if (!target.empty()) world.SetEnabled(target, true);
       for (const auto& [a, b] : allowed) world.Forbid(a, b);
     }
-  } restore{world_, world_.tool(), request.target_object, {}};
+  } restore{world_, request.tool ? std::optional(world_.tool()) : std::nullopt, request.target_object, {}};
   if (request.tool) world_.SetTool(*request.tool);  // Throws before anything else changed.
   world_.SetAttachedPart(std::nullopt);
   // Allows a pair for one stage (pairs the world already allowed are left alone).
@@ -273,7 +273,7 @@ int CheckPlan(CollisionWorld& world, const PickPlaceRequest& request, const Pick
     states += n;
   }
   world.SetAttachedPart(std::nullopt);
-  world.SetTool(tool);
+  if (request.tool) world.SetTool(tool);
   if (!request.target_object.empty()) world.SetEnabled(request.target_object, true);
   return states;
 }
