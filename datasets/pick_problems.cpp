@@ -230,12 +230,11 @@ bool GoalsHaveFreeIk(planning::CollisionWorld& world, const planning::InverseKin
     }
     return false;
   };
-  const auto along_z = [](const Eigen::Isometry3d& X, double d) { return X * Eigen::Translation3d(0, 0, d); };
   bool ok = true;
   if (request.tool) world.SetTool(*request.tool);
   world.SetAttachedPart(std::nullopt);
   Eigen::VectorXd q_grasp;
-  ok = ok && free_ik(along_z(request.X_WG, -request.min_approach_m), "pre-grasp", nullptr);
+  ok = ok && free_ik(planning::AlongToolZ(request.X_WG, -request.min_approach_m), "pre-grasp", nullptr);
   if (!request.target_object.empty()) {
     for (const auto& t : world.tool()) allow(t.name, request.target_object);
   }
@@ -252,12 +251,12 @@ bool GoalsHaveFreeIk(planning::CollisionWorld& world, const planning::InverseKin
     ok = free_ik(X_WLift, "lift", nullptr);
     forbid_all();
     world.SetAttachedPart(request.part);  // The world's padding from the transfer on.
-    ok = ok && free_ik(along_z(request.X_WP, -request.place_approach_m), "pre-place", nullptr);
+    ok = ok && free_ik(planning::AlongToolZ(request.X_WP, -request.place_approach_m), "pre-place", nullptr);
     for (const auto& name : request.place_support) allow("attached_part", name);
     ok = ok && free_ik(request.X_WP, "place", nullptr);
     forbid_all();
     world.SetAttachedPart(std::nullopt);
-    ok = ok && free_ik(along_z(request.X_WP, -request.retreat_m), "retreat", nullptr);
+    ok = ok && free_ik(planning::AlongToolZ(request.X_WP, -request.retreat_m), "retreat", nullptr);
     if (!request.target_object.empty()) world.SetEnabled(request.target_object, true);
   }
   if (request.tool) world.SetTool(tool);

@@ -33,13 +33,9 @@ PickPlacePlanner::PickPlacePlanner(CollisionWorld& world, const InverseKinematic
   timing_.Validate(ik_.chain().dof());
 }
 
-namespace {
-
 Eigen::Isometry3d AlongToolZ(const Eigen::Isometry3d& X, double distance) {
   return X * Eigen::Translation3d(0, 0, distance);
 }
-
-}  // namespace
 
 PickPlacePlan PickPlacePlanner::Plan(const PickPlaceRequest& request, const spec::StopCondition& stop) {
   const auto t0 = std::chrono::steady_clock::now();

@@ -59,6 +59,9 @@ struct PickPlaceRequest {
   double lift_touch_margin_m = 0.005;
 };
 
+/// X moved `distance` along its own z (the tool's axis): the pre-grasp is AlongToolZ(X_WG, -d).
+Eigen::Isometry3d AlongToolZ(const Eigen::Isometry3d& X, double distance);
+
 enum class PickPlaceStage { kPreGrasp, kApproach, kLift, kPrePlace, kTransfer, kPlace, kRetreat };
 std::string StageName(PickPlaceStage stage);
 
