@@ -1,19 +1,20 @@
 // Planning (issue 7).
 // - BM_PickPlace/<planner>: 200 pick-and-place problems in the default cell
 //   (data/cells/tless_bin.json: the UR5e with the 2F-85-class gripper, the KLT bin, the tray):
-//   piles of 30 settled T-LESS parts (seed 8800; 30 problems on obj_04, 90 on obj_19, 80 on
+//   piles of 30 settled T-LESS parts (seed 9300; 30 problems on obj_04, 90 on obj_19, 80 on
 //   obj_25, at most 10 a pile; a part short of its count leaves the rest to the next), a grasp
 //   on a part no other lies on that holds it at its true pose, with collision-free IK at every
 //   goal (the others are counted and left out), a place on the tray. The whole plan from the
 //   home joints (pre-grasp to retreat); one iteration plans every problem once (Time: the whole
 //   set). planner: 0 RRTConnect (the default), 1 RRT, 2 KPIECE1, 3 BiTRRT. Counters:
 //   success_rate (plans over problems), problems, eligible, median_ms and p95_ms of the planning
-//   time, dense_failures (plans failing the independent 1 mm check), execution_s (mean
-//   trajectory duration at 250 mm/s).
+//   time (the planner's own 1 mm check of each segment included), dense_failures (plans failing
+//   the independent 1 mm check), replanned (segments the planner's check sent back to be planned
+//   at 1 mm), execution_s (mean trajectory duration at 250 mm/s).
 // - BM_PickPlace_Baseline/<planner>: the same problems and pipeline with OMPL set up as its
 //   documentation does (its discrete motion validator at the default 1% resolution, its
-//   simplifySolution, no direct motion first): what the bounded motion validator and the
-//   direct-first search buy.
+//   simplifySolution, no direct motion first, no check of its own segments): what the bounded
+//   motion validator, the direct-first search and the segment check buy.
 // UR5e inverse kinematics from the repo's URDF:
 // - BM_UrIk: planning::UrInverseKinematics::Solve (all solutions within the limits, polished on
 //   the URDF's kinematics) for 1000 random reachable poses (fixed seed), against
@@ -125,7 +126,7 @@ std::vector<PartProblems>& Problems() {
       const auto grasps = grasp::GenerateGrasps(mesh, cell.gripper.parallel);
       datasets::PickProblemOptions options;
       options.problems = count;
-      options.seed = 8800;  // Development used 7700.
+      options.seed = 9300;  // Development used 7700; 8800 showed a lift grazing a neighbour between checks.
       PartProblems set{std::make_unique<datasets::PickProblemRunner>(cell, mesh), {}};
       int refused = 0;
       set.problems = datasets::MakePickProblems(
@@ -150,15 +151,18 @@ void PickPlace(benchmark::State& state, bool ompl_defaults) {
   options.planner = static_cast<planning::PlannerKind>(state.range(0));
   options.ompl_defaults = ompl_defaults;
   options.seed = 7701;
+  planning::SegmentCheckOptions check;
+  check.enabled = !ompl_defaults;
   std::vector<double> ms;
-  int eligible = 0, planned = 0, dense_failures = 0;
+  int eligible = 0, planned = 0, dense_failures = 0, replanned = 0;
   double execution = 0;
   std::map<std::string, int> failures;
   for (auto _ : state) {  // One iteration: every problem once.
     for (const auto& [r, k] : problems) {
-      const datasets::PickRun run = sets[r].runner->Run(sets[r].problems[k], options);
+      const datasets::PickRun run = sets[r].runner->Run(sets[r].problems[k], options, 0.001, check);
       state.PauseTiming();  // The dense check and the bookkeeping are not planning.
       if (!run.eligible) ++failures["not eligible: " + run.not_eligible];
+      replanned += run.replanned;
       if (run.eligible) {
         ms.push_back(run.planning_ms);
         ++eligible;
@@ -186,6 +190,7 @@ void PickPlace(benchmark::State& state, bool ompl_defaults) {
   state.counters["median_ms"] = at(0.5);
   state.counters["p95_ms"] = at(0.95);
   state.counters["dense_failures"] = dense_failures;
+  state.counters["replanned"] = replanned;
   state.counters["execution_s"] = planned > 0 ? execution / planned : 0.0;
   for (const auto& [why, n] : failures) std::fprintf(stderr, "  %s x%d\n", why.c_str(), n);
 }

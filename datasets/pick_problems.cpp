@@ -290,15 +290,17 @@ bool PickProblemRunner::Eligible(const PickProblem& problem, std::string* why) {
   return GoalsHaveFreeIk(pile.world.world, *pile.ik, PickRequest(problem, cell_, mesh_, cell_.home), why);
 }
 
-PickRun PickProblemRunner::Run(const PickProblem& problem, const planning::JointPlannerOptions& planner, double dense_step_m) {
+PickRun PickProblemRunner::Run(const PickProblem& problem, const planning::JointPlannerOptions& planner, double dense_step_m,
+                               const planning::SegmentCheckOptions& check) {
   Pile& pile = PileOf(problem);
   PickRun run;
   const planning::PickPlaceRequest request = PickRequest(problem, cell_, mesh_, cell_.home);
   run.eligible = GoalsHaveFreeIk(pile.world.world, *pile.ik, request, &run.not_eligible);
-  planning::PickPlacePlanner pick_planner(pile.world.world, *pile.ik, planner);
+  planning::PickPlacePlanner pick_planner(pile.world.world, *pile.ik, planner, {}, check);
   const planning::PickPlacePlan plan = pick_planner.Plan(request);
   run.ok = plan.ok;
   run.planning_ms = plan.planning_ms;
+  run.replanned = plan.replanned;
   for (const auto& seg : plan.segments) run.stage_ms.emplace_back(planning::StageName(seg.stage), seg.planning_ms);
   if (!plan.ok) {
     run.failure = planning::StageName(plan.failed_stage) + ": " + plan.cause;

@@ -86,6 +86,7 @@ struct PickRun {
   bool ok = false;          ///< Planned.
   std::string failure;      ///< Stage and cause when not.
   double planning_ms = 0;
+  int replanned = 0;        ///< Segments the planner's own check sent back (PickPlacePlan::replanned).
   std::vector<std::pair<std::string, double>> stage_ms;  ///< Planning time per stage.
   double execution_s = 0;
   int dense_states = 0;     ///< States the independent check (1 mm) went through.
@@ -102,8 +103,10 @@ class PickProblemRunner {
   ~PickProblemRunner();
   /// Whether every goal has collision-free IK (GoalsHaveFreeIk), and if not, which.
   bool Eligible(const PickProblem& problem, std::string* why = nullptr);
-  /// Throws what planning throws for bad options.
-  PickRun Run(const PickProblem& problem, const planning::JointPlannerOptions& planner, double dense_step_m = 0.001);
+  /// Plans with these options (`check`: the planner's own check of its segments) and checks the
+  /// plan at `dense_step_m`. Throws what planning throws for bad options.
+  PickRun Run(const PickProblem& problem, const planning::JointPlannerOptions& planner, double dense_step_m = 0.001,
+              const planning::SegmentCheckOptions& check = {});
 
  private:
   struct Pile;

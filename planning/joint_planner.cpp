@@ -268,16 +268,24 @@ int DenseCheck(const CollisionWorld& world, const std::vector<Eigen::VectorXd>& 
     return d;
   };
   for (std::size_t k = 0; k + 1 < path.size(); ++k) {
-    // Subdivide [0, 1] until no tip point moves more than tcp_step between neighbouring samples.
-    std::vector<double> ts = {0.0, 1.0};
-    std::vector<Eigen::Isometry3d> tip = {chain.Forward(path[k]), chain.Forward(path[k + 1])};
-    for (std::size_t i = 0; i + 1 < ts.size();) {
-      if (moved(tip[i], tip[i + 1]) > tcp_step_m && ts[i + 1] - ts[i] > 1e-9) {
-        const double mid = 0.5 * (ts[i] + ts[i + 1]);
-        ts.insert(ts.begin() + static_cast<std::ptrdiff_t>(i + 1), mid);
-        tip.insert(tip.begin() + static_cast<std::ptrdiff_t>(i + 1), chain.Forward(path[k] + mid * (path[k + 1] - path[k])));
+    // Subdivide [0, 1] until no tip point moves more than tcp_step between neighbouring samples
+    // (depth first, so the samples come out in order).
+    std::vector<double> ts = {0.0};
+    struct Span {
+      double t0, t1;
+      Eigen::Isometry3d X0, X1;
+    };
+    std::vector<Span> stack = {{0.0, 1.0, chain.Forward(path[k]), chain.Forward(path[k + 1])}};
+    while (!stack.empty()) {
+      Span s = stack.back();
+      stack.pop_back();
+      if (moved(s.X0, s.X1) > tcp_step_m && s.t1 - s.t0 > 1e-9) {
+        const double mid = 0.5 * (s.t0 + s.t1);
+        const Eigen::Isometry3d X_mid = chain.Forward(path[k] + mid * (path[k + 1] - path[k]));
+        stack.push_back({mid, s.t1, X_mid, s.X1});  // The later half after the earlier one.
+        stack.push_back({s.t0, mid, s.X0, X_mid});
       } else {
-        ++i;
+        ts.push_back(s.t1);
       }
     }
     for (double t : ts) {

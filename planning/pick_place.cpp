@@ -1,5 +1,6 @@
 #include "planning/pick_place.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -26,11 +27,18 @@ double PickPlacePlan::duration() const {
   return d;
 }
 
+void SegmentCheckOptions::Validate() const {
+  for (double d : {tcp_step_m, fine_point_travel_m}) {
+    if (!(std::isfinite(d) && d > 0)) throw spec::SpecError("segment check", "tcp_step_m and fine_point_travel_m must be finite and > 0");
+  }
+}
+
 PickPlacePlanner::PickPlacePlanner(CollisionWorld& world, const InverseKinematics& ik, JointPlannerOptions planner,
-                                   TimingLimits timing)
-    : world_(world), ik_(ik), planner_options_(planner), timing_(std::move(timing)) {
+                                   TimingLimits timing, SegmentCheckOptions check)
+    : world_(world), ik_(ik), planner_options_(planner), timing_(std::move(timing)), check_(check) {
   planner_options_.Validate();
   timing_.Validate(ik_.chain().dof());
+  check_.Validate();
 }
 
 Eigen::Isometry3d AlongToolZ(const Eigen::Isometry3d& X, double distance) {
@@ -53,6 +61,9 @@ PickPlacePlan PickPlacePlanner::Plan(const PickPlaceRequest& request, const spec
   const Eigen::Isometry3d X_BW = world_.X_WB().inverse();
   PickPlacePlan plan;
   const JointPlanner planner(world_, planner_options_);
+  JointPlannerOptions fine_options = planner_options_;
+  fine_options.max_point_travel_m = std::min(fine_options.max_point_travel_m, check_.fine_point_travel_m);
+  const JointPlanner fine(world_, fine_options);
   if (!request.target_object.empty() && !world_.HasObject(request.target_object)) {
     throw spec::SpecError("target_object", "no object \"" + request.target_object + "\" in the world");
   }
@@ -119,8 +130,21 @@ PickPlacePlan PickPlacePlanner::Plan(const PickPlaceRequest& request, const spec
     why = "every IK solution collides (nearest: " + c.a + " touches " + c.b + ")";
     return std::nullopt;
   };
+  // Whether a path passes the dense check in the world as it is now (`why`: what touched).
+  auto dense_ok = [&](const std::vector<Eigen::VectorXd>& path, std::string& why) {
+    return !check_.enabled || path.size() < 2 || DenseCheck(world_, path, check_.tcp_step_m, &why) >= 0;
+  };
   auto joint_move = [&](PickPlaceStage stage, const Eigen::VectorXd& from, const Eigen::VectorXd& to) -> bool {
-    const JointPath p = planner.Plan(from, to, stop);
+    JointPath p = planner.Plan(from, to, stop);
+    std::string why;
+    if (p.status == PlanStatus::kSuccess && !dense_ok(p.waypoints, why)) {
+      ++plan.replanned;
+      p = fine.Plan(from, to, stop);
+      if (p.status == PlanStatus::kSuccess && !dense_ok(p.waypoints, why)) {
+        fail(stage, "fails the dense check when planned at " + std::to_string(check_.fine_point_travel_m * 1000) + " mm: " + why);
+        return false;
+      }
+    }
     if (p.status != PlanStatus::kSuccess) {
       fail(stage, PlanStatusName(p.status) + (p.detail.empty() ? "" : ": " + p.detail));
       return false;
@@ -128,12 +152,27 @@ PickPlacePlan PickPlacePlanner::Plan(const PickPlaceRequest& request, const spec
     add(stage, p.waypoints);
     return true;
   };
+  // A straight tool line whose free part passes the dense check: planned again at the fine
+  // resolution when it does not; what is left failing becomes a blocked line of no length.
+  auto straight = [&](const Eigen::VectorXd& from, const Eigen::Isometry3d& X_WT) {
+    CartesianPath p = StraightLine(ik_, planner, from, X_BW * X_WT);
+    std::string why;
+    if (dense_ok(p.waypoints, why)) return p;
+    ++plan.replanned;
+    p = StraightLine(ik_, fine, from, X_BW * X_WT);
+    if (dense_ok(p.waypoints, why)) return p;
+    p.ok = false;
+    p.fraction = 0;
+    p.waypoints.resize(1);
+    p.reason = "fails the dense check: " + why;
+    return p;
+  };
   auto line = [&](PickPlaceStage stage, const Eigen::VectorXd& from, const Eigen::Isometry3d& X_WT, Eigen::VectorXd& end) -> bool {
     if (stop.ShouldStop()) {
       fail(stage, "cancelled");
       return false;
     }
-    const CartesianPath p = StraightLine(ik_, planner, from, X_BW * X_WT);
+    const CartesianPath p = straight(from, X_WT);
     if (!p.ok) {
       fail(stage, p.reason);
       return false;
@@ -161,7 +200,7 @@ PickPlacePlan PickPlacePlanner::Plan(const PickPlaceRequest& request, const spec
     if (world_.InCollision(q_grasp)) continue;
     any_free = true;
     if (stop.ShouldStop()) return fail(PickPlaceStage::kApproach, "cancelled");
-    const CartesianPath back = StraightLine(ik_, planner, q_grasp, X_BW * AlongToolZ(request.X_WG, -length));
+    const CartesianPath back = straight(q_grasp, AlongToolZ(request.X_WG, -length));
     if (back.ok || back.fraction * length >= request.min_approach_m - 1e-9) {
       approach.assign(back.waypoints.rbegin(), back.waypoints.rend());
       break;
@@ -208,7 +247,7 @@ PickPlacePlan PickPlacePlanner::Plan(const PickPlaceRequest& request, const spec
       const double azimuth = (attempt - 2) * M_PI / 2, tilt = attempt == 0 ? 0.0 : M_PI / 6;
       X_WLift.translation() += request.lift_m * Eigen::Vector3d(std::tan(tilt) * std::cos(azimuth), std::tan(tilt) * std::sin(azimuth), 1);
     }
-    lift = StraightLine(ik_, planner, q, X_BW * X_WLift);
+    lift = straight(q, X_WLift);
     if (!lift.ok) {
       static const char* kNames[] = {"up", "back along the approach", "up and +x", "up and +y", "up and -x", "up and -y"};
       lift_why += (lift_why.empty() ? "" : "; ") + std::string(kNames[attempt]) + ": " + lift.reason;

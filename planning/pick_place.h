@@ -76,12 +76,25 @@ struct PickPlaceSegment {
   double planning_ms = 0;  ///< Since the previous segment was planned (or the call began).
 };
 
+/// The planner's own check of what it returns. The motion validator checks a motion at states
+/// up to max_point_travel_m apart (5 mm); a held part padded by 2 mm can graze a neighbour between
+/// two of them. So each segment is put through DenseCheck (TCP steps of tcp_step_m) in the world
+/// as that segment has it, as CheckPlan will; one that fails is planned again with the motion
+/// bound at fine_point_travel_m, and the stage fails when that one fails the check too.
+struct SegmentCheckOptions {
+  bool enabled = true;
+  double tcp_step_m = 0.001;
+  double fine_point_travel_m = 0.001;
+  void Validate() const;  ///< Throws spec::SpecError for non-positive or non-finite steps.
+};
+
 struct PickPlacePlan {
   bool ok = false;
   PickPlaceStage failed_stage = PickPlaceStage::kPreGrasp;
   std::string cause;  ///< e.g. "no IK: out of reach ...", "start in collision: wrist_3_link touches bin".
   std::vector<PickPlaceSegment> segments;  ///< In execution order (the ones planned so far on failure).
-  double planning_ms = 0;
+  double planning_ms = 0;             ///< The dense checks of the segments included.
+  int replanned = 0;                  ///< Segments planned again at the fine resolution.
   [[nodiscard]] double duration() const;
 };
 
@@ -97,7 +110,7 @@ class PickPlacePlanner {
   /// The world (its held part is set while planning and cleared at the end) and the IK must
   /// outlive the planner.
   PickPlacePlanner(CollisionWorld& world, const InverseKinematics& ik, JointPlannerOptions planner = {},
-                   TimingLimits timing = {});
+                   TimingLimits timing = {}, SegmentCheckOptions check = {});
   /// Throws spec::SpecError for a malformed request (sizes, NaN); everything else is the plan's
   /// status.
   [[nodiscard]] PickPlacePlan Plan(const PickPlaceRequest& request, const spec::StopCondition& stop = {});
@@ -107,6 +120,7 @@ class PickPlacePlanner {
   const InverseKinematics& ik_;
   JointPlannerOptions planner_options_;
   TimingLimits timing_;
+  SegmentCheckOptions check_;
 };
 
 }  // namespace binpick::planning

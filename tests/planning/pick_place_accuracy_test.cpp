@@ -29,12 +29,13 @@ TEST(PickPlaceAccuracy, PlansNinetyNinePercentAndEveryPlanPassesTheDenseCheck) {
   const auto problems = MakePickProblems(
       cell, mesh, grasps, options, {}, [&](const PickProblem& p) { return runner.Eligible(p); }, &refused);
   ASSERT_EQ(problems.size(), 20u);
-  int planned = 0, dense_ok = 0;
-  std::vector<double> ms;
+  int planned = 0, dense_ok = 0, replanned = 0;
+  std::vector<double> ms, states;
   for (const PickProblem& p : problems) {
     const PickRun run = runner.Run(p, planning::JointPlannerOptions{});
     EXPECT_TRUE(run.eligible) << run.not_eligible;
     ms.push_back(run.planning_ms);
+    replanned += run.replanned;
     if (!run.ok) {
       ADD_FAILURE() << "not planned: " << run.failure;
       continue;
@@ -43,11 +44,14 @@ TEST(PickPlaceAccuracy, PlansNinetyNinePercentAndEveryPlanPassesTheDenseCheck) {
     EXPECT_TRUE(run.dense_ok) << run.dense_failure;
     EXPECT_GT(run.dense_states, 0);
     dense_ok += run.dense_ok;
+    states.push_back(run.dense_states);
   }
   std::sort(ms.begin(), ms.end());
+  std::sort(states.begin(), states.end());
   std::printf("%zu problems (%d more grasps refused: a goal without collision-free IK): %d planned, %d through the dense "
-              "check; planning median %.1f ms, worst %.1f ms\n",
-              problems.size(), refused, planned, dense_ok, ms[ms.size() / 2], ms.back());
+              "check (median %.0f states); planning median %.1f ms, worst %.1f ms; %d segments planned again finely\n",
+              problems.size(), refused, planned, dense_ok, states.empty() ? 0.0 : states[states.size() / 2], ms[ms.size() / 2],
+              ms.back(), replanned);
   EXPECT_GE(planned, static_cast<int>(problems.size()) * 99 / 100);
   EXPECT_EQ(dense_ok, planned);
 }

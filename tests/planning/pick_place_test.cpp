@@ -81,6 +81,54 @@ TEST(PickPlacePlanner, PlansEveryStageAndEveryPathPassesTheDenseCheck) {
   std::printf("\n");
 }
 
+// A motion validator far coarser than the held part's clearance steps over a thin plate between
+// the bin and the tray; the planner's own dense check of each segment catches it and plans that
+// segment again at the fine resolution, so what it returns passes CheckPlan.
+TEST(PickPlacePlanner, ASegmentFailingTheDenseCheckIsPlannedAgainFinely) {
+  Cell cell;
+  PickPlaceRequest request;
+  request.q_current = testing::Ur5eHome();
+  request.X_WG = Cell::ToolDown(cell.bin + Eigen::Vector3d(0.02, -0.01, 0.17));
+  request.X_WP = Cell::ToolDown(cell.tray + Eigen::Vector3d(0, 0.02, 0.20));
+  const Eigen::Isometry3d X_TP(Eigen::Translation3d(0, 0, 0.15));
+  request.part = std::make_pair(testing::CubeMesh(0.03), X_TP);
+  request.lift_m = 0.20;
+  JointPlannerOptions coarse;
+  coarse.max_point_travel_m = 10;  // One step: the ends of each motion only.
+  SegmentCheckOptions off;
+  off.enabled = false;
+  // Without the plate the transfer is the direct joint motion; the plate goes where the held
+  // part crosses y = 0 on it, across its way.
+  PickPlacePlan plan = PickPlacePlanner(cell.world, cell.ik, coarse, {}, off).Plan(request);
+  ASSERT_TRUE(plan.ok) << StageName(plan.failed_stage) << ": " << plan.cause;
+  ASSERT_EQ(plan.segments[3].stage, PickPlaceStage::kTransfer);
+  const auto& direct = plan.segments[3].path;
+  ASSERT_EQ(direct.size(), 2u);
+  Eigen::Vector3d crossing = Eigen::Vector3d::Zero();
+  for (int k = 0; k < 1000; ++k) {
+    const Eigen::Vector3d p = cell.chain.Forward(direct[0] + (k / 1000.0) * (direct[1] - direct[0])) * X_TP.translation();
+    if (p.y() <= 0) {
+      crossing = p;
+      break;
+    }
+  }
+  cell.world.AddBox("plate", Eigen::Isometry3d(Eigen::Translation3d(crossing)), {0.05, 0.002, 0.05});
+  std::string failure;
+  plan = PickPlacePlanner(cell.world, cell.ik, coarse, {}, off).Plan(request);
+  ASSERT_TRUE(plan.ok) << StageName(plan.failed_stage) << ": " << plan.cause;
+  EXPECT_LT(CheckPlan(cell.world, request, plan, 0.001, &failure), 0) << "the coarse plan should go through the plate";
+  EXPECT_NE(failure.find("transfer: segment 0"), std::string::npos) << failure;
+  EXPECT_NE(failure.find("plate"), std::string::npos) << failure;
+  EXPECT_EQ(plan.replanned, 0);
+  plan = PickPlacePlanner(cell.world, cell.ik, coarse).Plan(request);
+  ASSERT_TRUE(plan.ok) << StageName(plan.failed_stage) << ": " << plan.cause;
+  EXPECT_GE(plan.replanned, 1);
+  EXPECT_GT(CheckPlan(cell.world, request, plan, 0.001, &failure), 0) << failure;
+  SegmentCheckOptions bad;
+  bad.tcp_step_m = 0;
+  EXPECT_THROW(PickPlacePlanner(cell.world, cell.ik, {}, {}, bad), spec::SpecError);
+}
+
 TEST(PickPlacePlanner, FailuresNameTheStageAndTheCause) {
   Cell cell;
   PickPlacePlanner planner(cell.world, cell.ik);
