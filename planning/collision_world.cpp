@@ -49,6 +49,19 @@ std::pair<std::string, std::string> Key(const std::string& a, const std::string&
   return a < b ? std::make_pair(a, b) : std::make_pair(b, a);
 }
 
+// The object's world AABB as the box around its rotated local AABB. FCL's computeAABB takes the
+// box around the local AABB's bounding sphere for any rotated object, up to sqrt(3) times wider
+// per axis for a long link, which lets most link and part pairs through to the narrow phase.
+void ComputeTightAABB(fcl::CollisionObjectd& object) {
+  const fcl::AABBd& local = object.collisionGeometry()->aabb_local;
+  const fcl::Transform3d& T = object.getTransform();
+  const Eigen::Vector3d center = T * local.center();
+  const Eigen::Vector3d half = T.linear().cwiseAbs() * (0.5 * (local.max_ - local.min_));
+  auto& box = const_cast<fcl::AABBd&>(object.getAABB());  // FCL keeps it as a mutable cache.
+  box.min_ = center - half;
+  box.max_ = center + half;
+}
+
 }  // namespace
 
 geometry::TriangleMesh Inflated(const geometry::TriangleMesh& mesh, double padding) {
@@ -107,17 +120,24 @@ struct CollisionWorld::Impl {
   // are rebuilt on the next query after one (looking pairs up by name cost two thirds of a query).
   std::uint64_t version = 0;
   mutable std::uint64_t tables_version = ~std::uint64_t{0};
-  mutable std::vector<char> check_fixed;  // [posed i * fixed.size() + f]: the pair is checked.
+  // Per posed object i, the enabled fixed objects it is checked against, with their world boxes
+  // side by side (the box tests of a query, ~400 of them, were half its time chasing pointers).
+  struct FixedRef {
+    fcl::AABBd box;
+    std::size_t f = 0;
+  };
+  mutable std::vector<std::vector<FixedRef>> fixed_to_check;
   mutable std::vector<char> check_self;   // [i * posed.size() + j]: the pair is checked.
   void UpdateTables() const {
-    if (tables_version == version && check_fixed.size() == posed.size() * fixed.size() &&
-        check_self.size() == posed.size() * posed.size()) {
+    if (tables_version == version && fixed_to_check.size() == posed.size() && check_self.size() == posed.size() * posed.size()) {
       return;
     }
-    check_fixed.assign(posed.size() * fixed.size(), 0);
+    fixed_to_check.assign(posed.size(), {});
     check_self.assign(posed.size() * posed.size(), 0);
     for (std::size_t i = 0; i < posed.size(); ++i) {
-      for (std::size_t f = 0; f < fixed.size(); ++f) check_fixed[i * fixed.size() + f] = !Allowed(posed[i].name, fixed[f].name);
+      for (std::size_t f = 0; f < fixed.size(); ++f) {
+        if (fixed[f].enabled && !Allowed(posed[i].name, fixed[f].name)) fixed_to_check[i].push_back({fixed[f].object->getAABB(), f});
+      }
       for (std::size_t j = 0; j < posed.size(); ++j) {
         check_self[i * posed.size() + j] = posed[i].name != posed[j].name && !Allowed(posed[i].name, posed[j].name);
       }
@@ -155,10 +175,10 @@ struct CollisionWorld::Impl {
       for (const auto& [geometry, X_LG] : link.shapes) {
         const fcl::Transform3d T = ToFcl(X_WB * poses[link.pose_index] * X_LG);
         posed[k].object->setTransform(T);
-        posed[k].object->computeAABB();
+        ComputeTightAABB(*posed[k].object);
         if (posed[k].self) {
           posed[k].self->setTransform(T);
-          posed[k].self->computeAABB();
+          ComputeTightAABB(*posed[k].self);
         }
         ++k;
       }
@@ -166,11 +186,11 @@ struct CollisionWorld::Impl {
     const Eigen::Isometry3d X_WT = X_WB * poses.back();
     for (const ToolShape& t : tool) {
       posed[k].object->setTransform(ToFcl(X_WT * t.X_TB));
-      posed[k++].object->computeAABB();
+      ComputeTightAABB(*posed[k++].object);
     }
     if (attached) {
       posed[k].object->setTransform(ToFcl(X_WT * attached->second));
-      posed[k].object->computeAABB();
+      ComputeTightAABB(*posed[k].object);
     }
     return posed;
   }
@@ -291,7 +311,7 @@ void CollisionWorld::AddBox(const std::string& name, const Eigen::Isometry3d& X_
     if (f.name == name) throw spec::SpecError(name, "an object of this name is already in the world");
   }
   auto object = std::make_unique<fcl::CollisionObjectd>(std::make_shared<fcl::Boxd>(size.x(), size.y(), size.z()), ToFcl(X_WO));
-  object->computeAABB();
+  ComputeTightAABB(*object);
   impl_->fixed.push_back({name, std::move(object)});
   ++impl_->version;
 }
@@ -303,7 +323,7 @@ void CollisionWorld::AddMesh(const std::string& name, const geometry::TriangleMe
     if (f.name == name) throw spec::SpecError(name, "an object of this name is already in the world");
   }
   auto object = std::make_unique<fcl::CollisionObjectd>(MeshGeometry(mesh), ToFcl(X_WO));
-  object->computeAABB();
+  ComputeTightAABB(*object);
   impl_->fixed.push_back({name, std::move(object)});
   ++impl_->version;
 }
@@ -322,7 +342,7 @@ void CollisionWorld::SetOccupancy(const std::vector<std::pair<Eigen::Vector3d, d
     fcl::Transform3d T = fcl::Transform3d::Identity();
     T.translation() = centre;
     objects.push_back(std::make_unique<fcl::CollisionObjectd>(box, T));
-    objects.back()->computeAABB();
+    ComputeTightAABB(*objects.back());
   }
   auto manager = std::make_unique<fcl::DynamicAABBTreeCollisionManagerd>();
   std::vector<fcl::CollisionObjectd*> raw;
@@ -423,6 +443,7 @@ void CollisionWorld::SetTool(const std::vector<ToolBox>& boxes) {
 void CollisionWorld::SetEnabled(const std::string& object, bool enabled) {
   for (auto& f : impl_->fixed) {
     if (f.name == object) {
+      if (f.enabled != enabled) ++impl_->version;
       f.enabled = enabled;
       return;
     }
@@ -462,10 +483,9 @@ bool CollisionWorld::InCollision(const Eigen::VectorXd& q, Contact* contact) con
   for (std::size_t i = 0; i < posed.size(); ++i) {
     const std::string& name = posed[i].name;
     const auto& object = posed[i].object;
-    const std::size_t nf = impl_->fixed.size();
-    for (std::size_t f = 0; f < nf; ++f) {
-      const auto& fixed = impl_->fixed[f];
-      if (fixed.enabled && impl_->check_fixed[i * nf + f] && Touch(*object, *fixed.object)) return report(name, fixed.name);
+    const fcl::AABBd& box = object->getAABB();
+    for (const auto& ref : impl_->fixed_to_check[i]) {
+      if (box.overlap(ref.box) && Touch(*object, *impl_->fixed[ref.f].object)) return report(name, impl_->fixed[ref.f].name);
     }
     if (!impl_->voxels.empty() && !impl_->Allowed(name, "occupancy") && TouchesAny(*object, *impl_->occupancy)) {
       return report(name, "occupancy");
