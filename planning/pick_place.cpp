@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 
 #include "module/spec/error.h"
 
@@ -141,7 +142,9 @@ PickPlacePlan PickPlacePlanner::Plan(const PickPlaceRequest& request, const spec
       ++plan.replanned;
       p = fine.Plan(from, to, stop);
       if (p.status == PlanStatus::kSuccess && !dense_ok(p.waypoints, why)) {
-        fail(stage, "fails the dense check when planned at " + std::to_string(check_.fine_point_travel_m * 1000) + " mm: " + why);
+        char step[32];
+        std::snprintf(step, sizeof step, "%.2g mm", check_.fine_point_travel_m * 1000);
+        fail(stage, std::string("fails the dense check when planned at ") + step + ": " + why);
         return false;
       }
     }

@@ -94,7 +94,7 @@ struct PickPlacePlan {
   std::string cause;  ///< e.g. "no IK: out of reach ...", "start in collision: wrist_3_link touches bin".
   std::vector<PickPlaceSegment> segments;  ///< In execution order (the ones planned so far on failure).
   double planning_ms = 0;             ///< The dense checks of the segments included.
-  int replanned = 0;                  ///< Segments planned again at the fine resolution.
+  int replanned = 0;                  ///< Motions and lines (kept or only tried) planned again finely.
   [[nodiscard]] double duration() const;
 };
 
