@@ -150,7 +150,7 @@ using spec::cell::Rigid;
 void ReadDetection(const json& j, const std::string& file, const std::string& path, PoseEstimationParams& p) {
   CheckKeys(j, file, path, {"sampling_ratio", "angle_step_deg", "scene_sampling_factor", "reference_stride",
                             "max_peaks_per_reference", "cluster_translation_ratio", "cluster_rotation_deg",
-                            "clusters_to_refine", "clusters_per_result", "clusters_per_place", "icp_iterations", "inlier_ratio", "inlier_min_m", "nms_ratio", "max_shared_surface", "extra_passes",
+                            "clusters_to_refine", "clusters_per_result", "clusters_per_place", "icp_iterations", "inlier_ratio", "inlier_min_m", "nms_ratio", "max_shared_surface", "extra_passes", "found_confidence",
                             "model_samples"});
   const auto real = [&](const char* key, double& field) {
     if (j.contains(key)) field = Number(j[key], file, path + "." + key);
@@ -175,6 +175,7 @@ void ReadDetection(const json& j, const std::string& file, const std::string& pa
   real("max_shared_surface", p.max_shared_surface);
   integer("model_samples", p.model_samples);
   integer("extra_passes", p.extra_passes);
+  real("found_confidence", p.found_confidence);
   try {
     p.Validate();
   } catch (const geometry::GeometryError& e) {
@@ -183,6 +184,19 @@ void ReadDetection(const json& j, const std::string& file, const std::string& pa
 }
 
 }  // namespace
+
+PoseEstimationParams DetectionParamsFromJsonText(const std::string& text, const std::string& what,
+                                                 const PoseEstimationParams& base) {
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const json::parse_error& e) {
+    throw spec::SpecError(what, std::string("not valid JSON: ") + e.what());
+  }
+  PoseEstimationParams p = base;
+  ReadDetection(j, what, "detection", p);
+  return p;
+}
 
 namespace {
 

@@ -75,6 +75,12 @@ WorkType MakeWorkType(spec::WorkTypeId id, const std::string& name, const std::s
 WorkType MakeWorkTypeFromCloud(spec::WorkTypeId id, const std::string& name, const std::string& cloud_path,
                                geometry::LengthUnit unit, const PoseEstimationParams& detection = {});
 
+/// Detection parameters from a JSON object with the keys of a cell file's "detection" block
+/// (e.g. `{"extra_passes": 2}`), the others left at `base`'s. Throws spec::SpecError naming
+/// `what` and the field for bad JSON, unknown keys, wrong types or values out of range.
+PoseEstimationParams DetectionParamsFromJsonText(const std::string& text, const std::string& what,
+                                                 const PoseEstimationParams& base = {});
+
 /// Where pose models are cached: $BINPICK_CACHE_DIR, else $XDG_CACHE_HOME/binpick, else
 /// $HOME/.cache/binpick; empty when none of them is set.
 std::string DefaultCacheDir();

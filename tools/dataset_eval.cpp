@@ -37,6 +37,7 @@ struct EvalArgs {
   bool no_cache = false;
   std::string gripper;  ///< Non-empty: grasps are chosen and judged too.
   std::string cell;     ///< Where the gripper is defined (else the built-in ones).
+  std::string detection;  ///< JSON object of detection parameters (a cell file's "detection" keys).
 };
 
 double Median(std::vector<double> v) {
@@ -71,6 +72,8 @@ int RunEval(const EvalArgs& args) {
     return kExitBadInput;
   }
   return ReportingErrors(me, [&] {
+    const perception::PoseEstimationParams params =
+        args.detection.empty() ? perception::PoseEstimationParams{} : perception::DetectionParamsFromJsonText(args.detection, "--detection");
     const std::vector<datasets::BopModelInfo> infos = datasets::ReadBopModelsInfo(args.dataset);
     std::vector<datasets::BopModelInfo> chosen;
     for (const auto& info : infos) {
@@ -126,7 +129,7 @@ int RunEval(const EvalArgs& args) {
       const std::string model_path = (fs::path(args.dataset) / "models" / name).string();
       // The metrics take the symmetries from models_info.json, detection needs none.
       perception::WorkType type = perception::MakeWorkType(static_cast<spec::WorkTypeId>(info.obj_id), name, model_path,
-                                                           geometry::LengthUnit::kMillimetre, {}, false);
+                                                           geometry::LengthUnit::kMillimetre, params, false);
       evaluators[info.obj_id] = std::make_unique<datasets::PoseEvaluator>(type.mesh, info);
       if (info.symmetries_discrete.empty() && info.symmetries_continuous.empty()) {
         std::fprintf(stderr, "note: object %d has no symmetries in models_info.json; scored as asymmetric\n", info.obj_id);
@@ -296,6 +299,9 @@ void AddDatasetEvalCommand(CLI::App& dataset) {
                   "as the module runs it, cropped to the bin's inside with the bin as an obstacle (needs the "
                   "dataset's scenery.json)");
   cmd->add_option("--cell", args->cell, "cell file defining the grippers (with --gripper)");
+  cmd->add_option("--detection", args->detection,
+                  "detection parameters as a JSON object with the keys of a cell file's \"detection\" block, "
+                  "e.g. '{\"extra_passes\": 2}' (the others keep their defaults)");
   AddModelCacheOptions(cmd, args->cache, args->no_cache);
   cmd->callback([args] {
     const int code = RunEval(*args);

@@ -122,6 +122,28 @@ TEST(WorkTypes, WrittenGraspsAreReadBackAndTheRestOfTheFileStays) {
   EXPECT_THROW(WriteRegisteredGrasps((scratch.path() / "none.json").string(), 5, "cup", grasps), spec::SpecError);
 }
 
+TEST(WorkTypes, DetectionParametersFromJsonText) {
+  PoseEstimationParams base;
+  base.icp_iterations = 5;
+  const PoseEstimationParams p = DetectionParamsFromJsonText(R"({"extra_passes": 2, "found_confidence": 0.3})", "--detection", base);
+  EXPECT_EQ(p.extra_passes, 2);
+  EXPECT_DOUBLE_EQ(p.found_confidence, 0.3);
+  EXPECT_EQ(p.icp_iterations, 5);  // The rest are the base's.
+  const auto error = [](const std::string& text) {
+    try {
+      (void)DetectionParamsFromJsonText(text, "--detection");
+    } catch (const spec::SpecError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(error("{\"extra_passes\": ").find("not valid JSON"), std::string::npos);
+  EXPECT_NE(error(R"({"passes": 2})").find("detection.passes: unknown key"), std::string::npos) << error(R"({"passes": 2})");
+  EXPECT_NE(error(R"({"extra_passes": "2"})").find("must be an integer"), std::string::npos);
+  EXPECT_NE(error(R"({"found_confidence": 1.5})").find("found_confidence must be in [0, 1]"), std::string::npos);
+  EXPECT_NE(error("[1, 2]").find("must be an object"), std::string::npos);
+}
+
 TEST(WorkTypes, UnknownWorkTypeIsAClearError) {
   WorkTypeDatabase db("");
   db.Add(MakeWorkType(3, "obj_19", kParts + "/obj_19.stl", geometry::LengthUnit::kMillimetre));

@@ -259,6 +259,9 @@ TEST(Cli, DatasetEvalScoresEveryImageAndWritesBopResults) {
   const CliRun wrong_part = Binpick("dataset eval --dataset " + SmallDataset() + " --part 9");
   EXPECT_EQ(wrong_part.exit_code, 1);
   EXPECT_NE(wrong_part.output.find("the dataset has no object 9"), std::string::npos) << wrong_part.output;
+  const CliRun bad_params = Binpick("dataset eval --dataset " + SmallDataset() + " --detection '{\"extra_passes\": -1}'");
+  EXPECT_EQ(bad_params.exit_code, 1);
+  EXPECT_NE(bad_params.output.find("--detection: detection: pose estimation parameters: extra_passes must be >= 0"), std::string::npos) << bad_params.output;
   const CliRun missing = Binpick("dataset eval --dataset /nonexistent/ds");
   EXPECT_NE(missing.exit_code, 0);
   EXPECT_NE(missing.output.find("/nonexistent/ds"), std::string::npos) << missing.output;
