@@ -42,6 +42,7 @@ void PoseEstimationParams::Validate() const {
   if (!(nms_ratio > 0)) bad("nms_ratio must be positive");
   if (!(max_shared_surface >= 0 && max_shared_surface <= 1)) bad("max_shared_surface must be in [0, 1]");
   if (extra_passes < 0) bad("extra_passes must be >= 0");
+  if (!(found_confidence >= 0 && found_confidence <= 1)) bad("found_confidence must be in [0, 1]");
   if (model_samples < 100) bad("model_samples must be at least 100");
 }
 
@@ -426,7 +427,7 @@ PoseEstimator::PoseEstimator(const geometry::PointCloud& cloud, const PoseEstima
 namespace {
 
 constexpr char kMagic[8] = {'B', 'P', 'P', 'P', 'F', 'v', '0', '3'};
-constexpr std::uint64_t kFormatVersion = 3;
+constexpr std::uint64_t kFormatVersion = 4;  // 4: PoseEstimationParams::found_confidence.
 
 std::uint64_t Fnv(std::uint64_t h, const void* data, std::size_t bytes) {
   const auto* p = static_cast<const unsigned char*>(data);
@@ -465,7 +466,7 @@ namespace {
 std::uint64_t HashParams(std::uint64_t h, const PoseEstimationParams& p) {
   // Field by field (the struct may have padding).
   for (double x : {p.sampling_ratio, p.angle_step_deg, p.scene_sampling_factor, p.cluster_translation_ratio,
-                   p.cluster_rotation_deg, p.inlier_ratio, p.inlier_min_m, p.nms_ratio, p.max_shared_surface}) {
+                   p.cluster_rotation_deg, p.inlier_ratio, p.inlier_min_m, p.nms_ratio, p.max_shared_surface, p.found_confidence}) {
     h = Fnv(h, &x, sizeof x);
   }
   for (int x : {p.reference_stride, p.max_peaks_per_reference, p.clusters_to_refine, p.clusters_per_place, p.clusters_per_result,
@@ -1005,8 +1006,14 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
       const double surface = counted > 0 ? std::clamp(static_cast<double>(inliers - through) / counted, 0.0, 1.0) : 0.0;
       // A pose whose outline continues flush into the surrounding surface (a face of the model
       // laid into a plane, as on an empty bin floor) is not a part standing out of the scene.
+      // Where hardly any of the edge can be judged (the scene beyond it occluded by nearer parts,
+      // or unmeasured in the projector's shadow), the missing evidence counts as undecided (one
+      // half) rather than as against: below kEdgeEvidence judged pixels it is made up with
+      // halves.
+      constexpr int kEdgeEvidence = 20;
       const int edges = edge_supported + edge_flush;
-      const double outline = edges > 0 ? static_cast<double>(edge_supported) / edges : 0.0;
+      const double outline = edges >= kEdgeEvidence ? static_cast<double>(edge_supported) / edges
+                                                    : (edge_supported + 0.5 * (kEdgeEvidence - edges)) / kEdgeEvidence;
       det.confidence = surface * outline;
       det.surface = surface;
       det.outline = outline;
@@ -1084,6 +1091,8 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
   // misplaced, or a phantom straddling parts).
   std::vector<Detection> kept;
   std::vector<bool> claimed;
+  std::vector<bool> found_claimed;  // The pixels of the detections from found_confidence up.
+  std::size_t found = 0;
   const auto suppress = [&] {
     std::vector<std::size_t> order(all_detections.size());
     std::iota(order.begin(), order.end(), 0);
@@ -1093,6 +1102,8 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
     });
     kept.clear();
     claimed.assign(static_cast<std::size_t>(K.width) * K.height, false);
+    found_claimed.assign(claimed.size(), false);
+    found = 0;
     const double nms = m.params.nms_ratio * m.diameter;
     for (std::size_t i : order) {
       const Detection& d = all_detections[i];
@@ -1105,6 +1116,12 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
                                        [&](std::int32_t px) { return claimed[static_cast<std::size_t>(px)]; });
       if (static_cast<double>(taken) > m.params.max_shared_surface * static_cast<double>(all_explained[i].size())) continue;
       for (std::int32_t px : all_explained[i]) claimed[static_cast<std::size_t>(px)] = true;
+      // Found: a part is there (surface x outline; the twin test's doubt is about which way
+      // round it lies, not whether it is there).
+      if (d.surface * d.outline >= m.params.found_confidence) {
+        ++found;
+        for (std::int32_t px : all_explained[i]) found_claimed[static_cast<std::size_t>(px)] = true;
+      }
       kept.push_back(d);
       if (static_cast<int>(kept.size()) >= top_k) break;
     }
@@ -1113,19 +1130,20 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
   // wrong pose at the same place).
   run_pass(first_references, static_cast<std::size_t>(std::max(m.params.clusters_to_refine, m.params.clusters_per_result * top_k)));
   suppress();
-  // Fewer parts than asked for: a second pass votes from the scene points that no detection
-  // explains, five times as densely, and refines for the parts still missing. In a full bin
+  // Fewer parts than asked for found (from found_confidence up): a second pass votes from the
+  // scene points that no such detection explains, five times as densely, and refines for the
+  // parts still missing. In a full bin
   // the first pass's references are spread over every part; the second puts them where parts
   // were missed.
   for (int pass = 1; pass <= m.params.extra_passes && !stop.ShouldStop(); ++pass) {
-    const std::size_t missing = static_cast<std::size_t>(top_k) - std::min(kept.size(), static_cast<std::size_t>(top_k));
+    const std::size_t missing = static_cast<std::size_t>(top_k) - std::min(found, static_cast<std::size_t>(top_k));
     if (missing == 0) break;
     std::vector<std::size_t> unexplained;
     for (std::size_t i = 0; i < scene.size(); ++i) {
       const Eigen::Vector2d uv = K.Project(scene[i].p.cast<double>());
       const long u = std::lround(uv.x()), v = std::lround(uv.y());
       if (u < 0 || v < 0 || u >= K.width || v >= K.height) continue;
-      if (!claimed[static_cast<std::size_t>(v) * K.width + static_cast<std::size_t>(u)]) unexplained.push_back(i);
+      if (!found_claimed[static_cast<std::size_t>(v) * K.width + static_cast<std::size_t>(u)]) unexplained.push_back(i);
     }
     const std::size_t dense = std::max<std::size_t>(1, stride / 5);
     std::vector<std::size_t> again;

@@ -46,6 +46,10 @@ struct PoseEstimationParams {
   /// While fewer parts than asked were found, vote again (up to this many times) from the
   /// scene points no detection explains.
   int extra_passes = 1;
+  /// For the extra passes a detection counts as a part found, and its pixels as explained, from
+  /// this surface x outline up (the confidence without the twin test's doubt) (weaker ones, often a wrong pose or a phantom, fill the list when every
+  /// part is asked for, and would keep the passes from running).
+  double found_confidence = 0.5;
   int model_samples = 12000;       ///< Surface samples for verification (1 in 8 for ICP).
   void Validate() const;
 };
@@ -57,7 +61,8 @@ struct Detection {
   /// pose, with depth measured) that the measured depth confirms within the inlier band, less
   /// the fraction it contradicts (measured behind the model: seen through it), times (outline)
   /// the fraction of the silhouette's edge where the scene beyond lies behind the model rather
-  /// than flush with it. A fully visible, well-aligned part scores near 1; a half-buried one
+  /// than flush with it (where fewer than 20 edge pixels can be judged, occluded or unmeasured
+  /// beyond, the missing ones count one half). A fully visible, well-aligned part scores near 1; a half-buried one
   /// about 0.5; a model face laid into a plane near 0. For a part with a near-symmetric twin,
   /// times the twin test's certainty (docs/work-detection.md).
   double confidence = 0.0;
