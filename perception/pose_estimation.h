@@ -47,9 +47,12 @@ struct PoseEstimationParams {
   /// scene points no detection explains.
   int extra_passes = 1;
   /// For the extra passes a detection counts as a part found, and its pixels as explained, from
-  /// this surface x outline up (the confidence without the twin test's doubt) (weaker ones, often a wrong pose or a phantom, fill the list when every
-  /// part is asked for, and would keep the passes from running).
-  double found_confidence = 0.5;
+  /// this surface x outline up (the confidence without the twin test's doubt). 0: every kept
+  /// detection counts. With every part asked for, weak detections (wrong poses, phantoms) fill
+  /// the list and keep the passes from running; 0.5 raises obj_19's recall from 84% to 87%, but
+  /// makes the passes run for the ten best too, where the vote over most of the scene costs
+  /// (obj_25, ten best: 246 -> 469 ms a frame in bench_perception). So 0 by default.
+  double found_confidence = 0.0;
   int model_samples = 12000;       ///< Surface samples for verification (1 in 8 for ICP).
   void Validate() const;
 };
