@@ -1132,9 +1132,8 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
   suppress();
   // Fewer parts than asked for found (from found_confidence up): a second pass votes from the
   // scene points that no such detection explains, five times as densely, and refines for the
-  // parts still missing. In a full bin
-  // the first pass's references are spread over every part; the second puts them where parts
-  // were missed.
+  // parts still missing. In a full bin the first pass's references are spread over every part;
+  // the second puts them where parts were missed.
   for (int pass = 1; pass <= m.params.extra_passes && !stop.ShouldStop(); ++pass) {
     const std::size_t missing = static_cast<std::size_t>(top_k) - std::min(found, static_cast<std::size_t>(top_k));
     if (missing == 0) break;

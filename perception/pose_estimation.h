@@ -65,8 +65,8 @@ struct Detection {
   /// the fraction it contradicts (measured behind the model: seen through it), times (outline)
   /// the fraction of the silhouette's edge where the scene beyond lies behind the model rather
   /// than flush with it (where fewer than 20 edge pixels can be judged, occluded or unmeasured
-  /// beyond, the missing ones count one half). A fully visible, well-aligned part scores near 1; a half-buried one
-  /// about 0.5; a model face laid into a plane near 0. For a part with a near-symmetric twin,
+  /// beyond, the missing ones count one half). A fully visible, well-aligned part scores near 1;
+  /// a half-buried one about 0.5; a model face laid into a plane near 0. For a part with a near-symmetric twin,
   /// times the twin test's certainty (docs/work-detection.md).
   double confidence = 0.0;
   double surface = 0.0;  ///< The surface term of the confidence.

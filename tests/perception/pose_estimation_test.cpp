@@ -68,6 +68,33 @@ TEST(PoseEstimation, FindsALonePartWithinAMillimetre) {
   }
 }
 
+// Nothing measured around the part (the floor lost, as in a projector's shadow or out of
+// range): its outline cannot be judged, which is no evidence either way. It is found, at about
+// half confidence.
+TEST(PoseEstimation, APartWithNothingMeasuredAroundItIsFoundAtHalfConfidence) {
+  OnePartScene s = MakeOnePart(false);
+  int blanked = 0;
+  for (int v = 0; v < s.frame.depth.height; ++v) {
+    for (int u = 0; u < s.frame.depth.width; ++u) {
+      float& d = s.frame.depth.at(u, v);
+      if (d > 0.595f) {  // The floor (0.6 m below the camera); the part is nearer.
+        d = 0;
+        ++blanked;
+      }
+    }
+  }
+  ASSERT_GT(blanked, s.frame.depth.width * s.frame.depth.height / 2);
+  const PoseEstimator estimator(s.part);
+  const auto detections = estimator.Detect(s.frame, 1);
+  ASSERT_FALSE(detections.empty());
+  EXPECT_LT(Error(s, detections[0].X_SO), 0.001);
+  EXPECT_GT(detections[0].confidence, 0.3);
+  // Hardly any edge pixel judged: the outline is made up with halves (a verdict on the one or
+  // two judged pixels alone, as before, swung it to 0 or 1).
+  EXPECT_GT(detections[0].outline, 0.4);
+  EXPECT_LT(detections[0].outline, 0.65);
+}
+
 TEST(PoseEstimation, NoConfidentPoseWhereThereIsNoPart) {
   const OnePartScene s = MakeOnePart(true, /*with_part=*/false);
   const PoseEstimator estimator(s.part);
