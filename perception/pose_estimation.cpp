@@ -108,6 +108,21 @@ struct PairEntry {
   float alpha;             // Angle of the other point about x in the reference's local frame.
 };
 
+// What refinement and verification look at in one frame.
+struct SceneView {
+  const DepthFrame* frame;
+  const std::vector<OrientedPoint>* fine;  // The ICP cloud...
+  const SpatialHash* fine_hash;            // ...and its index.
+  float band;                              // Verification inlier band, m.
+};
+
+// A verified pose and the pixels (v * width + u) its rendering explains: measured within the
+// band.
+struct Verified {
+  Detection det;
+  std::vector<std::int32_t> explained;
+};
+
 }  // namespace
 
 struct PoseEstimator::Impl {
@@ -179,6 +194,26 @@ struct PoseEstimator::Impl {
   // share of the surface.
   void RenderDepth(const Eigen::Isometry3f& X, const geometry::PinholeIntrinsics& K, std::vector<float>& zbuf,
                    int& u0, int& v0, int& u1, int& v1) const;
+
+  // Point-to-plane ICP from X against the fine scene, `iterations` steps at most.
+  [[nodiscard]] Eigen::Isometry3f Icp(const SceneView& s, Eigen::Isometry3f X, int iterations) const;
+  // Renders the model at X and compares it with the measured depth (the confidence's terms).
+  [[nodiscard]] Verified Verify(const SceneView& s, const Eigen::Isometry3f& X, int votes) const;
+  // Evidence for poses A and B where their renderings differ: +1 a pixel where the measured
+  // depth agrees with the pose, -1 where it is seen through it.
+  [[nodiscard]] std::pair<int, int> TwinEvidence(const SceneView& s, const Eigen::Isometry3f& A,
+                                                 const Eigen::Isometry3f& B) const;
+  // ICP from X0, verification, and the twin decision: what Detect does with one cluster.
+  [[nodiscard]] Verified RefineAndVerify(const SceneView& s, const Eigen::Isometry3f& X0, int votes) const;
+
+  // Oriented scene points from the frame's depth image, cropped to its region of interest;
+  // sampled about as densely as the finest use needs (the ICP and verification cloud, voxel
+  // FineVoxel()).
+  [[nodiscard]] std::vector<OrientedPoint> ScenePoints(const DepthFrame& frame) const;
+  [[nodiscard]] float FineVoxel() const { return 0.35f * voxel; }
+  [[nodiscard]] float Band() const {
+    return static_cast<float>(std::max(params.inlier_ratio * diameter, params.inlier_min_m));
+  }
 
   void Derive();  // voxel, angle bins and tables, model frames from params and diameter.
   [[nodiscard]] std::uint32_t KeyCount() const;
@@ -691,24 +726,255 @@ Eigen::Isometry3f Exp(const Eigen::Matrix<double, 6, 1>& x) {
 
 }  // namespace
 
-std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
-                                             const spec::StopCondition& stop,
-                                             DetectStats* stats) const {
-  const Impl& m = *impl_;
+Eigen::Isometry3f PoseEstimator::Impl::Icp(const SceneView& s, Eigen::Isometry3f X, int iterations) const {
+  const Impl& m = *this;
+  const DepthFrame& frame = *s.frame;
+  const geometry::PinholeIntrinsics& K = frame.K;
+  // Huber threshold of the residual, x the correspondence radius.
+  constexpr double kHuber = 0.25;
+  for (int it = 0; it < iterations; ++it) {
+    const float radius = std::max(0.5f * m.voxel, 2.0f * m.voxel * (1.0f - static_cast<float>(it) / iterations));
+    Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
+    int pairs = 0;
+    for (std::size_t i = 0; i < m.dense_model.size(); i += 16) {
+      const Eigen::Vector3f p = X * m.dense_model[i].p;
+      const Eigen::Vector3f n_model = X.linear() * m.dense_model[i].n;
+      if (n_model.dot(p) >= 0) continue;  // Faces away from the camera.
+      // Hidden behind what the sensor saw (a neighbour lying over it, or the model's own
+      // front): its nearest scene point would be the occluder's.
+      const Eigen::Vector2d uv = K.Project(p.cast<double>());
+      const int u = static_cast<int>(std::lround(uv.x())), v = static_cast<int>(std::lround(uv.y()));
+      if (u >= 0 && v >= 0 && u < K.width && v < K.height) {
+        const float d = frame.depth.at(u, v);
+        if (d > 0 && d < p.z() - radius - s.band) continue;
+      }
+      const int j = s.fine_hash->Nearest(p, radius);
+      if (j < 0) continue;
+      const OrientedPoint& q = (*s.fine)[static_cast<std::size_t>(j)];
+      if (q.n.dot(n_model) < 0.5f) continue;
+      // Symmetric point-to-plane (Rusinkiewicz 2019): the plane's normal is the mean of the
+      // model's (exact) and the scene's (from depth differences, off at edges and in noise).
+      const Eigen::Vector3d pd = p.cast<double>(), nd = (q.n + n_model).normalized().cast<double>();
+      Eigen::Matrix<double, 6, 1> J;
+      J.head<3>() = pd.cross(nd);
+      J.tail<3>() = nd;
+      const double r = (pd - q.p.cast<double>()).dot(nd);
+      // Huber weights: a few correspondences on a neighbour do not drag the pose.
+      const double w = std::abs(r) > kHuber * radius ? kHuber * radius / std::abs(r) : 1.0;
+      A += w * J * J.transpose();
+      b -= w * J * r;
+      ++pairs;
+    }
+    if (pairs < 12) break;
+    const Eigen::Matrix<double, 6, 1> x = A.ldlt().solve(b);
+    if (!x.allFinite()) break;
+    X = Exp(x) * X;
+    if (x.head<3>().norm() < 1e-5 && x.tail<3>().norm() < 1e-6) break;
+  }
+  return X;
+}
+
+Verified PoseEstimator::Impl::Verify(const SceneView& s, const Eigen::Isometry3f& X, int votes) const {
+  const Impl& m = *this;
+  const DepthFrame& frame = *s.frame;
+  const geometry::PinholeIntrinsics& K = frame.K;
+  const float band = s.band;
+  Verified out;
+  std::vector<std::int32_t>& explained_px = out.explained;
+  // Verification: render the model's depth at this pose (RenderDepth), then compare the
+  // interior of that silhouette (pixels whose four neighbours are covered too, so edges
+  // blurred by pixel rounding do not count) with the measured depth.
+  int facing = 0, unknown = 0, inliers = 0, through = 0;
+  int edge_supported = 0, edge_flush = 0;
+  {
+    int u0 = 0, v0 = 0, u1 = 0, v1 = 0;
+    std::vector<float> zbuf;
+    m.RenderDepth(X, K, zbuf, u0, v0, u1, v1);
+    const int bw = u1 - u0;
+    const auto covered = [&](int u, int v) {
+      return u >= u0 && v >= v0 && u < u1 && v < v1 &&
+             std::isfinite(zbuf[static_cast<std::size_t>(v - v0) * bw + (u - u0)]);
+    };
+    for (int v = v0; v < v1; ++v) {
+      for (int u = u0; u < u1; ++u) {
+        if (!covered(u, v)) continue;
+        if (!covered(u - 1, v) || !covered(u + 1, v) || !covered(u, v - 1) || !covered(u, v + 1)) {
+          // A silhouette pixel: a real part stands out of what is around it. Look outward for
+          // the measured depth beyond the edge: across it, where the neighbour is not the
+          // model's (not along it: pixels along a slanted edge lie a fraction of a pixel
+          // outside it), from two pixels out to `reach`. Supported when the scene lies behind
+          // the model anywhere within reach; flush when it is flush with the model all the way
+          // out (a face laid into a plane). A pose off by a pixel or two has the part itself
+          // just beyond its edge, then whatever is beyond the part: when that is unmeasured
+          // (the projector's shadow beside a raised edge) the edge is not judged.
+          const float z = zbuf[static_cast<std::size_t>(v - v0) * bw + (u - u0)];
+          const int reach = std::clamp(static_cast<int>(band * static_cast<float>(K.fx) / z + 0.5f), 3, 8);
+          for (const auto& [du, dv] : {std::pair{-1, 0}, std::pair{1, 0}, std::pair{0, -1}, std::pair{0, 1}}) {
+            if (covered(u + du, v + dv)) continue;
+            enum { kNothing, kFlush, kSupported, kOccluded } seen = kNothing;
+            int last_flush = 0;
+            for (int k = 2; k <= reach && seen != kSupported && seen != kOccluded; ++k) {
+              const int ou = u + k * du, ov = v + k * dv;
+              if (ou < 0 || ov < 0 || ou >= K.width || ov >= K.height || covered(ou, ov)) break;
+              const float d = frame.depth.at(ou, ov);
+              if (!(d > 0) || !std::isfinite(d)) continue;
+              if (d > z + band) {
+                seen = kSupported;
+              } else if (std::abs(d - z) <= band) {
+                seen = kFlush;
+                last_flush = k;
+              } else {
+                seen = kOccluded;  // A nearer surface beyond the edge: cannot be judged.
+              }
+            }
+            if (seen == kFlush && last_flush < reach - 1) seen = kNothing;
+            if (seen == kNothing) continue;
+            edge_supported += seen == kSupported;
+            edge_flush += seen == kFlush;
+            break;
+          }
+          continue;
+        }
+        const float z = zbuf[static_cast<std::size_t>(v - v0) * bw + (u - u0)];
+        // Only where the model's own rendering is smooth: at its inner depth steps (holes,
+        // slots, overhangs) pixel rounding alone makes model and sensor disagree.
+        const auto zat = [&](int uu, int vv) { return zbuf[static_cast<std::size_t>(vv - v0) * bw + (uu - u0)]; };
+        if (std::abs(zat(u - 1, v) - z) > band || std::abs(zat(u + 1, v) - z) > band ||
+            std::abs(zat(u, v - 1) - z) > band || std::abs(zat(u, v + 1) - z) > band) {
+          continue;
+        }
+        ++facing;
+        const float d = frame.depth.at(u, v);
+        if (!(d > 0) || !std::isfinite(d)) {
+          ++unknown;
+        } else if (std::abs(d - z) <= band) {
+          ++inliers;
+          explained_px.push_back(v * K.width + u);
+        } else if (d > z + band) {
+          ++through;
+        }
+      }
+    }
+  }
+  Detection& det = out.det;
+  det.X_SO = X.cast<double>();
+  // Float products drift off orthonormality (~1e-4): project back onto a rotation.
+  det.X_SO.linear() = Eigen::Quaterniond(det.X_SO.linear()).normalized().toRotationMatrix();
+  det.votes = votes;
+  const int counted = facing - unknown;
+  const double surface = counted > 0 ? std::clamp(static_cast<double>(inliers - through) / counted, 0.0, 1.0) : 0.0;
+  // A pose whose outline continues flush into the surrounding surface (a face of the model
+  // laid into a plane, as on an empty bin floor) is not a part standing out of the scene.
+  // Where hardly any of the edge can be judged (the scene beyond it occluded by nearer parts,
+  // or unmeasured in the projector's shadow), the missing evidence counts as undecided (one
+  // half) rather than as against: below kEdgeEvidence judged pixels it is made up with
+  // halves.
+  constexpr int kEdgeEvidence = 20;
+  const int edges = edge_supported + edge_flush;
+  const double outline = edges >= kEdgeEvidence ? static_cast<double>(edge_supported) / edges
+                                                : (edge_supported + 0.5 * (kEdgeEvidence - edges)) / kEdgeEvidence;
+  det.confidence = surface * outline;
+  det.surface = surface;
+  det.outline = outline;
+  return out;
+}
+
+std::pair<int, int> PoseEstimator::Impl::TwinEvidence(const SceneView& s, const Eigen::Isometry3f& A,
+                                                      const Eigen::Isometry3f& B) const {
+  const Impl& m = *this;
+  const DepthFrame& frame = *s.frame;
+  const geometry::PinholeIntrinsics& K = frame.K;
+  const float band = s.band;
+  int au0, av0, au1, av1, bu0, bv0, bu1, bv1;
+  std::vector<float> za, zb;
+  m.RenderDepth(A, K, za, au0, av0, au1, av1);
+  m.RenderDepth(B, K, zb, bu0, bv0, bu1, bv1);
+  const float inf = std::numeric_limits<float>::infinity();
+  const auto at = [&](const std::vector<float>& z, int u0, int v0, int u1, int v1, int u, int v) {
+    return (u >= u0 && v >= v0 && u < u1 && v < v1) ? z[static_cast<std::size_t>(v - v0) * (u1 - u0) + (u - u0)] : inf;
+  };
+  int score_a = 0, score_b = 0;
+  for (int v = std::min(av0, bv0); v < std::max(av1, bv1); ++v) {
+    for (int u = std::min(au0, bu0); u < std::max(au1, bu1); ++u) {
+      const float a = at(za, au0, av0, au1, av1, u, v), b = at(zb, bu0, bv0, bu1, bv1, u, v);
+      if (!std::isfinite(a) && !std::isfinite(b)) continue;
+      if (std::isfinite(a) && std::isfinite(b) && std::abs(a - b) <= band) continue;
+      const float d = frame.depth.at(u, v);
+      if (!(d > 0) || !std::isfinite(d)) continue;
+      const auto agrees = [&](float z) { return !std::isfinite(z) ? 0 : std::abs(d - z) <= band ? 1 : d > z + band ? -1 : 0; };
+      score_a += agrees(a);
+      score_b += agrees(b);
+    }
+  }
+  return std::pair{score_a, score_b};
+}
+
+Verified PoseEstimator::Impl::RefineAndVerify(const SceneView& s, const Eigen::Isometry3f& X0, int votes) const {
+  const Impl& m = *this;
+  const Eigen::Isometry3f X = Icp(s, X0, m.params.icp_iterations);
+  Verified best = Verify(s, X, votes);
+  Eigen::Isometry3f X_best = X;
+  double certainty = 1.0;
+  for (const Eigen::Isometry3f& S : m.twins) {
+    // A pose this poorly confirmed is not reported whichever twin it is.
+    if (best.det.confidence < 0.3) break;
+    const Eigen::Isometry3f X_twin = Icp(s, X_best * S, 4);
+    const auto [keep, flip] = TwinEvidence(s, X_best, X_twin);
+    const double margin = std::abs(keep - flip) / std::max(1.0, std::abs(keep) + std::abs(static_cast<double>(flip)));
+    if (flip > keep) {
+      best = Verify(s, X_twin, votes);
+      X_best = X_twin;
+    }
+    // Which twin it is, is part of how certain the pose is: a narrow decision costs
+    // confidence (full above a margin of one half).
+    certainty = std::min(certainty, std::min(1.0, 0.5 + margin));
+  }
+  best.det.confidence *= certainty;
+  return best;
+}
+
+std::vector<OrientedPoint> PoseEstimator::Impl::ScenePoints(const DepthFrame& frame) const {
+  return SceneFromDepth(frame, 0.25f * voxel + 0.002f, PixelStep(frame, FineVoxel()));
+}
+
+namespace {
+
+void CheckFrame(const DepthFrame& frame) {
   frame.K.Validate();
   if (frame.depth.width != frame.K.width || frame.depth.height != frame.K.height ||
       frame.depth.depth.size() != static_cast<std::size_t>(frame.K.width) * frame.K.height) {
     throw GeometryError("pose estimation: depth image and intrinsics differ in size");
   }
+}
+
+}  // namespace
+
+Detection PoseEstimator::Evaluate(const DepthFrame& frame, const Eigen::Isometry3d& X_SO, bool refine) const {
+  const Impl& m = *impl_;
+  CheckFrame(frame);
+  if (!X_SO.matrix().allFinite()) throw GeometryError("pose estimation: the pose to evaluate is not finite");
+  const std::vector<OrientedPoint> fine = VoxelDownsample(m.ScenePoints(frame), m.FineVoxel());
+  const SpatialHash fine_hash(Positions(fine), 2.0f * m.voxel);
+  const SceneView view{&frame, &fine, &fine_hash, m.Band()};
+  const Eigen::Isometry3f X = X_SO.cast<float>();
+  return (refine ? m.RefineAndVerify(view, X, 0) : m.Verify(view, X, 0)).det;
+}
+
+std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
+                                             const spec::StopCondition& stop,
+                                             DetectStats* stats) const {
+  const Impl& m = *impl_;
+  CheckFrame(frame);
   if (top_k <= 0 || m.model.empty()) return {};
   const float diameter = static_cast<float>(m.diameter);
   const auto t_start = std::chrono::steady_clock::now();
   const auto ms = [&] { return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start).count(); };
   // Scene: oriented points, fine for ICP and verification, voxelised for voting.
   // Sampled about as densely as the finest use below needs (the ICP and verification cloud).
-  const std::vector<OrientedPoint> raw = SceneFromDepth(frame, 0.25f * m.voxel + 0.002f, PixelStep(frame, 0.35f * m.voxel));
+  const std::vector<OrientedPoint> raw = m.ScenePoints(frame);
   if (raw.size() < 10) return {};
-  const std::vector<OrientedPoint> fine = VoxelDownsample(raw, 0.35f * m.voxel);
+  const std::vector<OrientedPoint> fine = VoxelDownsample(raw, m.FineVoxel());
   // Voting runs on the scene without its dominant plane, when one plane holds most of it (a
   // floor or table around few parts): coplanar pairs never vote, but every floor point would
   // still be paired with its neighbours. A large remaining scene (a full bin) then votes on
@@ -725,6 +991,7 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
   if (scene.size() < 3) return {};
   const SpatialHash scene_hash(Positions(scene), diameter / 2);
   const SpatialHash fine_hash(Positions(fine), 2.0f * m.voxel);
+  const SceneView view{&frame, &fine, &fine_hash, m.Band()};
 
   // ---- Voting.
   std::vector<std::size_t> first_references;
@@ -897,178 +1164,17 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
     }
 
     // ---- Refinement (point-to-plane ICP) and verification, per cluster.
-    const float band = static_cast<float>(std::max(m.params.inlier_ratio * m.diameter, m.params.inlier_min_m));
+
     std::vector<Detection> detections(clusters.size());
     // Per cluster, the pixels (v * width + u) its rendering explains: measured within the band.
     std::vector<std::vector<std::int32_t>> explained(clusters.size());
     std::atomic<std::size_t> next_cluster{0};
     // Point-to-plane ICP from X against the fine scene, `iterations` steps at most.
-    const auto icp = [&](Eigen::Isometry3f X, int iterations) {
-      for (int it = 0; it < iterations; ++it) {
-        const float radius = std::max(0.5f * m.voxel, 2.0f * m.voxel * (1.0f - static_cast<float>(it) / iterations));
-        Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
-        Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
-        int pairs = 0;
-        for (std::size_t i = 0; i < m.dense_model.size(); i += 16) {
-          const Eigen::Vector3f p = X * m.dense_model[i].p;
-          const Eigen::Vector3f n_model = X.linear() * m.dense_model[i].n;
-          if (n_model.dot(p) >= 0) continue;  // Faces away from the camera.
-          const int j = fine_hash.Nearest(p, radius);
-          if (j < 0) continue;
-          const OrientedPoint& q = fine[static_cast<std::size_t>(j)];
-          if (q.n.dot(n_model) < 0.5f) continue;
-          const Eigen::Vector3d pd = p.cast<double>(), nd = q.n.cast<double>();
-          Eigen::Matrix<double, 6, 1> J;
-          J.head<3>() = pd.cross(nd);
-          J.tail<3>() = nd;
-          const double r = (pd - q.p.cast<double>()).dot(nd);
-          A += J * J.transpose();
-          b -= J * r;
-          ++pairs;
-        }
-        if (pairs < 12) break;
-        const Eigen::Matrix<double, 6, 1> x = A.ldlt().solve(b);
-        if (!x.allFinite()) break;
-        X = Exp(x) * X;
-        if (x.head<3>().norm() < 1e-5 && x.tail<3>().norm() < 1e-6) break;
-      }
-      return X;
-    };
-    struct Verified {
-      Detection det;
-      std::vector<std::int32_t> explained;  // Pixels (v * width + u) measured within the band.
-    };
-    const auto verify = [&](const Eigen::Isometry3f& X, int votes) {
-      Verified out;
-      std::vector<std::int32_t>& explained_px = out.explained;
-      // Verification: render the model's depth at this pose (RenderDepth), then compare the
-      // interior of that silhouette (pixels whose four neighbours are covered too, so edges
-      // blurred by pixel rounding do not count) with the measured depth.
-      int facing = 0, unknown = 0, inliers = 0, through = 0;
-      int edge_supported = 0, edge_flush = 0;
-      {
-        int u0 = 0, v0 = 0, u1 = 0, v1 = 0;
-        std::vector<float> zbuf;
-        m.RenderDepth(X, K, zbuf, u0, v0, u1, v1);
-        const int bw = u1 - u0;
-        const auto covered = [&](int u, int v) {
-          return u >= u0 && v >= v0 && u < u1 && v < v1 &&
-                 std::isfinite(zbuf[static_cast<std::size_t>(v - v0) * bw + (u - u0)]);
-        };
-        for (int v = v0; v < v1; ++v) {
-          for (int u = u0; u < u1; ++u) {
-            if (!covered(u, v)) continue;
-            if (!covered(u - 1, v) || !covered(u + 1, v) || !covered(u, v - 1) || !covered(u, v + 1)) {
-              // A silhouette pixel: a real part stands out of what is around it. Look two
-              // pixels outward for the measured depth beyond the edge.
-              const float z = zbuf[static_cast<std::size_t>(v - v0) * bw + (u - u0)];
-              for (const auto& [du, dv] : {std::pair{-2, 0}, std::pair{2, 0}, std::pair{0, -2}, std::pair{0, 2}}) {
-                const int ou = u + du, ov = v + dv;
-                if (ou < 0 || ov < 0 || ou >= K.width || ov >= K.height || covered(ou, ov)) continue;
-                const float d = frame.depth.at(ou, ov);
-                if (!(d > 0) || !std::isfinite(d)) continue;
-                if (d > z + band) {
-                  ++edge_supported;
-                } else if (std::abs(d - z) <= band) {
-                  ++edge_flush;
-                }
-                break;
-              }
-              continue;
-            }
-            const float z = zbuf[static_cast<std::size_t>(v - v0) * bw + (u - u0)];
-            // Only where the model's own rendering is smooth: at its inner depth steps (holes,
-            // slots, overhangs) pixel rounding alone makes model and sensor disagree.
-            const auto zat = [&](int uu, int vv) { return zbuf[static_cast<std::size_t>(vv - v0) * bw + (uu - u0)]; };
-            if (std::abs(zat(u - 1, v) - z) > band || std::abs(zat(u + 1, v) - z) > band ||
-                std::abs(zat(u, v - 1) - z) > band || std::abs(zat(u, v + 1) - z) > band) {
-              continue;
-            }
-            ++facing;
-            const float d = frame.depth.at(u, v);
-            if (!(d > 0) || !std::isfinite(d)) {
-              ++unknown;
-            } else if (std::abs(d - z) <= band) {
-              ++inliers;
-              explained_px.push_back(v * K.width + u);
-            } else if (d > z + band) {
-              ++through;
-            }
-          }
-        }
-      }
-      Detection& det = out.det;
-      det.X_SO = X.cast<double>();
-      // Float products drift off orthonormality (~1e-4): project back onto a rotation.
-      det.X_SO.linear() = Eigen::Quaterniond(det.X_SO.linear()).normalized().toRotationMatrix();
-      det.votes = votes;
-      const int counted = facing - unknown;
-      const double surface = counted > 0 ? std::clamp(static_cast<double>(inliers - through) / counted, 0.0, 1.0) : 0.0;
-      // A pose whose outline continues flush into the surrounding surface (a face of the model
-      // laid into a plane, as on an empty bin floor) is not a part standing out of the scene.
-      // Where hardly any of the edge can be judged (the scene beyond it occluded by nearer parts,
-      // or unmeasured in the projector's shadow), the missing evidence counts as undecided (one
-      // half) rather than as against: below kEdgeEvidence judged pixels it is made up with
-      // halves.
-      constexpr int kEdgeEvidence = 20;
-      const int edges = edge_supported + edge_flush;
-      const double outline = edges >= kEdgeEvidence ? static_cast<double>(edge_supported) / edges
-                                                    : (edge_supported + 0.5 * (kEdgeEvidence - edges)) / kEdgeEvidence;
-      det.confidence = surface * outline;
-      det.surface = surface;
-      det.outline = outline;
-      return out;
-    };
-    // A near-symmetric twin X * S of a pose looks the same except at the few places where the
-    // model is not symmetric. Score each pose there only: pixels where the two renderings differ
-    // by more than the band, +1 where the measured depth agrees with the pose, -1 where it is
-    // seen through it.
-    const auto twin_evidence = [&](const Eigen::Isometry3f& A, const Eigen::Isometry3f& B) {
-      int au0, av0, au1, av1, bu0, bv0, bu1, bv1;
-      std::vector<float> za, zb;
-      m.RenderDepth(A, K, za, au0, av0, au1, av1);
-      m.RenderDepth(B, K, zb, bu0, bv0, bu1, bv1);
-      const float inf = std::numeric_limits<float>::infinity();
-      const auto at = [&](const std::vector<float>& z, int u0, int v0, int u1, int v1, int u, int v) {
-        return (u >= u0 && v >= v0 && u < u1 && v < v1) ? z[static_cast<std::size_t>(v - v0) * (u1 - u0) + (u - u0)] : inf;
-      };
-      int score_a = 0, score_b = 0;
-      for (int v = std::min(av0, bv0); v < std::max(av1, bv1); ++v) {
-        for (int u = std::min(au0, bu0); u < std::max(au1, bu1); ++u) {
-          const float a = at(za, au0, av0, au1, av1, u, v), b = at(zb, bu0, bv0, bu1, bv1, u, v);
-          if (!std::isfinite(a) && !std::isfinite(b)) continue;
-          if (std::isfinite(a) && std::isfinite(b) && std::abs(a - b) <= band) continue;
-          const float d = frame.depth.at(u, v);
-          if (!(d > 0) || !std::isfinite(d)) continue;
-          const auto agrees = [&](float z) { return !std::isfinite(z) ? 0 : std::abs(d - z) <= band ? 1 : d > z + band ? -1 : 0; };
-          score_a += agrees(a);
-          score_b += agrees(b);
-        }
-      }
-      return std::pair{score_a, score_b};
-    };
+
     const auto refine = [&] {
       for (std::size_t c = next_cluster++; c < clusters.size(); c = next_cluster++) {
         if (stop.ShouldStop()) break;
-        const Eigen::Isometry3f X = icp(clusters[c].X, m.params.icp_iterations);
-        Verified best = verify(X, clusters[c].votes);
-        Eigen::Isometry3f X_best = X;
-        double certainty = 1.0;
-        for (const Eigen::Isometry3f& S : m.twins) {
-          // A pose this poorly confirmed is not reported whichever twin it is.
-          if (best.det.confidence < 0.3) break;
-          const Eigen::Isometry3f X_twin = icp(X_best * S, 4);
-          const auto [keep, flip] = twin_evidence(X_best, X_twin);
-          const double margin = std::abs(keep - flip) / std::max(1.0, std::abs(keep) + std::abs(static_cast<double>(flip)));
-          if (flip > keep) {
-            best = verify(X_twin, clusters[c].votes);
-            X_best = X_twin;
-          }
-          // Which twin it is, is part of how certain the pose is: a narrow decision costs
-          // confidence (full above a margin of one half).
-          certainty = std::min(certainty, std::min(1.0, 0.5 + margin));
-        }
-        best.det.confidence *= certainty;
+        Verified best = m.RefineAndVerify(view, clusters[c].X, clusters[c].votes);
         detections[c] = best.det;
         explained[c] = std::move(best.explained);
       }

@@ -130,6 +130,13 @@ class PoseEstimator {
                                               const spec::StopCondition& stop = {},
                                               DetectStats* stats = nullptr) const;
 
+  /// What Detect makes of a part at `X_SO`. With `refine`, what it does with a pose cluster:
+  /// point-to-plane ICP from X_SO, verification, and for a model with twins the twin decision.
+  /// Without, the verification of X_SO as given. For checking a pose from elsewhere: a
+  /// tracker, the last frame, a ground truth in an evaluation. `votes` is 0.
+  /// Throws geometry::GeometryError for a non-finite pose or a frame Detect would refuse.
+  [[nodiscard]] Detection Evaluate(const DepthFrame& frame, const Eigen::Isometry3d& X_SO, bool refine = true) const;
+
   [[nodiscard]] double diameter() const;
   /// Model points and pair entries in the feature table (for reports).
   [[nodiscard]] std::size_t model_points() const;

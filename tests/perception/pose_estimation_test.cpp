@@ -95,6 +95,68 @@ TEST(PoseEstimation, APartWithNothingMeasuredAroundItIsFoundAtHalfConfidence) {
   EXPECT_LT(detections[0].outline, 0.65);
 }
 
+// Evaluate scores a pose from elsewhere as Detect would: the truth high, a pose a few
+// centimetres off low, refinement from a pose a little off back to the truth.
+TEST(PoseEstimation, EvaluateScoresAGivenPose) {
+  const OnePartScene s = MakeOnePart(true);
+  const PoseEstimator estimator(s.part);
+  const Detection truth = estimator.Evaluate(s.frame, s.X_SO, /*refine=*/false);
+  EXPECT_GT(truth.confidence, 0.9);
+  EXPECT_TRUE(truth.X_SO.isApprox(s.X_SO, 1e-5)) << "not refined: the pose as given";
+  Eigen::Isometry3d off = s.X_SO;
+  off.translation().x() += 0.03;
+  EXPECT_LT(estimator.Evaluate(s.frame, off, false).confidence, 0.3);
+  Eigen::Isometry3d near = s.X_SO * Eigen::AngleAxisd(0.05, Eigen::Vector3d::UnitX());
+  near.translation().y() += 0.002;
+  const Detection refined = estimator.Evaluate(s.frame, near, /*refine=*/true);
+  EXPECT_LT(Error(s, refined.X_SO), 0.002);
+  EXPECT_GT(refined.confidence, 0.9);
+  Eigen::Isometry3d nan = s.X_SO;
+  nan.translation().z() = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW((void)estimator.Evaluate(s.frame, nan), geometry::GeometryError);
+  DepthFrame wrong = s.frame;
+  wrong.K.width = 320;
+  EXPECT_THROW((void)estimator.Evaluate(wrong, s.X_SO), geometry::GeometryError);
+}
+
+// The outline looks across the edge, far enough out that a pose a pixel off still finds what
+// lies beyond the part. Here nothing is measured in a one-pixel band around the part (a
+// projector's shadow all round), then the floor: a pose one pixel off keeps its outline.
+// (It used to look two pixels along a slanted edge when across was unmeasured, land on the
+// part itself, and call the edge flush: a good pose off by half a pixel lost half its
+// confidence.)
+TEST(PoseEstimation, APoseAPixelOffKeepsItsOutlineBesideAShadow) {
+  OnePartScene s = MakeOnePart(false);
+  geometry::DepthImage& depth = s.frame.depth;
+  const auto part = [&](int u, int v) {
+    return u >= 0 && v >= 0 && u < depth.width && v < depth.height && depth.at(u, v) > 0 && depth.at(u, v) < 0.595f;
+  };
+  std::vector<std::pair<int, int>> shadow;
+  for (int v = 0; v < depth.height; ++v) {
+    for (int u = 0; u < depth.width; ++u) {
+      if (part(u, v)) continue;
+      bool near_part = false;
+      for (int dv = -1; dv <= 1 && !near_part; ++dv) {
+        for (int du = -1; du <= 1 && !near_part; ++du) near_part = part(u + du, v + dv);
+      }
+      if (near_part) shadow.push_back({u, v});
+    }
+  }
+  ASSERT_GT(shadow.size(), 100u);
+  for (const auto& [u, v] : shadow) depth.at(u, v) = 0;
+  const PoseEstimator estimator(s.part);
+  EXPECT_GT(estimator.Evaluate(s.frame, s.X_SO, false).outline, 0.95);
+  const double pixel = s.X_SO.translation().z() / s.frame.K.fx;
+  for (const Eigen::Vector3d& shift : {Eigen::Vector3d(pixel, 0, 0), Eigen::Vector3d(0, pixel, 0),
+                                       Eigen::Vector3d(-pixel, pixel, 0)}) {
+    Eigen::Isometry3d X = s.X_SO;
+    X.translation() += shift;
+    const Detection d = estimator.Evaluate(s.frame, X, false);
+    EXPECT_GT(d.outline, 0.85) << "shifted by " << shift.transpose() / pixel << " px";
+    EXPECT_GT(d.surface, 0.8);
+  }
+}
+
 TEST(PoseEstimation, NoConfidentPoseWhereThereIsNoPart) {
   const OnePartScene s = MakeOnePart(true, /*with_part=*/false);
   const PoseEstimator estimator(s.part);
