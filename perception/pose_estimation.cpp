@@ -740,7 +740,7 @@ Eigen::Isometry3f PoseEstimator::Impl::Icp(const SceneView& s, Eigen::Isometry3f
     for (std::size_t i = 0; i < m.dense_model.size(); i += 16) {
       const Eigen::Vector3f p = X * m.dense_model[i].p;
       const Eigen::Vector3f n_model = X.linear() * m.dense_model[i].n;
-      if (n_model.dot(p) >= 0) continue;  // Faces away from the camera.
+      if (n_model.dot(p) >= 0 || !(p.z() > 0)) continue;  // Faces away from the camera, or behind it.
       // Hidden behind what the sensor saw (a neighbour lying over it, or the model's own
       // front): its nearest scene point would be the occluder's.
       const Eigen::Vector2d uv = K.Project(p.cast<double>());
@@ -1164,7 +1164,6 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
     }
 
     // ---- Refinement (point-to-plane ICP) and verification, per cluster.
-
     std::vector<Detection> detections(clusters.size());
     // Per cluster, the pixels (v * width + u) its rendering explains: measured within the band.
     std::vector<std::vector<std::int32_t>> explained(clusters.size());

@@ -111,6 +111,9 @@ TEST(PoseEstimation, EvaluateScoresAGivenPose) {
   const Detection refined = estimator.Evaluate(s.frame, near, /*refine=*/true);
   EXPECT_LT(Error(s, refined.X_SO), 0.002);
   EXPECT_GT(refined.confidence, 0.9);
+  Eigen::Isometry3d behind = s.X_SO;
+  behind.translation().z() = -s.X_SO.translation().z();
+  EXPECT_EQ(estimator.Evaluate(s.frame, behind).confidence, 0.0) << "behind the camera: nothing to see";
   Eigen::Isometry3d nan = s.X_SO;
   nan.translation().z() = std::numeric_limits<double>::quiet_NaN();
   EXPECT_THROW((void)estimator.Evaluate(s.frame, nan), geometry::GeometryError);
