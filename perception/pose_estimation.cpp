@@ -116,6 +116,12 @@ struct SceneView {
   float band;                              // Verification inlier band, m.
 };
 
+// The model's depth over its image bounding box [u0, u1) x [v0, v1) (RenderDepth).
+struct Rendering {
+  std::vector<float> z;
+  int u0 = 0, v0 = 0, u1 = 0, v1 = 0;
+};
+
 // A verified pose and the pixels (v * width + u) its rendering explains: measured within the
 // band.
 struct Verified {
@@ -197,12 +203,21 @@ struct PoseEstimator::Impl {
 
   // Point-to-plane ICP from X against the fine scene, `iterations` steps at most.
   [[nodiscard]] Eigen::Isometry3f Icp(const SceneView& s, Eigen::Isometry3f X, int iterations) const;
-  // Renders the model at X and compares it with the measured depth (the confidence's terms).
-  [[nodiscard]] Verified Verify(const SceneView& s, const Eigen::Isometry3f& X, int votes) const;
-  // Evidence for poses A and B where their renderings differ: +1 a pixel where the measured
-  // depth agrees with the pose, -1 where it is seen through it.
-  [[nodiscard]] std::pair<int, int> TwinEvidence(const SceneView& s, const Eigen::Isometry3f& A,
-                                                 const Eigen::Isometry3f& B) const;
+  [[nodiscard]] Rendering Render(const Eigen::Isometry3f& X, const geometry::PinholeIntrinsics& K) const {
+    Rendering r;
+    RenderDepth(X, K, r.z, r.u0, r.v0, r.u1, r.v1);
+    return r;
+  }
+  // Compares the model's rendering at X (`rendering`) with the measured depth (the
+  // confidence's terms).
+  [[nodiscard]] Verified Verify(const SceneView& s, const Eigen::Isometry3f& X, const Rendering& rendering,
+                                int votes) const;
+  [[nodiscard]] Verified Verify(const SceneView& s, const Eigen::Isometry3f& X, int votes) const {
+    return Verify(s, X, Render(X, s.frame->K), votes);
+  }
+  // Evidence for poses A and B (their renderings) where they differ: +1 a pixel where the
+  // measured depth agrees with the pose, -1 where it is seen through it.
+  [[nodiscard]] std::pair<int, int> TwinEvidence(const SceneView& s, const Rendering& A, const Rendering& B) const;
   // ICP from X0, verification, and the twin decision: what Detect does with one cluster.
   [[nodiscard]] Verified RefineAndVerify(const SceneView& s, const Eigen::Isometry3f& X0, int votes) const;
 
@@ -775,8 +790,8 @@ Eigen::Isometry3f PoseEstimator::Impl::Icp(const SceneView& s, Eigen::Isometry3f
   return X;
 }
 
-Verified PoseEstimator::Impl::Verify(const SceneView& s, const Eigen::Isometry3f& X, int votes) const {
-  const Impl& m = *this;
+Verified PoseEstimator::Impl::Verify(const SceneView& s, const Eigen::Isometry3f& X, const Rendering& rendering,
+                                     int votes) const {
   const DepthFrame& frame = *s.frame;
   const geometry::PinholeIntrinsics& K = frame.K;
   const float band = s.band;
@@ -788,9 +803,8 @@ Verified PoseEstimator::Impl::Verify(const SceneView& s, const Eigen::Isometry3f
   int facing = 0, unknown = 0, inliers = 0, through = 0;
   int edge_supported = 0, edge_flush = 0;
   {
-    int u0 = 0, v0 = 0, u1 = 0, v1 = 0;
-    std::vector<float> zbuf;
-    m.RenderDepth(X, K, zbuf, u0, v0, u1, v1);
+    const std::vector<float>& zbuf = rendering.z;
+    const int u0 = rendering.u0, v0 = rendering.v0, u1 = rendering.u1, v1 = rendering.v1;
     const int bw = u1 - u0;
     const auto covered = [&](int u, int v) {
       return u >= u0 && v >= v0 && u < u1 && v < v1 &&
@@ -880,16 +894,11 @@ Verified PoseEstimator::Impl::Verify(const SceneView& s, const Eigen::Isometry3f
   return out;
 }
 
-std::pair<int, int> PoseEstimator::Impl::TwinEvidence(const SceneView& s, const Eigen::Isometry3f& A,
-                                                      const Eigen::Isometry3f& B) const {
-  const Impl& m = *this;
+std::pair<int, int> PoseEstimator::Impl::TwinEvidence(const SceneView& s, const Rendering& A, const Rendering& B) const {
   const DepthFrame& frame = *s.frame;
-  const geometry::PinholeIntrinsics& K = frame.K;
   const float band = s.band;
-  int au0, av0, au1, av1, bu0, bv0, bu1, bv1;
-  std::vector<float> za, zb;
-  m.RenderDepth(A, K, za, au0, av0, au1, av1);
-  m.RenderDepth(B, K, zb, bu0, bv0, bu1, bv1);
+  const std::vector<float>&za = A.z, &zb = B.z;
+  const int au0 = A.u0, av0 = A.v0, au1 = A.u1, av1 = A.v1, bu0 = B.u0, bv0 = B.v0, bu1 = B.u1, bv1 = B.v1;
   const float inf = std::numeric_limits<float>::infinity();
   const auto at = [&](const std::vector<float>& z, int u0, int v0, int u1, int v1, int u, int v) {
     return (u >= u0 && v >= v0 && u < u1 && v < v1) ? z[static_cast<std::size_t>(v - v0) * (u1 - u0) + (u - u0)] : inf;
@@ -913,18 +922,22 @@ std::pair<int, int> PoseEstimator::Impl::TwinEvidence(const SceneView& s, const 
 Verified PoseEstimator::Impl::RefineAndVerify(const SceneView& s, const Eigen::Isometry3f& X0, int votes) const {
   const Impl& m = *this;
   const Eigen::Isometry3f X = Icp(s, X0, m.params.icp_iterations);
-  Verified best = Verify(s, X, votes);
+  // Each pose is rendered once, for its verification and its twin evidence.
+  Rendering rendering = Render(X, s.frame->K);
+  Verified best = Verify(s, X, rendering, votes);
   Eigen::Isometry3f X_best = X;
   double certainty = 1.0;
   for (const Eigen::Isometry3f& S : m.twins) {
     // A pose this poorly confirmed is not reported whichever twin it is.
     if (best.det.confidence < 0.3) break;
     const Eigen::Isometry3f X_twin = Icp(s, X_best * S, 4);
-    const auto [keep, flip] = TwinEvidence(s, X_best, X_twin);
+    Rendering twin = Render(X_twin, s.frame->K);
+    const auto [keep, flip] = TwinEvidence(s, rendering, twin);
     const double margin = std::abs(keep - flip) / std::max(1.0, std::abs(keep) + std::abs(static_cast<double>(flip)));
     if (flip > keep) {
-      best = Verify(s, X_twin, votes);
+      best = Verify(s, X_twin, twin, votes);
       X_best = X_twin;
+      rendering = std::move(twin);
     }
     // Which twin it is, is part of how certain the pose is: a narrow decision costs
     // confidence (full above a margin of one half).
