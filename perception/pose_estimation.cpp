@@ -897,7 +897,8 @@ Verified PoseEstimator::Impl::Verify(const SceneView& s, const Eigen::Isometry3f
 std::pair<int, int> PoseEstimator::Impl::TwinEvidence(const SceneView& s, const Rendering& A, const Rendering& B) const {
   const DepthFrame& frame = *s.frame;
   const float band = s.band;
-  const std::vector<float>&za = A.z, &zb = B.z;
+  const std::vector<float>& za = A.z;
+  const std::vector<float>& zb = B.z;
   const int au0 = A.u0, av0 = A.v0, au1 = A.u1, av1 = A.v1, bu0 = B.u0, bv0 = B.v0, bu1 = B.u1, bv1 = B.v1;
   const float inf = std::numeric_limits<float>::infinity();
   const auto at = [&](const std::vector<float>& z, int u0, int v0, int u1, int v1, int u, int v) {
