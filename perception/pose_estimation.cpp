@@ -116,7 +116,7 @@ struct SceneView {
   float band;                              // Verification inlier band, m.
 };
 
-// The model's depth over its image bounding box [u0, u1) x [v0, v1) (RenderDepth).
+// The model's depth over its image bounding box [u0, u1) x [v0, v1) (Impl::Render).
 struct Rendering {
   std::vector<float> z;
   int u0 = 0, v0 = 0, u1 = 0, v1 = 0;
@@ -194,20 +194,13 @@ struct PoseEstimator::Impl {
   std::vector<Eigen::Vector3f> mesh_vertices;
   std::vector<Eigen::Vector3i> mesh_triangles;
 
-  // The model's depth at X_SO over its image bounding box [u0, u1) x [v0, v1): z per pixel,
-  // infinity where the model is not. A mesh is rasterised (exact silhouette, perspective-
-  // correct depth, back faces culled); a model cloud is splatted, each sample covering its
-  // share of the surface.
-  void RenderDepth(const Eigen::Isometry3f& X, const geometry::PinholeIntrinsics& K, std::vector<float>& zbuf,
-                   int& u0, int& v0, int& u1, int& v1) const;
+  // The model's depth at X_SO over its image bounding box: z per pixel, infinity where the
+  // model is not. A mesh is rasterised (exact silhouette, perspective-correct depth, back faces
+  // culled); a model cloud is splatted, each sample covering its share of the surface.
+  [[nodiscard]] Rendering Render(const Eigen::Isometry3f& X, const geometry::PinholeIntrinsics& K) const;
 
   // Point-to-plane ICP from X against the fine scene, `iterations` steps at most.
   [[nodiscard]] Eigen::Isometry3f Icp(const SceneView& s, Eigen::Isometry3f X, int iterations) const;
-  [[nodiscard]] Rendering Render(const Eigen::Isometry3f& X, const geometry::PinholeIntrinsics& K) const {
-    Rendering r;
-    RenderDepth(X, K, r.z, r.u0, r.v0, r.u1, r.v1);
-    return r;
-  }
   // Compares the model's rendering at X (`rendering`) with the measured depth (the
   // confidence's terms).
   [[nodiscard]] Verified Verify(const SceneView& s, const Eigen::Isometry3f& X, const Rendering& rendering,
@@ -282,8 +275,10 @@ void PoseEstimator::Impl::Build(const std::vector<OrientedPoint>& samples, std::
   for (const auto& [key, entry] : keyed) entries.push_back(entry);
 }
 
-void PoseEstimator::Impl::RenderDepth(const Eigen::Isometry3f& X, const geometry::PinholeIntrinsics& K,
-                                      std::vector<float>& zbuf, int& u0, int& v0, int& u1, int& v1) const {
+Rendering PoseEstimator::Impl::Render(const Eigen::Isometry3f& X, const geometry::PinholeIntrinsics& K) const {
+  Rendering r;
+  std::vector<float>& zbuf = r.z;
+  int &u0 = r.u0, &v0 = r.v0, &u1 = r.u1, &v1 = r.v1;
   const float inf = std::numeric_limits<float>::infinity();
   const float fx = static_cast<float>(K.fx), fy = static_cast<float>(K.fy);
   const float cx = static_cast<float>(K.cx), cy = static_cast<float>(K.cy);
@@ -312,7 +307,7 @@ void PoseEstimator::Impl::RenderDepth(const Eigen::Isometry3f& X, const geometry
       u1 = u0;
       v1 = v0;
       zbuf.clear();
-      return;
+      return r;
     }
     const int bw = u1 - u0;
     zbuf.assign(static_cast<std::size_t>(bw) * (v1 - v0), inf);
@@ -346,7 +341,7 @@ void PoseEstimator::Impl::RenderDepth(const Eigen::Isometry3f& X, const geometry
         }
       }
     }
-    return;
+    return r;
   }
   std::vector<std::array<float, 3>> splats;  // u, v, z
   for (const auto& mp : dense_model) {
@@ -359,7 +354,7 @@ void PoseEstimator::Impl::RenderDepth(const Eigen::Isometry3f& X, const geometry
   zbuf.clear();
   if (splats.empty()) {
     u0 = v0 = u1 = v1 = 0;
-    return;
+    return r;
   }
   for (const auto& sp : splats) {
     u0 = std::min(u0, static_cast<int>(sp[0]) - 3);
@@ -385,6 +380,7 @@ void PoseEstimator::Impl::RenderDepth(const Eigen::Isometry3f& X, const geometry
       }
     }
   }
+  return r;
 }
 
 PoseEstimator::PoseEstimator() : impl_(std::make_unique<Impl>()) {}
@@ -797,7 +793,7 @@ Verified PoseEstimator::Impl::Verify(const SceneView& s, const Eigen::Isometry3f
   const float band = s.band;
   Verified out;
   std::vector<std::int32_t>& explained_px = out.explained;
-  // Verification: render the model's depth at this pose (RenderDepth), then compare the
+  // Verification: render the model's depth at this pose (Render), then compare the
   // interior of that silhouette (pixels whose four neighbours are covered too, so edges
   // blurred by pixel rounding do not count) with the measured depth.
   int facing = 0, unknown = 0, inliers = 0, through = 0;
