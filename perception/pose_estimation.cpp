@@ -1178,8 +1178,6 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
     // Per cluster, the pixels (v * width + u) its rendering explains: measured within the band.
     std::vector<std::vector<std::int32_t>> explained(clusters.size());
     std::atomic<std::size_t> next_cluster{0};
-    // Point-to-plane ICP from X against the fine scene, `iterations` steps at most.
-
     const auto refine = [&] {
       for (std::size_t c = next_cluster++; c < clusters.size(); c = next_cluster++) {
         if (stop.ShouldStop()) break;
