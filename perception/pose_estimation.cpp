@@ -15,6 +15,7 @@
 #include <unordered_map>
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 
 #include "perception/geometry/errors.h"
 #include "perception/internal/spatial_hash.h"
@@ -43,6 +44,8 @@ void PoseEstimationParams::Validate() const {
   if (!(max_shared_surface >= 0 && max_shared_surface <= 1)) bad("max_shared_surface must be in [0, 1]");
   if (extra_passes < 0) bad("extra_passes must be >= 0");
   if (!(found_confidence >= 0 && found_confidence <= 1)) bad("found_confidence must be in [0, 1]");
+  if (!(boundary_jump_ratio >= 0 && boundary_jump_ratio < 1)) bad("boundary_jump_ratio must be in [0, 1)");
+  if (!(common_feature_ratio >= 0)) bad("common_feature_ratio must be >= 0");
   if (model_samples < 100) bad("model_samples must be at least 100");
 }
 
@@ -165,6 +168,9 @@ struct PoseEstimator::Impl {
     return angle_bin_of_cos[static_cast<std::size_t>(std::min(i, 4095))];
   }
 
+  // The feature key of the pair (a, b): b a surface point, or with kLine a boundary point
+  // whose n is its line's direction (below).
+  template <bool kLine = false>
   std::uint32_t Key(const OrientedPoint& a, const OrientedPoint& b, bool& ok) const {
     const Eigen::Vector3f d = b.p - a.p;
     const float dist = d.norm();
@@ -173,17 +179,55 @@ struct PoseEstimator::Impl {
     const Eigen::Vector3f dn = d / dist;
     const std::uint32_t f0 = static_cast<std::uint32_t>(dist / voxel);
     const std::uint32_t f1 = AngleBin(a.n.dot(dn));
-    const std::uint32_t f2 = AngleBin(b.n.dot(dn));
-    const std::uint32_t f3 = AngleBin(a.n.dot(b.n));
+    const float c2 = b.n.dot(dn), c3 = a.n.dot(b.n);
+    const std::uint32_t f2 = AngleBin(kLine ? std::abs(c2) : c2);
+    const std::uint32_t f3 = AngleBin(kLine ? std::abs(c3) : c3);
     // Coplanar pairs (parallel normals, both perpendicular to the line between the points) say
     // nothing but "plane": bin floors and part faces are full of them, and their votes both
     // swamp the accumulator and cost most of the voting time. Neither model nor scene uses them.
-    if (f3 == 0 && f1 == right_angle_bin && f2 == right_angle_bin) {
+    if (!kLine && f3 == 0 && f1 == right_angle_bin && f2 == right_angle_bin) {
       ok = false;
       return 0;
     }
     const std::uint32_t A = static_cast<std::uint32_t>(angle_bins);
     return ((f0 * A + f1) * A + f2) * A + f3;
+  }
+
+  // Surface-to-boundary pairs (Choi et al., ICRA 2012): a part seen face-on shows one plane,
+  // whose pairs never vote (above), and its outline. The outline is where the depth image
+  // jumps; on the model it is a convex crease or rounded edge. `model_edges` holds samples of
+  // those (n: the edge's direction, sign arbitrary); the boundary table is keyed by
+  // Key<true>: (distance, angle(n_r, d), angle(l, d), angle(n_r, l)), the last two folded to
+  // [0, pi/2] since a line has no sign. Empty for a model cloud (no mesh edges).
+  std::vector<OrientedPoint> model_edges;
+  std::vector<std::uint32_t> edge_offsets;
+  std::vector<PairEntry> edge_entries;
+  // The table of pairs (model point, edge sample), from model_edges.
+  void BuildEdgeTable();
+  // A dense feature table of the pairs (model point r, partner i), keyed by key_of(r, i, ok),
+  // the model point paired with itself left out.
+  template <class KeyOf>
+  void BuildTable(const std::vector<OrientedPoint>& partners, KeyOf key_of, std::vector<std::uint32_t>& table_offsets,
+                  std::vector<PairEntry>& table_entries) const {
+    const std::uint32_t keys = KeyCount();
+    std::vector<std::pair<std::uint32_t, PairEntry>> keyed;
+    for (std::size_t r = 0; r < model.size(); ++r) {
+      for (std::size_t i = 0; i < partners.size(); ++i) {
+        if (&partners == &model && i == r) continue;
+        bool ok = false;
+        const std::uint32_t key = key_of(model[r], partners[i], ok);
+        if (!ok || key >= keys) continue;
+        const Eigen::Vector3f q = model_frames[r] * partners[i].p;
+        keyed.push_back({key, {static_cast<std::int32_t>(r), std::atan2(q.z(), q.y())}});
+      }
+    }
+    std::stable_sort(keyed.begin(), keyed.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    table_offsets.assign(keys + 1, 0);
+    for (const auto& [key, entry] : keyed) ++table_offsets[key + 1];
+    for (std::uint32_t k = 0; k < keys; ++k) table_offsets[k + 1] += table_offsets[k];
+    table_entries.clear();
+    table_entries.reserve(keyed.size());
+    for (const auto& [key, entry] : keyed) table_entries.push_back(entry);
   }
 
   // Near symmetries that are not symmetries: rotations S (model frame) under which the surface
@@ -254,26 +298,110 @@ void PoseEstimator::Impl::Build(const std::vector<OrientedPoint>& samples, std::
   sample_spacing = spacing;
   model_frames.clear();
   for (const auto& op : model) model_frames.push_back(LocalFrame(op));
-  const std::uint32_t keys = KeyCount();
-  std::vector<std::pair<std::uint32_t, PairEntry>> keyed;
-  for (std::size_t r = 0; r < model.size(); ++r) {
-    for (std::size_t i = 0; i < model.size(); ++i) {
-      if (i == r) continue;
-      bool ok = false;
-      const std::uint32_t key = Key(model[r], model[i], ok);
-      if (!ok || key >= keys) continue;
-      const Eigen::Vector3f q = model_frames[r] * model[i].p;
-      keyed.push_back({key, {static_cast<std::int32_t>(r), std::atan2(q.z(), q.y())}});
+  BuildTable(model, [this](const OrientedPoint& r, const OrientedPoint& i, bool& ok) { return Key(r, i, ok); }, offsets,
+             entries);
+}
+
+void PoseEstimator::Impl::BuildEdgeTable() {
+  BuildTable(model_edges, [this](const OrientedPoint& r, const OrientedPoint& e, bool& ok) { return Key<true>(r, e, ok); },
+             edge_offsets, edge_entries);
+}
+
+namespace {
+
+// Line samples gathered per voxel: the mean position and the mean direction, summed
+// sign-aligned (a line has no sign); a cell whose directions disagree (lines meeting at a
+// corner) is left out.
+class LineCells {
+ public:
+  explicit LineCells(float cell) : cell_(cell) {}
+  void Add(const Eigen::Vector3f& p, const Eigen::Vector3f& dir) {
+    auto& [sum, count] = cells_.try_emplace(CellKey(p, cell_), OrientedPoint{Eigen::Vector3f::Zero(), Eigen::Vector3f::Zero()}, 0).first->second;
+    sum.p += p;
+    sum.n += (count == 0 || sum.n.dot(dir) >= 0) ? dir : Eigen::Vector3f(-dir);
+    ++count;
+  }
+  [[nodiscard]] std::vector<OrientedPoint> Points() const {
+    std::vector<OrientedPoint> out;
+    for (const auto& [key, value] : cells_) {
+      const float norm = value.first.n.norm();
+      if (norm < 0.8f * static_cast<float>(value.second)) continue;
+      out.push_back({value.first.p / static_cast<float>(value.second), value.first.n / norm});
+    }
+    std::sort(out.begin(), out.end(), [](const OrientedPoint& a, const OrientedPoint& b) {
+      return std::tie(a.p.x(), a.p.y(), a.p.z()) < std::tie(b.p.x(), b.p.y(), b.p.z());
+    });
+    return out;
+  }
+
+ private:
+  float cell_;
+  std::unordered_map<std::int64_t, std::pair<OrientedPoint, int>> cells_;
+};
+
+// Samples of the mesh's convex edges, one per `cell` voxel, with the edge's direction: creases
+// (neighbouring faces more than 30 degrees apart, the neighbour turning away from the face)
+// and rounded edges (from the dense surface samples, below). These are where a part's outline
+// in a depth image can lie; the outline of a broad curved side depends on the view and is not
+// here.
+std::vector<OrientedPoint> ConvexEdges(const geometry::TriangleMesh& mesh, const std::vector<OrientedPoint>& dense, float cell) {
+  // Vertices welded by position (an STL repeats them per triangle).
+  std::unordered_map<std::int64_t, int> weld;
+  std::vector<int> id(mesh.vertices.size());
+  for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
+    id[i] = weld.try_emplace(CellKey(mesh.vertices[i].cast<float>(), 1e-6f), static_cast<int>(i)).first->second;
+  }
+  std::unordered_map<std::uint64_t, std::vector<std::pair<int, int>>> faces_of_edge;  // (triangle, opposite vertex)
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+    for (int k = 0; k < 3; ++k) {
+      const int a = id[static_cast<std::size_t>(mesh.triangles[t][k])], b = id[static_cast<std::size_t>(mesh.triangles[t][(k + 1) % 3])];
+      const int c = mesh.triangles[t][(k + 2) % 3];
+      if (a == b) continue;
+      const std::uint64_t key = (static_cast<std::uint64_t>(std::min(a, b)) << 32) | static_cast<std::uint32_t>(std::max(a, b));
+      faces_of_edge[key].push_back({static_cast<int>(t), c});
     }
   }
-  std::stable_sort(keyed.begin(), keyed.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-  offsets.assign(keys + 1, 0);
-  for (const auto& [key, entry] : keyed) ++offsets[key + 1];
-  for (std::uint32_t k = 0; k < keys; ++k) offsets[k + 1] += offsets[k];
-  entries.clear();
-  entries.reserve(keyed.size());
-  for (const auto& [key, entry] : keyed) entries.push_back(entry);
+  LineCells cells(cell);
+  const double cos_crease = std::cos(30 * M_PI / 180);
+  for (const auto& [key, faces] : faces_of_edge) {
+    if (faces.size() != 2) continue;
+    const Eigen::Vector3d n0 = mesh.TriangleNormal(static_cast<std::size_t>(faces[0].first));
+    const Eigen::Vector3d n1 = mesh.TriangleNormal(static_cast<std::size_t>(faces[1].first));
+    if (n0.squaredNorm() < 0.5 || n1.squaredNorm() < 0.5 || n0.dot(n1) > cos_crease) continue;
+    const Eigen::Vector3d a = mesh.vertices[static_cast<std::size_t>(key >> 32)];
+    const Eigen::Vector3d b = mesh.vertices[static_cast<std::size_t>(key & 0xffffffffu)];
+    // Convex: the second face's far vertex lies behind the first face's plane.
+    if (n0.dot(mesh.vertices[static_cast<std::size_t>(faces[1].second)] - a) > 0) continue;
+    const double length = (b - a).norm();
+    if (!(length > 0)) continue;
+    const Eigen::Vector3f dir = ((b - a) / length).cast<float>();
+    const int samples = std::max(1, static_cast<int>(std::ceil(length / (0.25 * cell))));
+    for (int s = 0; s < samples; ++s) cells.Add((a + (b - a) * ((s + 0.5) / samples)).cast<float>(), dir);
+  }
+  // Rounded edges (a fillet is many small faces, none 30 degrees from the next): surface
+  // samples whose normals within half a voxel turn about one axis by more than about 30
+  // degrees (the normals' second moment has a second eigenvalue above 0.07 and a small third),
+  // the surface bending away (convex). The axis is the edge's direction.
+  const SpatialHash hash(Positions(dense), 0.5f * cell);
+  for (const OrientedPoint& q : dense) {
+    Eigen::Matrix3f moment = Eigen::Matrix3f::Zero();
+    float bend = 0;
+    int k = 0;
+    hash.ForEachWithin(q.p, 0.5f * cell, [&](int j) {
+      const OrientedPoint& o = dense[static_cast<std::size_t>(j)];
+      moment += o.n * o.n.transpose();
+      bend += q.n.dot(o.p - q.p);
+      ++k;
+    });
+    if (k < 6 || !(bend < 0)) continue;
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3f> eig(moment / static_cast<float>(k));
+    const Eigen::Vector3f l = eig.eigenvalues();  // Ascending.
+    if (l(1) > 0.07f && l(0) < 0.3f * l(1)) cells.Add(q.p, eig.eigenvectors().col(0).normalized());
+  }
+  return cells.Points();
 }
+
+}  // namespace
 
 Rendering PoseEstimator::Impl::Render(const Eigen::Isometry3f& X, const geometry::PinholeIntrinsics& K) const {
   Rendering r;
@@ -402,6 +530,8 @@ PoseEstimator::PoseEstimator(const geometry::TriangleMesh& mesh, const PoseEstim
   m.Build(all, std::move(dense_points), std::sqrt(mesh.SurfaceArea() / static_cast<double>(dense.size())));
   for (const auto& v : mesh.vertices) m.mesh_vertices.push_back(v.cast<float>());
   m.mesh_triangles = mesh.triangles;
+  m.model_edges = ConvexEdges(mesh, m.dense_model, m.voxel);
+  m.BuildEdgeTable();
   // Twins: symmetric to 4% of the diameter (at least 3 mm) but not at the default tolerance.
   const SymmetryReport exact = DetectSymmetries(mesh);
   const SymmetryReport near = DetectSymmetries(mesh, std::max(0.04 * m.diameter, 0.003));
@@ -473,7 +603,7 @@ PoseEstimator::PoseEstimator(const geometry::PointCloud& cloud, const PoseEstima
 namespace {
 
 constexpr char kMagic[8] = {'B', 'P', 'P', 'P', 'F', 'v', '0', '3'};
-constexpr std::uint64_t kFormatVersion = 4;  // 4: PoseEstimationParams::found_confidence.
+constexpr std::uint64_t kFormatVersion = 5;  // 5: the boundary table.
 
 std::uint64_t Fnv(std::uint64_t h, const void* data, std::size_t bytes) {
   const auto* p = static_cast<const unsigned char*>(data);
@@ -512,7 +642,8 @@ namespace {
 std::uint64_t HashParams(std::uint64_t h, const PoseEstimationParams& p) {
   // Field by field (the struct may have padding).
   for (double x : {p.sampling_ratio, p.angle_step_deg, p.scene_sampling_factor, p.cluster_translation_ratio,
-                   p.cluster_rotation_deg, p.inlier_ratio, p.inlier_min_m, p.nms_ratio, p.max_shared_surface, p.found_confidence}) {
+                   p.cluster_rotation_deg, p.inlier_ratio, p.inlier_min_m, p.nms_ratio, p.max_shared_surface, p.found_confidence,
+                   p.boundary_jump_ratio, p.common_feature_ratio}) {
     h = Fnv(h, &x, sizeof x);
   }
   for (int x : {p.reference_stride, p.max_peaks_per_reference, p.clusters_to_refine, p.clusters_per_place, p.clusters_per_result,
@@ -557,6 +688,9 @@ void PoseEstimator::Save(const std::string& path, std::uint64_t key) const {
     PutVector(out, m.entries);
     PutVector(out, m.mesh_vertices);
     PutVector(out, m.mesh_triangles);
+    PutVector(out, m.model_edges);
+    PutVector(out, m.edge_offsets);
+    PutVector(out, m.edge_entries);
     std::vector<Eigen::Matrix4f> twins;
     for (const auto& S : m.twins) twins.push_back(S.matrix());
     PutVector(out, twins);
@@ -582,7 +716,9 @@ std::unique_ptr<PoseEstimator> PoseEstimator::Load(const std::string& path, std:
   if (!Get(in, m.params) || !Get(in, m.diameter) || !Get(in, m.sample_spacing) ||
       !GetVector(in, m.model, kMax) || !GetVector(in, m.dense_model, kMax) ||
       !GetVector(in, m.offsets, kMax) || !GetVector(in, m.entries, kMax) ||
-      !GetVector(in, m.mesh_vertices, kMax) || !GetVector(in, m.mesh_triangles, kMax)) {
+      !GetVector(in, m.mesh_vertices, kMax) || !GetVector(in, m.mesh_triangles, kMax) ||
+      !GetVector(in, m.model_edges, kMax) || !GetVector(in, m.edge_offsets, kMax) ||
+      !GetVector(in, m.edge_entries, kMax)) {
     return nullptr;
   }
   std::vector<Eigen::Matrix4f> twins;
@@ -603,8 +739,16 @@ std::unique_ptr<PoseEstimator> PoseEstimator::Load(const std::string& path, std:
   // The table must fit the keys and model points it indexes.
   if (m.offsets.size() != static_cast<std::size_t>(m.KeyCount()) + 1 || m.offsets.back() != m.entries.size()) return nullptr;
   if (!std::is_sorted(m.offsets.begin(), m.offsets.end())) return nullptr;
-  for (const auto& e : m.entries) {
-    if (e.reference < 0 || static_cast<std::size_t>(e.reference) >= m.model.size()) return nullptr;
+  if (!m.edge_offsets.empty() &&
+      (m.edge_offsets.size() != m.offsets.size() || m.edge_offsets.back() != m.edge_entries.size() ||
+       !std::is_sorted(m.edge_offsets.begin(), m.edge_offsets.end()))) {
+    return nullptr;
+  }
+  if (m.edge_offsets.empty() && !m.edge_entries.empty()) return nullptr;
+  for (const auto* table : {&m.entries, &m.edge_entries}) {
+    for (const auto& e : *table) {
+      if (e.reference < 0 || static_cast<std::size_t>(e.reference) >= m.model.size()) return nullptr;
+    }
   }
   for (const auto& t : m.mesh_triangles) {
     if ((t.array() < 0).any() || (t.array() >= static_cast<int>(m.mesh_vertices.size())).any()) return nullptr;
@@ -675,6 +819,72 @@ std::vector<OrientedPoint> SceneFromDepth(const DepthFrame& frame, float max_jum
   other.join();
   top.insert(top.end(), bottom.begin(), bottom.end());
   return top;
+}
+
+// The outline points of an organised depth image: pixels on the step grid (cropped to the
+// region of interest) whose measured neighbour `step` pixels away, or the first measured one
+// within four steps (a projector's shadow lies beside raised edges), lies more than `min_jump`
+// behind. One per `cell` voxel, at the mean of its points, with the outline's direction (n)
+// from the principal axis of the outline points within `cell`; cells where the outline is not
+// a line (corners, speckle) are left out.
+std::vector<OrientedPoint> SceneBoundary(const DepthFrame& frame, int step, float min_jump, float cell) {
+  const auto& d = frame.depth;
+  const auto& K = frame.K;
+  const auto usable = [](float x) { return x > 0 && std::isfinite(x); };
+  std::vector<Eigen::Vector3f> raw;
+  constexpr int kShadowSteps = 8;
+  for (int v = step; v + step < d.height; v += step) {
+    for (int u = step; u + step < d.width; u += step) {
+      const float z = d.at(u, v);
+      if (!usable(z)) continue;
+      bool boundary = false;
+      for (const auto& [du, dv] : {std::pair{-1, 0}, std::pair{1, 0}, std::pair{0, -1}, std::pair{0, 1}}) {
+        for (int k = 1; k <= kShadowSteps && !boundary; ++k) {
+          const int ou = u + k * step * du, ov = v + k * step * dv;
+          if (ou < 0 || ov < 0 || ou >= d.width || ov >= d.height) break;
+          const float zz = d.at(ou, ov);
+          if (!usable(zz)) continue;
+          boundary = zz > z + min_jump;
+          break;
+        }
+        if (boundary) break;
+      }
+      if (!boundary) continue;
+      const Eigen::Vector3f p = K.Unproject(u, v, z).cast<float>();
+      if (frame.roi_R && !frame.roi_R->contains(frame.X_RS * p.cast<double>())) continue;
+      raw.push_back(p);
+    }
+  }
+  std::unordered_map<std::int64_t, std::pair<Eigen::Vector3f, int>> cells;
+  for (const auto& p : raw) {
+    auto& [sum, count] = cells.try_emplace(CellKey(p, cell), Eigen::Vector3f::Zero(), 0).first->second;
+    sum += p;
+    ++count;
+  }
+  const SpatialHash hash(raw, cell);
+  std::vector<OrientedPoint> out;
+  for (const auto& [key, value] : cells) {
+    const Eigen::Vector3f mean = value.first / static_cast<float>(value.second);
+    Eigen::Vector3f c = Eigen::Vector3f::Zero();
+    Eigen::Matrix3f cov = Eigen::Matrix3f::Zero();
+    int n = 0;
+    hash.ForEachWithin(mean, cell, [&](int i) {
+      c += raw[static_cast<std::size_t>(i)];
+      cov += raw[static_cast<std::size_t>(i)] * raw[static_cast<std::size_t>(i)].transpose();
+      ++n;
+    });
+    if (n < 3) continue;
+    c /= static_cast<float>(n);
+    cov = cov / static_cast<float>(n) - c * c.transpose();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3f> eig(cov);
+    const Eigen::Vector3f l = eig.eigenvalues();  // Ascending.
+    if (!(l(2) > 4 * l(1))) continue;
+    out.push_back({mean, eig.eigenvectors().col(2).normalized()});
+  }
+  std::sort(out.begin(), out.end(), [](const OrientedPoint& a, const OrientedPoint& b) {
+    return std::tie(a.p.x(), a.p.y(), a.p.z()) < std::tie(b.p.x(), b.p.y(), b.p.z());
+  });
+  return out;
 }
 
 // The pixel step at which neighbouring depth pixels lie about `spacing` apart: the footprint
@@ -990,19 +1200,34 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
   // still be paired with its neighbours. A large remaining scene (a full bin) then votes on
   // points sampled scene_sampling_factor coarser: the feature bins stay the model's, and a
   // true pose still gets hundreds of votes, at less than half the pairs.
-  std::vector<OrientedPoint> scene = WithoutDominantPlane(VoxelDownsample(raw, m.voxel), m.voxel);
+  float vote_voxel = m.voxel;
+  std::vector<OrientedPoint> scene = WithoutDominantPlane(VoxelDownsample(raw, vote_voxel), m.voxel);
   if (scene.size() > 4000) {
-    scene = WithoutDominantPlane(
-        VoxelDownsample(raw, static_cast<float>(m.params.scene_sampling_factor) * m.voxel), m.voxel);
+    vote_voxel = static_cast<float>(m.params.scene_sampling_factor) * m.voxel;
+    scene = WithoutDominantPlane(VoxelDownsample(raw, vote_voxel), m.voxel);
   }
   DetectStats local_stats;
   local_stats.scene_points = scene.size();
-  local_stats.prepare_ms = ms();
   if (scene.size() < 3) return {};
+  // The outline, for surface-to-boundary votes, sampled like the voting cloud.
+  std::vector<OrientedPoint> boundary;
+  if (!m.edge_offsets.empty() && m.params.boundary_jump_ratio > 0) {
+    boundary = SceneBoundary(frame, PixelStep(frame, m.FineVoxel()),
+                             static_cast<float>(m.params.boundary_jump_ratio) * diameter, vote_voxel);
+  }
+  local_stats.boundary_points = boundary.size();
+  local_stats.prepare_ms = ms();
   const SpatialHash scene_hash(Positions(scene), diameter / 2);
+  const SpatialHash boundary_hash(Positions(boundary), diameter / 2);
   const SpatialHash fine_hash(Positions(fine), 2.0f * m.voxel);
   const SceneView view{&frame, &fine, &fine_hash, m.Band()};
-
+  // A feature that more model pairs share than there are model points (two perpendicular faces
+  // of a box, seen from anywhere on them) says little about where on the model a reference
+  // lies, and its votes bury the rarer features' (on 30 obj_25 bins they would cast 47% of the
+  // votes; skipping them took recall from 76% to 79%).
+  const std::uint32_t common = m.params.common_feature_ratio > 0
+                                   ? static_cast<std::uint32_t>(m.params.common_feature_ratio * static_cast<double>(m.model.size()))
+                                   : std::numeric_limits<std::uint32_t>::max();
   // ---- Voting.
   std::vector<std::size_t> first_references;
   // Every n-th point votes, but at least ~300 do: a small scene needs all the votes it has.
@@ -1031,17 +1256,16 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
         const OrientedPoint& sr = scene[references[r]];
         const Eigen::Isometry3f Ts = LocalFrame(sr);
         touched.clear();
-        scene_hash.ForEachWithin(sr.p, diameter, [&](int i) {
-          const OrientedPoint& si = scene[static_cast<std::size_t>(i)];
-          bool ok = false;
-          const std::uint32_t key = m.Key(sr, si, ok);
-          if (!ok || key + 1 >= m.offsets.size()) return;
-          const std::uint32_t begin = m.offsets[key], end = m.offsets[key + 1];
-          if (begin == end) return;
+        // The votes of the pair (sr, si) under `key` of a table.
+        const auto cast = [&](const std::vector<std::uint32_t>& offsets, const std::vector<PairEntry>& entries,
+                              std::uint32_t key, const OrientedPoint& si) {
+          if (key + 1 >= offsets.size()) return;
+          const std::uint32_t begin = offsets[key], end = offsets[key + 1];
+          if (begin == end || end - begin > common) return;
           const Eigen::Vector3f q = Ts * si.p;
           const float alpha_s = std::atan2(q.z(), q.y());
           for (std::uint32_t k = begin; k < end; ++k) {
-            const PairEntry& e = m.entries[k];
+            const PairEntry& e = entries[k];
             float alpha = alpha_s - e.alpha;
             if (alpha < -static_cast<float>(M_PI)) alpha += 2 * static_cast<float>(M_PI);
             if (alpha >= static_cast<float>(M_PI)) alpha -= 2 * static_cast<float>(M_PI);
@@ -1050,6 +1274,18 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
             const std::size_t cell = static_cast<std::size_t>(e.reference) * m.alpha_bins + bin;
             if (accumulator[cell]++ == 0) touched.push_back(cell);
           }
+        };
+        scene_hash.ForEachWithin(sr.p, diameter, [&](int i) {
+          const OrientedPoint& si = scene[static_cast<std::size_t>(i)];
+          bool ok = false;
+          const std::uint32_t key = m.Key(sr, si, ok);
+          if (ok) cast(m.offsets, m.entries, key, si);
+        });
+        boundary_hash.ForEachWithin(sr.p, diameter, [&](int i) {
+          const OrientedPoint& bi = boundary[static_cast<std::size_t>(i)];
+          bool ok = false;
+          const std::uint32_t key = m.Key<true>(sr, bi, ok);
+          if (ok) cast(m.edge_offsets, m.edge_entries, key, bi);
         });
         // Vote spreading, done at the peaks rather than per vote (half the accumulator writes):
         // a cell's support is its votes plus its stronger neighbour's over the rotation angle.

@@ -34,7 +34,7 @@ struct PoseEstimationParams {
   int max_peaks_per_reference = 3; ///< Pose candidates taken from one reference's votes.
   double cluster_translation_ratio = 0.1;  ///< Pose clustering: translation, x diameter.
   double cluster_rotation_deg = 30.0;      ///< Pose clustering: rotation.
-  int clusters_to_refine = 40;     ///< Best clusters refined and verified, at least...
+  int clusters_to_refine = 30;     ///< Best clusters refined and verified, at least...
   int clusters_per_result = 3;     ///< ...and this many per result asked (top_k)...
   int clusters_per_place = 2;      ///< ...at most this many within nms_ratio x diameter.
   int icp_iterations = 8;
@@ -48,11 +48,15 @@ struct PoseEstimationParams {
   int extra_passes = 1;
   /// For the extra passes a detection counts as a part found, and its pixels as explained, from
   /// this surface x outline up (the confidence without the twin test's doubt). 0: every kept
-  /// detection counts. With every part asked for, weak detections (wrong poses, phantoms) fill
-  /// the list and keep the passes from running; 0.5 raises obj_19's recall from 84% to 87%, but
-  /// makes the passes run for the ten best too, where the vote over most of the scene costs
-  /// (obj_25, ten best: 246 -> 469 ms a frame in bench_perception). So 0 by default.
-  double found_confidence = 0.0;
+  /// detection counts; then, with every part asked for, weak detections (wrong poses, phantoms)
+  /// fill the list and keep the passes from running.
+  double found_confidence = 0.5;
+  /// Surface-to-boundary votes (Choi et al. 2012): the scene's outline is where the depth jumps
+  /// by more than this x diameter towards the background. 0: no boundary votes.
+  double boundary_jump_ratio = 0.06;
+  /// A feature that more model pairs share than this x the model's points does not vote (too
+  /// common to say where on the model a reference lies). 0: every feature votes.
+  double common_feature_ratio = 1.0;
   int model_samples = 12000;       ///< Surface samples for verification (1 in 8 for ICP).
   void Validate() const;
 };
@@ -87,10 +91,11 @@ struct DepthFrame {
 /// Where the time of one Detect call went (for reports and benchmarks).
 struct DetectStats {
   std::size_t scene_points = 0;  ///< Oriented scene points after voxel sampling.
+  std::size_t boundary_points = 0;  ///< Outline samples for surface-to-boundary votes.
   std::size_t references = 0;    ///< Voting references.
   std::size_t hypotheses = 0;    ///< Pose candidates from the votes.
   std::size_t clusters = 0;      ///< Clusters refined and verified.
-  double prepare_ms = 0;         ///< Normals, cropping, sampling.
+  double prepare_ms = 0;         ///< Normals, cropping, sampling, the outline.
   double vote_ms = 0;
   double refine_ms = 0;          ///< ICP and verification.
 };

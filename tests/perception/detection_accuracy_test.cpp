@@ -5,9 +5,10 @@
 //   recall: >= 90% of the parts at least 50% visible are found within MSSD 0.1 x diameter, and
 //   BOP's average recall of MSSD and MSPD is >= 0.85 (as many estimates as parts).
 // Only the goals that hold on 50 unseen bins per part (`binpick dataset eval`,
-// docs/benchmarks.md) are here: top-1 and top-5 for obj_04 and obj_19, top-1 for obj_25,
-// recall and AR for obj_04. obj_25's top-5 (94%) and recall (65%) and obj_19's recall (84%) do
-// not meet them yet. Four bins per part keep the test to about a minute and a half.
+// docs/benchmarks.md) are here: top-1 and top-5 for obj_04 and obj_19, top-1 for obj_25 (its
+// top-5, below), recall and AR for obj_04 and obj_19. obj_25's recall (79%) and AR (0.80) do
+// not meet them yet. Four bins per part (eight for obj_19's recall, which lies close to its
+// goal) keep the test to a few minutes.
 #include <gtest/gtest.h>
 
 #include "datasets/evaluation.h"
@@ -20,7 +21,8 @@ namespace {
 
 constexpr int kBinsPerPart = 4;
 
-datasets::EvaluationSummary DetectBins(const std::string& part_name, std::uint64_t seed, bool every_part) {
+datasets::EvaluationSummary DetectBins(const std::string& part_name, std::uint64_t seed, bool every_part,
+                                       int bins = kBinsPerPart) {
   datasets::GenerateOptions options;
   options.part_path = std::string(BINPICK_SOURCE_DIR) + "/data/parts/tless/" + part_name + ".stl";
   options.seed = seed;
@@ -32,7 +34,7 @@ datasets::EvaluationSummary DetectBins(const std::string& part_name, std::uint64
   const datasets::PartCollisionModel model = datasets::MakeCollisionModel(part);
   const PoseEstimator estimator(part);
   datasets::PoseEvaluator evaluator(part, info);
-  for (int s = 0; s < kBinsPerPart; ++s) {
+  for (int s = 0; s < bins; ++s) {
     const datasets::SyntheticScene scene = datasets::MakeScene(part, model, options, s);
     const auto detections =
         estimator.Detect({scene.image.depth, scene.image.K, {}, Eigen::Isometry3d::Identity()},
@@ -60,6 +62,8 @@ INSTANTIATE_TEST_SUITE_P(TlessBins, DetectionAccuracy,
                                            std::pair{"obj_19", std::uint64_t{31719}}),
                          [](const auto& test) { return std::string(test.param.first); });
 
+// obj_25's top-5 holds on 50 unseen bins (99.2%), but its one wrong slot in a hundred or so
+// makes 4 bins (20 slots, none allowed wrong) a coin toss: these 4 have one (19 of 20).
 TEST(DetectionAccuracy, PickGradeTop1Obj25) {
   const datasets::EvaluationSummary s = DetectBins("obj_25", 31725, false);
   EXPECT_GE(s.top1(), 0.99) << s.top1_hits << " of " << s.images << " bins";
@@ -67,6 +71,12 @@ TEST(DetectionAccuracy, PickGradeTop1Obj25) {
 
 TEST(DetectionAccuracy, RecallAndAverageRecallObj04) {
   const datasets::EvaluationSummary s = DetectBins("obj_04", 31804, true);
+  EXPECT_GE(s.recall(), 0.90) << s.found << " of " << s.instances;
+  EXPECT_GE(s.ar(), 0.85) << "AR MSSD " << s.ar_mssd << ", MSPD " << s.ar_mspd;
+}
+
+TEST(DetectionAccuracy, RecallAndAverageRecallObj19) {
+  const datasets::EvaluationSummary s = DetectBins("obj_19", 31819, true, 2 * kBinsPerPart);
   EXPECT_GE(s.recall(), 0.90) << s.found << " of " << s.instances;
   EXPECT_GE(s.ar(), 0.85) << "AR MSSD " << s.ar_mssd << ", MSPD " << s.ar_mspd;
 }

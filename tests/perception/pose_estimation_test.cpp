@@ -160,6 +160,41 @@ TEST(PoseEstimation, APoseAPixelOffKeepsItsOutlineBesideAShadow) {
   }
 }
 
+// A plain box lying flat right under the camera shows only its top face: every pair of its
+// points is coplanar and none votes. Its outline, where the depth drops to the floor, does
+// (surface-to-boundary pairs); without them the box is not found.
+TEST(PoseEstimation, AFaceOnPartIsFoundByItsOutline) {
+  const geometry::TriangleMesh box = datasets::BoxMesh({0.06, 0.04, 0.02});
+  const Eigen::Isometry3d X_WO = Eigen::Translation3d(0.0, 0.0, 0.01) * Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitZ());
+  const std::vector<SceneObject> scene{
+      {std::make_shared<geometry::TriangleMesh>(datasets::BoxMesh({0.6, 0.6, 0.01})),
+       Eigen::Isometry3d(Eigen::Translation3d(0, 0, -0.005)), -2},
+      {std::make_shared<geometry::TriangleMesh>(box), X_WO, 0}};
+  const datasets::Camera camera = datasets::CameraAbove(datasets::CameraPreset("vga"), 0.6);
+  const DepthFrame frame{datasets::DepthSensor(scene).Render(camera, datasets::SensorArtefacts::Typical(4)).depth,
+                         camera.K, {}, Eigen::Isometry3d::Identity()};
+  const Eigen::Isometry3d X_SO = camera.X_WS.inverse() * X_WO;
+  // The box's own symmetries: half turns about its axes.
+  std::vector<Eigen::Isometry3d> symmetries{Eigen::Isometry3d::Identity()};
+  for (int axis = 0; axis < 3; ++axis) {
+    symmetries.push_back(Eigen::Isometry3d(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::Unit(axis))));
+  }
+  const double diameter = box.Diameter();
+  const auto best_error = [&](const std::vector<Detection>& detections) {
+    double best = std::numeric_limits<double>::infinity();
+    for (const Detection& d : detections) {
+      if (d.confidence >= 0.5) best = std::min(best, datasets::Mssd(d.X_SO, X_SO, box.vertices, symmetries));
+    }
+    return best;
+  };
+  const auto found = PoseEstimator(box).Detect(frame, 3);
+  ASSERT_FALSE(found.empty());
+  EXPECT_LT(best_error(found), 0.1 * diameter);
+  PoseEstimationParams no_outline;
+  no_outline.boundary_jump_ratio = 0;
+  EXPECT_GT(best_error(PoseEstimator(box, no_outline).Detect(frame, 3)), 0.1 * diameter);
+}
+
 TEST(PoseEstimation, NoConfidentPoseWhereThereIsNoPart) {
   const OnePartScene s = MakeOnePart(true, /*with_part=*/false);
   const PoseEstimator estimator(s.part);
