@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <limits>
+#include <map>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -345,11 +346,13 @@ class LineCells {
 // in a depth image can lie; the outline of a broad curved side depends on the view and is not
 // here.
 std::vector<OrientedPoint> ConvexEdges(const geometry::TriangleMesh& mesh, const std::vector<OrientedPoint>& dense, float cell) {
-  // Vertices welded by position (an STL repeats them per triangle).
-  std::unordered_map<std::int64_t, int> weld;
+  // Vertices welded by position, to 0.1 micrometre (an STL repeats them per triangle).
+  std::map<std::array<std::int64_t, 3>, int> weld;
   std::vector<int> id(mesh.vertices.size());
   for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
-    id[i] = weld.try_emplace(CellKey(mesh.vertices[i].cast<float>(), 1e-6f), static_cast<int>(i)).first->second;
+    const Eigen::Vector3d& v = mesh.vertices[i];
+    const std::array<std::int64_t, 3> at{std::llround(v.x() * 1e7), std::llround(v.y() * 1e7), std::llround(v.z() * 1e7)};
+    id[i] = weld.try_emplace(at, static_cast<int>(i)).first->second;
   }
   std::unordered_map<std::uint64_t, std::vector<std::pair<int, int>>> faces_of_edge;  // (triangle, opposite vertex)
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
@@ -823,8 +826,8 @@ std::vector<OrientedPoint> SceneFromDepth(const DepthFrame& frame, float max_jum
 
 // The outline points of an organised depth image: pixels on the step grid (cropped to the
 // region of interest) whose measured neighbour `step` pixels away, or the first measured one
-// within four steps (a projector's shadow lies beside raised edges), lies more than `min_jump`
-// behind. One per `cell` voxel, at the mean of its points, with the outline's direction (n)
+// within eight steps (a projector's shadow lies beside raised edges), lies more than
+// `min_jump` behind. One per `cell` voxel, at the mean of its points, with the outline's direction (n)
 // from the principal axis of the outline points within `cell`; cells where the outline is not
 // a line (corners, speckle) are left out.
 std::vector<OrientedPoint> SceneBoundary(const DepthFrame& frame, int step, float min_jump, float cell) {
