@@ -60,6 +60,13 @@ struct OrientedPoint {
   Eigen::Vector3f n;  // Unit.
 };
 
+// Points gathered from a hash map, in a deterministic order regardless of the map's.
+void SortByPosition(std::vector<OrientedPoint>& points) {
+  std::sort(points.begin(), points.end(), [](const OrientedPoint& a, const OrientedPoint& b) {
+    return std::tie(a.p.x(), a.p.y(), a.p.z()) < std::tie(b.p.x(), b.p.y(), b.p.z());
+  });
+}
+
 // Averages points and normals per voxel.
 std::vector<OrientedPoint> VoxelDownsample(const std::vector<OrientedPoint>& in, float cell) {
   std::unordered_map<std::int64_t, std::pair<OrientedPoint, int>> cells;
@@ -79,10 +86,7 @@ std::vector<OrientedPoint> VoxelDownsample(const std::vector<OrientedPoint>& in,
     op.n /= norm;
     out.push_back(op);
   }
-  // Deterministic order regardless of the hash map's.
-  std::sort(out.begin(), out.end(), [](const OrientedPoint& a, const OrientedPoint& b) {
-    return std::tie(a.p.x(), a.p.y(), a.p.z()) < std::tie(b.p.x(), b.p.y(), b.p.z());
-  });
+  SortByPosition(out);
   return out;
 }
 
@@ -329,9 +333,7 @@ class LineCells {
       if (norm < 0.8f * static_cast<float>(value.second)) continue;
       out.push_back({value.first.p / static_cast<float>(value.second), value.first.n / norm});
     }
-    std::sort(out.begin(), out.end(), [](const OrientedPoint& a, const OrientedPoint& b) {
-      return std::tie(a.p.x(), a.p.y(), a.p.z()) < std::tie(b.p.x(), b.p.y(), b.p.z());
-    });
+    SortByPosition(out);
     return out;
   }
 
@@ -884,9 +886,7 @@ std::vector<OrientedPoint> SceneBoundary(const DepthFrame& frame, int step, floa
     if (!(l(2) > 4 * l(1))) continue;
     out.push_back({mean, eig.eigenvectors().col(2).normalized()});
   }
-  std::sort(out.begin(), out.end(), [](const OrientedPoint& a, const OrientedPoint& b) {
-    return std::tie(a.p.x(), a.p.y(), a.p.z()) < std::tie(b.p.x(), b.p.y(), b.p.z());
-  });
+  SortByPosition(out);
   return out;
 }
 
