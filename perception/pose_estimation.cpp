@@ -47,6 +47,7 @@ void PoseEstimationParams::Validate() const {
   if (!(found_confidence >= 0 && found_confidence <= 1)) bad("found_confidence must be in [0, 1]");
   if (!(boundary_jump_ratio >= 0 && boundary_jump_ratio < 1)) bad("boundary_jump_ratio must be in [0, 1)");
   if (!(common_feature_ratio >= 0)) bad("common_feature_ratio must be >= 0");
+  if (!(turn_test_confidence >= 0 && turn_test_confidence <= 1)) bad("turn_test_confidence must be in [0, 1]");
   if (model_samples < 100) bad("model_samples must be at least 100");
 }
 
@@ -132,6 +133,10 @@ struct Rendering {
 
 // A verified pose and the pixels (v * width + u) its rendering explains: measured within the
 // band.
+std::vector<Eigen::Isometry3f> BoxTurns(const std::vector<OrientedPoint>& samples);
+std::vector<Eigen::Isometry3f> SelfAligned(std::vector<Eigen::Isometry3f> turns, const std::vector<OrientedPoint>& model,
+                                           float diameter);
+
 struct Verified {
   Detection det;
   std::vector<std::int32_t> explained;
@@ -238,6 +243,9 @@ struct PoseEstimator::Impl {
   // Near symmetries that are not symmetries: rotations S (model frame) under which the surface
   // nearly maps onto itself. X * S is then a twin of pose X that verification must tell apart.
   std::vector<Eigen::Isometry3f> twins;
+  // BoxTurns, each moved to where the turned model best overlays the model (SelfAligned):
+  // where a detection of the wrong turn converges, seen from the right one. The turn test's.
+  std::vector<Eigen::Isometry3f> turns;
 
   // The mesh, for rendering (empty for a model cloud).
   std::vector<Eigen::Vector3f> mesh_vertices;
@@ -260,6 +268,16 @@ struct PoseEstimator::Impl {
   // Evidence for poses A and B (their renderings) where they differ: +1 a pixel where the
   // measured depth agrees with the pose, -1 where it is seen through it.
   [[nodiscard]] std::pair<int, int> TwinEvidence(const SceneView& s, const Rendering& A, const Rendering& B) const;
+  // Whether pose B (rendering `b`) rather than A (`a`) is the part, by TwinEvidence; `certainty`
+  // is how clear the decision is: 1 from a margin of one half down to 0.5 for a tie.
+  [[nodiscard]] bool PreferSecond(const SceneView& s, const Rendering& a, const Rendering& b, double& certainty) const;
+  // Mean depth residual (clipped at three bands) of the camera-facing model points at Y,
+  // leaving out those something nearer hides: a quick look at a pose without rendering it.
+  [[nodiscard]] double DepthResidual(const SceneView& s, const Eigen::Isometry3f& Y) const;
+  // The turn test on a verified pose below turn_test_confidence: the turn of `turns` with
+  // the least DepthResidual, refined, replaces the pose (and its confidence is scaled by the
+  // decision's certainty) when PreferSecond sides with it. Whether it did.
+  bool TryTurn(const SceneView& s, Verified& v) const;
   // ICP from X0, verification, and the twin decision: what Detect does with one cluster.
   [[nodiscard]] Verified RefineAndVerify(const SceneView& s, const Eigen::Isometry3f& X0, int votes) const;
 
@@ -300,6 +318,7 @@ void PoseEstimator::Impl::Build(const std::vector<OrientedPoint>& samples, std::
   Derive();
   model = VoxelDownsample(samples, voxel);
   dense_model = std::move(dense);
+  turns = SelfAligned(BoxTurns(dense_model), dense_model, static_cast<float>(diameter));
   sample_spacing = spacing;
   model_frames.clear();
   for (const auto& op : model) model_frames.push_back(LocalFrame(op));
@@ -518,6 +537,128 @@ Rendering PoseEstimator::Impl::Render(const Eigen::Isometry3f& X, const geometry
 
 PoseEstimator::PoseEstimator() : impl_(std::make_unique<Impl>()) {}
 
+namespace {
+
+Eigen::Isometry3f Exp(const Eigen::Matrix<double, 6, 1>& x);
+
+// The turns of the model's principal box onto itself, in the model frame about the box's
+// centre: the half turns about its three axes and, where two of its extents are equal to 5%,
+// the quarter turns about the third axis and the half turns about the diagonals between the
+// two. A box-like part seen at a right place in a wrong one of these turns explains most of
+// what is seen (obj_25 of T-LESS: most of its misses were such turns).
+std::vector<Eigen::Isometry3f> BoxTurns(const std::vector<OrientedPoint>& samples) {
+  if (samples.size() < 3) return {};
+  Eigen::Vector3f mean = Eigen::Vector3f::Zero();
+  for (const auto& op : samples) mean += op.p;
+  mean /= static_cast<float>(samples.size());
+  Eigen::Matrix3f covariance = Eigen::Matrix3f::Zero();
+  for (const auto& op : samples) covariance += (op.p - mean) * (op.p - mean).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3f> eigen(covariance);
+  Eigen::Matrix3f axes = eigen.eigenvectors();
+  if (axes.determinant() < 0) axes.col(0) = -axes.col(0);
+  Eigen::Vector3f lo = Eigen::Vector3f::Constant(std::numeric_limits<float>::infinity());
+  Eigen::Vector3f hi = -lo;
+  for (const auto& op : samples) {
+    const Eigen::Vector3f q = axes.transpose() * (op.p - mean);
+    lo = lo.cwiseMin(q);
+    hi = hi.cwiseMax(q);
+  }
+  const Eigen::Vector3f extent = hi - lo;
+  const Eigen::Vector3f centre = mean + axes * (0.5f * (lo + hi));
+  const float pi = static_cast<float>(M_PI);
+  std::vector<Eigen::Matrix3f> in_box;
+  for (int a = 0; a < 3; ++a) in_box.push_back(Eigen::AngleAxisf(pi, Eigen::Vector3f::Unit(a)).toRotationMatrix());
+  for (int a = 0; a < 3; ++a) {
+    const int j = (a + 1) % 3, k = (a + 2) % 3;
+    if (std::abs(extent[j] - extent[k]) > 0.05f * std::max(extent[j], extent[k])) continue;
+    for (float quarter : {0.5f, -0.5f}) in_box.push_back(Eigen::AngleAxisf(quarter * pi, Eigen::Vector3f::Unit(a)).toRotationMatrix());
+    for (float sign : {1.0f, -1.0f}) {
+      const Eigen::Vector3f diagonal = (Eigen::Vector3f::Unit(j) + sign * Eigen::Vector3f::Unit(k)).normalized();
+      in_box.push_back(Eigen::AngleAxisf(pi, diagonal).toRotationMatrix());
+    }
+  }
+  std::vector<Eigen::Isometry3f> turns;
+  for (const Eigen::Matrix3f& R : in_box) {
+    Eigen::Isometry3f S = Eigen::Isometry3f::Identity();
+    S.linear() = axes * R * axes.transpose();
+    S.translation() = centre - S.linear() * centre;
+    turns.push_back(S);
+  }
+  return turns;
+}
+
+// Each turn S moved to where the turned model best overlays the model (point-to-plane ICP of
+// the model onto itself from S, its correspondence radius shrinking from 0.1 to 0.02 x
+// diameter), less the turns that are exact symmetries. Turning a box about its box's centre
+// puts a part with a boss at one end (obj_25's cable gland) off by the boss; a detection of the
+// wrong turn converges to the overlay instead.
+std::vector<Eigen::Isometry3f> SelfAligned(std::vector<Eigen::Isometry3f> turns, const std::vector<OrientedPoint>& model,
+                                           float diameter) {
+  const SpatialHash hash(Positions(model), 0.1f * diameter);
+  const std::size_t step = std::max<std::size_t>(1, model.size() / 1000);
+  constexpr int kIterations = 16;
+  for (Eigen::Isometry3f& S : turns) {
+    for (int it = 0; it < kIterations; ++it) {
+      const float radius = std::max(0.02f, 0.1f * (1.0f - static_cast<float>(it) / (0.75f * kIterations))) * diameter;
+      Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
+      Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
+      int pairs = 0;
+      for (std::size_t i = 0; i < model.size(); i += step) {
+        const Eigen::Vector3f p = S * model[i].p;
+        const int j = hash.Nearest(p, radius);
+        if (j < 0) continue;
+        const OrientedPoint& q = model[static_cast<std::size_t>(j)];
+        if (q.n.dot(S.linear() * model[i].n) < 0.7f) continue;
+        const Eigen::Vector3d pd = p.cast<double>(), nd = q.n.cast<double>();
+        Eigen::Matrix<double, 6, 1> J;
+        J.head<3>() = pd.cross(nd);
+        J.tail<3>() = nd;
+        A += J * J.transpose();
+        b -= J * (pd - q.p.cast<double>()).dot(nd);
+        ++pairs;
+      }
+      if (pairs < 12) break;
+      const Eigen::Matrix<double, 6, 1> x = A.ldlt().solve(b);
+      if (!x.allFinite()) break;
+      S = Exp(x) * S;
+    }
+  }
+  // A turn the surface maps onto itself to within its sampling (an exact symmetry that symmetry
+  // detection missed, as the half turns of a square bar about its square's axes) would only
+  // cost confidence: the test would compare a pose with itself. Such turns are dropped.
+  const float far = 0.05f * diameter;
+  const auto mean_distance = [&](const Eigen::Isometry3f& S) {
+    double sum = 0;
+    int n = 0;
+    for (std::size_t i = 0; i < model.size(); i += step) {
+      const Eigen::Vector3f p = S * model[i].p;
+      const int j = hash.Nearest(p, far);
+      sum += j < 0 ? far : (model[static_cast<std::size_t>(j)].p - p).norm();
+      ++n;
+    }
+    return n > 0 ? sum / n : 0.0;
+  };
+  // The samples' own spacing: how far a sample's nearest other sample lies, on average.
+  double spacing = 0;
+  int counted = 0;
+  for (std::size_t i = 0; i < model.size(); i += step) {
+    float nearest = far;
+    hash.ForEachWithin(model[i].p, far, [&](int j) {
+      if (static_cast<std::size_t>(j) != i) nearest = std::min(nearest, (model[static_cast<std::size_t>(j)].p - model[i].p).norm());
+    });
+    spacing += nearest;
+    ++counted;
+  }
+  spacing /= std::max(1, counted);
+  // On a plain box the turned samples lie 0.98 to 1.02 spacings from the nearest sample;
+  // obj_25's nearest turn (its twin) 1.14, its others 2.7 to 3.2.
+  turns.erase(std::remove_if(turns.begin(), turns.end(), [&](const Eigen::Isometry3f& S) { return mean_distance(S) < 1.05 * spacing; }),
+              turns.end());
+  return turns;
+}
+
+}  // namespace
+
 PoseEstimator::PoseEstimator(const geometry::TriangleMesh& mesh, const PoseEstimationParams& params)
     : impl_(std::make_unique<Impl>()) {
   params.Validate();
@@ -540,18 +681,22 @@ PoseEstimator::PoseEstimator(const geometry::TriangleMesh& mesh, const PoseEstim
   // Twins: symmetric to 4% of the diameter (at least 3 mm) but not at the default tolerance.
   const SymmetryReport exact = DetectSymmetries(mesh);
   const SymmetryReport near = DetectSymmetries(mesh, std::max(0.04 * m.diameter, 0.003));
-  for (const Eigen::Isometry3d& S : near.discrete) {
+  // A rotation the model's exact symmetries already make the same pose.
+  const auto known = [&](const Eigen::Isometry3d& S) {
     const Eigen::AngleAxisd aa(S.linear());
-    const bool known =
-        std::any_of(exact.discrete.begin(), exact.discrete.end(), [&](const Eigen::Isometry3d& E) {
-          return RotationAngle(E.linear().cast<float>(), S.linear().cast<float>()) < 5 * M_PI / 180 &&
-                 (E.translation() - S.translation()).norm() < 0.01 * m.diameter;
-        }) ||
-        std::any_of(exact.continuous.begin(), exact.continuous.end(), [&](const ContinuousSymmetry& c) {
-          return std::abs(c.axis.dot(aa.axis())) > std::cos(5 * M_PI / 180);
-        });
-    if (!known) m.twins.push_back(S.cast<float>());
+    return std::any_of(exact.discrete.begin(), exact.discrete.end(), [&](const Eigen::Isometry3d& E) {
+             return RotationAngle(E.linear().cast<float>(), S.linear().cast<float>()) < 5 * M_PI / 180 &&
+                    (E.translation() - S.translation()).norm() < 0.01 * m.diameter;
+           }) ||
+           std::any_of(exact.continuous.begin(), exact.continuous.end(), [&](const ContinuousSymmetry& c) {
+             return std::abs(c.axis.dot(aa.axis())) > std::cos(5 * M_PI / 180);
+           });
+  };
+  for (const Eigen::Isometry3d& S : near.discrete) {
+    if (!known(S)) m.twins.push_back(S.cast<float>());
   }
+  m.turns.erase(std::remove_if(m.turns.begin(), m.turns.end(), [&](const Eigen::Isometry3f& S) { return known(S.cast<double>()); }),
+                m.turns.end());
 }
 
 PoseEstimator::PoseEstimator(const geometry::PointCloud& cloud, const PoseEstimationParams& params)
@@ -608,7 +753,7 @@ PoseEstimator::PoseEstimator(const geometry::PointCloud& cloud, const PoseEstima
 namespace {
 
 constexpr char kMagic[8] = {'B', 'P', 'P', 'P', 'F', 'v', '0', '3'};
-constexpr std::uint64_t kFormatVersion = 5;  // 5: the boundary table.
+constexpr std::uint64_t kFormatVersion = 6;  // 5: the boundary table; 6: the box turns.
 
 std::uint64_t Fnv(std::uint64_t h, const void* data, std::size_t bytes) {
   const auto* p = static_cast<const unsigned char*>(data);
@@ -648,7 +793,7 @@ std::uint64_t HashParams(std::uint64_t h, const PoseEstimationParams& p) {
   // Field by field (the struct may have padding).
   for (double x : {p.sampling_ratio, p.angle_step_deg, p.scene_sampling_factor, p.cluster_translation_ratio,
                    p.cluster_rotation_deg, p.inlier_ratio, p.inlier_min_m, p.nms_ratio, p.max_shared_surface, p.found_confidence,
-                   p.boundary_jump_ratio, p.common_feature_ratio}) {
+                   p.boundary_jump_ratio, p.common_feature_ratio, p.turn_test_confidence}) {
     h = Fnv(h, &x, sizeof x);
   }
   for (int x : {p.reference_stride, p.max_peaks_per_reference, p.clusters_to_refine, p.clusters_per_place, p.clusters_per_result,
@@ -699,6 +844,9 @@ void PoseEstimator::Save(const std::string& path, std::uint64_t key) const {
     std::vector<Eigen::Matrix4f> twins;
     for (const auto& S : m.twins) twins.push_back(S.matrix());
     PutVector(out, twins);
+    std::vector<Eigen::Matrix4f> turns;
+    for (const auto& S : m.turns) turns.push_back(S.matrix());
+    PutVector(out, turns);
     if (!out) throw GeometryError("cannot write the pose model file '" + tmp + "'");
   }
   // Written whole, then renamed: a reader never sees half a file.
@@ -726,13 +874,15 @@ std::unique_ptr<PoseEstimator> PoseEstimator::Load(const std::string& path, std:
       !GetVector(in, m.edge_entries, kMax)) {
     return nullptr;
   }
-  std::vector<Eigen::Matrix4f> twins;
-  if (!GetVector(in, twins, 64)) return nullptr;
-  for (const auto& T : twins) {
-    Eigen::Isometry3f S;
-    S.matrix() = T;
-    if (!T.allFinite() || (S.linear() * S.linear().transpose() - Eigen::Matrix3f::Identity()).norm() > 1e-3f) return nullptr;
-    m.twins.push_back(S);
+  for (auto* rotations : {&m.twins, &m.turns}) {
+    std::vector<Eigen::Matrix4f> stored;
+    if (!GetVector(in, stored, 64)) return nullptr;
+    for (const auto& T : stored) {
+      Eigen::Isometry3f S;
+      S.matrix() = T;
+      if (!T.allFinite() || (S.linear() * S.linear().transpose() - Eigen::Matrix3f::Identity()).norm() > 1e-3f) return nullptr;
+      rotations->push_back(S);
+    }
   }
   try {
     m.params.Validate();
@@ -769,6 +919,12 @@ std::size_t PoseEstimator::table_entries() const { return impl_->entries.size();
 std::vector<Eigen::Isometry3d> PoseEstimator::twins() const {
   std::vector<Eigen::Isometry3d> out;
   for (const auto& S : impl_->twins) out.push_back(S.cast<double>());
+  return out;
+}
+
+std::vector<Eigen::Isometry3d> PoseEstimator::turns() const {
+  std::vector<Eigen::Isometry3d> out;
+  for (const auto& S : impl_->turns) out.push_back(S.cast<double>());
   return out;
 }
 
@@ -1129,6 +1285,55 @@ std::pair<int, int> PoseEstimator::Impl::TwinEvidence(const SceneView& s, const 
   return std::pair{score_a, score_b};
 }
 
+bool PoseEstimator::Impl::PreferSecond(const SceneView& s, const Rendering& a, const Rendering& b, double& certainty) const {
+  const auto [keep, flip] = TwinEvidence(s, a, b);
+  const double margin = std::abs(keep - flip) / std::max(1.0, std::abs(keep) + std::abs(static_cast<double>(flip)));
+  certainty = std::min(1.0, 0.5 + margin);
+  return flip > keep;
+}
+
+double PoseEstimator::Impl::DepthResidual(const SceneView& s, const Eigen::Isometry3f& Y) const {
+  const DepthFrame& frame = *s.frame;
+  const float cap = 3 * s.band;
+  double sum = 0;
+  int n = 0;
+  for (std::size_t i = 0; i < dense_model.size(); i += 8) {
+    const Eigen::Vector3f p = Y * dense_model[i].p;
+    if ((Y.linear() * dense_model[i].n).dot(p) >= 0 || p.z() <= 0) continue;
+    const Eigen::Vector2d uv = frame.K.Project(p.cast<double>());
+    const int u = static_cast<int>(std::lround(uv.x())), v = static_cast<int>(std::lround(uv.y()));
+    if (u < 0 || v < 0 || u >= frame.K.width || v >= frame.K.height) continue;
+    const float d = frame.depth.at(u, v);
+    if (!(d > 0) || !std::isfinite(d) || d < p.z() - s.band) continue;
+    sum += std::min(std::abs(d - p.z()), cap);
+    ++n;
+  }
+  return n > 0 ? sum / n : std::numeric_limits<double>::infinity();
+}
+
+bool PoseEstimator::Impl::TryTurn(const SceneView& s, Verified& v) const {
+  if (turns.empty() || !(v.det.surface * v.det.outline < params.turn_test_confidence)) return false;
+  const Eigen::Isometry3f X = v.det.X_SO.cast<float>();
+  const Eigen::Isometry3f* S = nullptr;
+  double least = std::numeric_limits<double>::infinity();
+  for (const Eigen::Isometry3f& T : turns) {
+    const double r = DepthResidual(s, X * T);
+    if (r < least) {
+      least = r;
+      S = &T;
+    }
+  }
+  if (S == nullptr) return false;
+  const Eigen::Isometry3f X_turn = Icp(s, X * *S, params.icp_iterations);
+  const Rendering turn = Render(X_turn, s.frame->K);
+  double certainty = 1.0;
+  if (!PreferSecond(s, Render(X, s.frame->K), turn, certainty)) return false;
+  const int votes = v.det.votes;
+  v = Verify(s, X_turn, turn, votes);
+  v.det.confidence *= certainty;
+  return true;
+}
+
 Verified PoseEstimator::Impl::RefineAndVerify(const SceneView& s, const Eigen::Isometry3f& X0, int votes) const {
   const Impl& m = *this;
   const Eigen::Isometry3f X = Icp(s, X0, m.params.icp_iterations);
@@ -1142,16 +1347,15 @@ Verified PoseEstimator::Impl::RefineAndVerify(const SceneView& s, const Eigen::I
     if (best.det.confidence < 0.3) break;
     const Eigen::Isometry3f X_twin = Icp(s, X_best * S, 4);
     Rendering twin = Render(X_twin, s.frame->K);
-    const auto [keep, flip] = TwinEvidence(s, rendering, twin);
-    const double margin = std::abs(keep - flip) / std::max(1.0, std::abs(keep) + std::abs(static_cast<double>(flip)));
-    if (flip > keep) {
+    double clear = 1.0;
+    if (PreferSecond(s, rendering, twin, clear)) {
       best = Verify(s, X_twin, twin, votes);
       X_best = X_twin;
       rendering = std::move(twin);
     }
     // Which twin it is, is part of how certain the pose is: a narrow decision costs
     // confidence (full above a margin of one half).
-    certainty = std::min(certainty, std::min(1.0, 0.5 + margin));
+    certainty = std::min(certainty, clear);
   }
   best.det.confidence *= certainty;
   return best;
@@ -1181,7 +1385,10 @@ Detection PoseEstimator::Evaluate(const DepthFrame& frame, const Eigen::Isometry
   const SpatialHash fine_hash(Positions(fine), 2.0f * m.voxel);
   const SceneView view{&frame, &fine, &fine_hash, m.Band()};
   const Eigen::Isometry3f X = X_SO.cast<float>();
-  return (refine ? m.RefineAndVerify(view, X, 0) : m.Verify(view, X, 0)).det;
+  if (!refine) return m.Verify(view, X, 0).det;
+  Verified v = m.RefineAndVerify(view, X, 0);
+  (void)m.TryTurn(view, v);
+  return v.det;
 }
 
 std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
@@ -1442,6 +1649,7 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
   // surface, so a pose whose confirmed pixels are mostly a better detection's is that part
   // misplaced, or a phantom straddling parts).
   std::vector<Detection> kept;
+  std::vector<std::size_t> kept_index;  // Of all_detections.
   std::vector<bool> claimed;
   std::vector<bool> found_claimed;  // The pixels of the detections from found_confidence up.
   std::size_t found = 0;
@@ -1453,6 +1661,7 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
       return all_detections[a].votes > all_detections[b].votes;
     });
     kept.clear();
+    kept_index.clear();
     claimed.assign(static_cast<std::size_t>(K.width) * K.height, false);
     found_claimed.assign(claimed.size(), false);
     found = 0;
@@ -1475,6 +1684,7 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
         for (std::int32_t px : all_explained[i]) found_claimed[static_cast<std::size_t>(px)] = true;
       }
       kept.push_back(d);
+      kept_index.push_back(i);
       if (static_cast<int>(kept.size()) >= top_k) break;
     }
   };
@@ -1503,6 +1713,36 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
     if (again.size() < 10) break;
     run_pass(again, std::max<std::size_t>(20, static_cast<std::size_t>(m.params.clusters_per_result) * missing));
     suppress();
+  }
+  // ---- The turn test. A box-like part can be found at the right place in a wrong turn of its
+  // box (on 30 obj_25 bins, most misses were such), which explains nearly as much as the
+  // right one. Each kept detection that is not near certain is tried in the turn whose depth
+  // residual is least (each turn moved to where the turned model overlays the model, where
+  // the wrong detection converged), refined, and turned when the pixels where the two differ
+  // side with it (as the twin test decides). Then the suppression runs again: a turned pose
+  // explains other pixels.
+  if (!m.turns.empty() && m.params.turn_test_confidence > 0 && !stop.ShouldStop()) {
+    std::vector<std::size_t> todo;
+    for (std::size_t i : kept_index) {
+      if (all_detections[i].surface * all_detections[i].outline < m.params.turn_test_confidence) todo.push_back(i);
+    }
+    std::atomic<std::size_t> next{0}, turned{0};
+    const auto turn = [&] {
+      for (std::size_t t = next++; t < todo.size(); t = next++) {
+        if (stop.ShouldStop()) break;
+        const std::size_t i = todo[t];
+        Verified v{all_detections[i], std::move(all_explained[i])};
+        turned += m.TryTurn(view, v);
+        all_detections[i] = v.det;
+        all_explained[i] = std::move(v.explained);
+      }
+    };
+    std::thread second(turn);
+    turn();
+    second.join();
+    local_stats.turn_tests = todo.size();
+    local_stats.turned = turned;
+    if (turned > 0) suppress();
   }
   if (stats != nullptr) *stats = local_stats;
   return kept;

@@ -57,6 +57,11 @@ struct PoseEstimationParams {
   /// A feature that more model pairs share than this x the model's points does not vote (too
   /// common to say where on the model a reference lies). 0: every feature votes.
   double common_feature_ratio = 1.0;
+  /// The turn test: a kept detection whose surface x outline is below this is also tried in
+  /// the turn of the model's principal box (half turns about its axes; quarter turns where two
+  /// extents are equal) whose depth residual is least, and is turned when the pixels where the
+  /// two poses differ side with the turn. 0: no turn test.
+  double turn_test_confidence = 0.97;
   int model_samples = 12000;       ///< Surface samples for verification (1 in 8 for ICP).
   void Validate() const;
 };
@@ -95,6 +100,8 @@ struct DetectStats {
   std::size_t references = 0;    ///< Voting references.
   std::size_t hypotheses = 0;    ///< Pose candidates from the votes.
   std::size_t clusters = 0;      ///< Clusters refined and verified.
+  std::size_t turn_tests = 0;    ///< Kept detections tried in a turn of the model's box...
+  std::size_t turned = 0;        ///< ...and of those, turned.
   double prepare_ms = 0;         ///< Normals, cropping, sampling, the outline.
   double vote_ms = 0;
   double refine_ms = 0;          ///< ICP and verification.
@@ -136,8 +143,8 @@ class PoseEstimator {
                                               DetectStats* stats = nullptr) const;
 
   /// What Detect makes of a part at `X_SO`. With `refine`, what it does with a pose cluster:
-  /// point-to-plane ICP from X_SO, verification, and for a model with twins the twin decision.
-  /// Without, the verification of X_SO as given. For checking a pose from elsewhere: a
+  /// point-to-plane ICP from X_SO, verification, for a model with twins the twin decision, and
+  /// the turn test (see turn_test_confidence). Without, the verification of X_SO as given. For checking a pose from elsewhere: a
   /// tracker, the last frame, a ground truth in an evaluation. `votes` is 0.
   /// Throws geometry::GeometryError for a non-finite pose or a frame Detect would refuse.
   [[nodiscard]] Detection Evaluate(const DepthFrame& frame, const Eigen::Isometry3d& X_SO, bool refine = true) const;
@@ -149,6 +156,9 @@ class PoseEstimator {
   /// The model's near-symmetric twins: rotations S (model frame) under which the surface nearly
   /// maps onto itself, so that a detection X may really be X * S (docs/work-detection.md).
   [[nodiscard]] std::vector<Eigen::Isometry3d> twins() const;
+  /// The turns of the model's principal box the turn test tries (model frame), each at where
+  /// the turned model best overlays the model; the model's exact symmetries left out.
+  [[nodiscard]] std::vector<Eigen::Isometry3d> turns() const;
 
  private:
   PoseEstimator();

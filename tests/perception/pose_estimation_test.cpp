@@ -195,6 +195,66 @@ TEST(PoseEstimation, AFaceOnPartIsFoundByItsOutline) {
   EXPECT_GT(best_error(PoseEstimator(box, no_outline).Detect(frame, 3)), 0.1 * diameter);
 }
 
+// The turn test's turns are those of the model's principal box, each placed where the turned
+// model overlays the model: obj_25 (67 x 43 x 43 mm with a cable gland at one end and a rocker
+// switch on top) has the box's seven, and each turn maps its surface nearly onto itself. A
+// plain box's turns are all its exact symmetries, so it has none.
+TEST(PoseEstimation, TurnsAreTheNearSymmetriesOfThePrincipalBox) {
+  const geometry::TriangleMesh part = geometry::LoadMesh(kPart, geometry::LengthUnit::kMillimetre);
+  const PoseEstimator estimator(part);
+  const std::vector<Eigen::Isometry3d> turns = estimator.turns();
+  ASSERT_EQ(turns.size(), 7u) << "three half turns; two extents equal: two quarter turns, two diagonal half turns";
+  const geometry::PointCloud surface = geometry::SampleSurface(part, 4000, 3);
+  const double diameter = part.Diameter();
+  // Mean distance from the turned samples (every tenth) to the nearest sample.
+  const auto off_surface = [&](const Eigen::Isometry3d& S) {
+    double sum = 0;
+    int n = 0;
+    for (std::size_t i = 0; i < surface.size(); i += 10) {
+      const Eigen::Vector3f p = (S * surface.points[i].cast<double>()).cast<float>();
+      float nearest = std::numeric_limits<float>::infinity();
+      for (const Eigen::Vector3f& q : surface.points) nearest = std::min(nearest, (q - p).norm());
+      sum += nearest;
+      ++n;
+    }
+    return sum / n;
+  };
+  for (const Eigen::Isometry3d& S : turns) {
+    EXPECT_GT(Eigen::AngleAxisd(S.linear()).angle(), 0.45 * M_PI) << "a quarter or a half turn";
+    EXPECT_LT(off_surface(S), 0.04 * diameter) << "the turned surface lies near the surface";
+  }
+  // Against that, a quarter turn about the model's z (not one of the box's) lies further off.
+  EXPECT_GT(off_surface(Eigen::Isometry3d(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()))), 0.05 * diameter);
+  EXPECT_TRUE(PoseEstimator(datasets::BoxMesh({0.06, 0.04, 0.04})).turns().empty()) << "all exact symmetries";
+  EXPECT_TRUE(PoseEstimator(datasets::BoxMesh({0.06, 0.04, 0.02})).turns().empty());
+}
+
+// A pose found in a wrong turn of the box comes back: Evaluate (as Detect does with each kept
+// detection) refines it to where the wrong turn fits best, then tries the turn that fits the
+// measured depth best and takes it where the pixels the two poses disagree on side with it.
+// Without the turn test only the twin (obj_25's half turn about z, which the twin test decides)
+// comes back; with it, two more of the seven (measured: the two other half turns that keep the
+// long axis; the quarter turns stop where the gland and the rocker meet other faces).
+TEST(PoseEstimation, APoseInAWrongTurnOfTheBoxIsTurnedBack) {
+  const OnePartScene s = MakeOnePart(true);
+  const PoseEstimator estimator(s.part);
+  PoseEstimationParams no_turns;
+  no_turns.turn_test_confidence = 0;
+  const PoseEstimator without(s.part, no_turns);
+  int back_with = 0, back_without = 0;
+  for (const Eigen::Isometry3d& S : estimator.turns()) {
+    const Eigen::Isometry3d wrong = s.X_SO * S.inverse();
+    back_without += Error(s, without.Evaluate(s.frame, wrong).X_SO) < 0.003;
+    const Detection turned = estimator.Evaluate(s.frame, wrong);
+    if (Error(s, turned.X_SO) < 0.003) {
+      ++back_with;
+      EXPECT_GT(turned.confidence, 0.9);
+    }
+  }
+  EXPECT_EQ(back_without, 1);
+  EXPECT_GE(back_with, back_without + 2);
+}
+
 TEST(PoseEstimation, NoConfidentPoseWhereThereIsNoPart) {
   const OnePartScene s = MakeOnePart(true, /*with_part=*/false);
   const PoseEstimator estimator(s.part);
