@@ -131,12 +131,13 @@ struct Rendering {
   int u0 = 0, v0 = 0, u1 = 0, v1 = 0;
 };
 
-// A verified pose and the pixels (v * width + u) its rendering explains: measured within the
-// band.
+// The turn test's turns (defined with the constructors).
 std::vector<Eigen::Isometry3f> BoxTurns(const std::vector<OrientedPoint>& samples);
 std::vector<Eigen::Isometry3f> SelfAligned(std::vector<Eigen::Isometry3f> turns, const std::vector<OrientedPoint>& model,
                                            float diameter);
 
+// A verified pose and the pixels (v * width + u) its rendering explains: measured within the
+// band.
 struct Verified {
   Detection det;
   std::vector<std::int32_t> explained;

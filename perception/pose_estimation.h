@@ -144,8 +144,9 @@ class PoseEstimator {
 
   /// What Detect makes of a part at `X_SO`. With `refine`, what it does with a pose cluster:
   /// point-to-plane ICP from X_SO, verification, for a model with twins the twin decision, and
-  /// the turn test (see turn_test_confidence). Without, the verification of X_SO as given. For checking a pose from elsewhere: a
-  /// tracker, the last frame, a ground truth in an evaluation. `votes` is 0.
+  /// the turn test (see turn_test_confidence). Without, the verification of X_SO as given. For
+  /// checking a pose from elsewhere: a tracker, the last frame, a ground truth in an
+  /// evaluation. `votes` is 0.
   /// Throws geometry::GeometryError for a non-finite pose or a frame Detect would refuse.
   [[nodiscard]] Detection Evaluate(const DepthFrame& frame, const Eigen::Isometry3d& X_SO, bool refine = true) const;
 

@@ -233,8 +233,8 @@ TEST(PoseEstimation, TurnsAreTheNearSymmetriesOfThePrincipalBox) {
 // detection) refines it to where the wrong turn fits best, then tries the turn that fits the
 // measured depth best and takes it where the pixels the two poses disagree on side with it.
 // Without the turn test only the twin (obj_25's half turn about z, which the twin test decides)
-// comes back; with it, two more of the seven (measured: the two other half turns that keep the
-// long axis; the quarter turns stop where the gland and the rocker meet other faces).
+// comes back; with it, two more of the seven (on this frame: a half turn about one of the box's
+// axes and one about a diagonal; neither quarter turn comes back here).
 TEST(PoseEstimation, APoseInAWrongTurnOfTheBoxIsTurnedBack) {
   const OnePartScene s = MakeOnePart(true);
   const PoseEstimator estimator(s.part);
