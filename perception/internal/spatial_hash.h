@@ -1,9 +1,12 @@
 #pragma once
 // Points bucketed in cubic cells for radius and nearest-neighbour queries. Shared by the pose
-// estimator (voting neighbourhoods, ICP correspondences) and symmetry detection.
+// estimator (voting neighbourhoods, ICP correspondences), normal estimation and symmetry
+// detection.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <unordered_map>
 #include <vector>
 
@@ -18,33 +21,84 @@ inline std::int64_t CellKey(const Eigen::Vector3f& p, float cell) {
   return (q(p.x()) << 42) | (q(p.y()) << 21) | q(p.z());
 }
 
+/// Points in cubic cells. The cells of the points' bounding box are a dense grid (z fastest, so
+/// that a query reads each row of cells as one run) unless the box has far more cells than there
+/// are points (a few outliers far away); then they are a hash map. Queries visit points in the
+/// same order either way: by cell (x, then y, then z) and, within a cell, by index.
 class SpatialHash {
  public:
   /// Buckets `positions` (copied) in cells of `cell` metres.
   SpatialHash(std::vector<Eigen::Vector3f> positions, float cell)
       : positions_(std::move(positions)), cell_(cell) {
+    if (positions_.empty()) return;
+    std::vector<Eigen::Array3i> cells(positions_.size());
+    lo_ = Eigen::Array3i::Constant(std::numeric_limits<int>::max());
+    Eigen::Array3i hi = Eigen::Array3i::Constant(std::numeric_limits<int>::min());
     for (std::size_t i = 0; i < positions_.size(); ++i) {
-      buckets_[CellKey(positions_[i], cell_)].push_back(static_cast<int>(i));
+      cells[i] = Cell(positions_[i]);
+      lo_ = lo_.min(cells[i]);
+      hi = hi.max(cells[i]);
+    }
+    const Eigen::Array3<std::int64_t> dims = (hi - lo_).cast<std::int64_t>() + 1;
+    const std::int64_t total = dims.prod();
+    const std::int64_t limit = std::max<std::int64_t>(std::int64_t{1} << 20, 8 * static_cast<std::int64_t>(positions_.size()));
+    if (dims.minCoeff() <= 0 || total > limit) {  // Sparse: a hash map of cells.
+      for (std::size_t i = 0; i < positions_.size(); ++i) {
+        buckets_[CellKey(positions_[i], cell_)].push_back(static_cast<int>(i));
+      }
+      return;
+    }
+    dims_ = dims.cast<int>();
+    // Counting sort by cell, stable (indices ascending within a cell).
+    starts_.assign(static_cast<std::size_t>(total) + 1, 0);
+    std::vector<std::uint32_t> slot(positions_.size());
+    for (std::size_t i = 0; i < positions_.size(); ++i) {
+      slot[i] = Index(cells[i] - lo_);
+      ++starts_[slot[i] + 1];
+    }
+    for (std::size_t c = 1; c < starts_.size(); ++c) starts_[c] += starts_[c - 1];
+    order_.resize(positions_.size());
+    sorted_.resize(positions_.size());
+    std::vector<std::uint32_t> fill(starts_.begin(), starts_.end() - 1);
+    for (std::size_t i = 0; i < positions_.size(); ++i) {
+      const std::uint32_t k = fill[slot[i]]++;
+      order_[k] = static_cast<int>(i);
+      sorted_[k] = positions_[i];
     }
   }
 
   /// Calls fn(index) for every point within `radius` of p.
   template <class Fn>
   void ForEachWithin(const Eigen::Vector3f& p, float radius, Fn&& fn) const {
+    if (positions_.empty()) return;
     const int r = static_cast<int>(std::ceil(radius / cell_));
     const float r2 = radius * radius;
-    const Eigen::Vector3f base = p / cell_;
-    const int cx = static_cast<int>(std::floor(base.x())), cy = static_cast<int>(std::floor(base.y())),
-              cz = static_cast<int>(std::floor(base.z()));
-    for (int dx = -r; dx <= r; ++dx) {
-      for (int dy = -r; dy <= r; ++dy) {
-        for (int dz = -r; dz <= r; ++dz) {
-          const Eigen::Vector3f c((cx + dx + 0.5f) * cell_, (cy + dy + 0.5f) * cell_, (cz + dz + 0.5f) * cell_);
-          const auto it = buckets_.find(CellKey(c, cell_));
-          if (it == buckets_.end()) continue;
-          for (int i : it->second) {
-            if ((positions_[static_cast<std::size_t>(i)] - p).squaredNorm() <= r2) fn(i);
+    const Eigen::Array3i c = Cell(p);
+    if (starts_.empty()) {
+      for (int dx = -r; dx <= r; ++dx) {
+        for (int dy = -r; dy <= r; ++dy) {
+          for (int dz = -r; dz <= r; ++dz) {
+            const Eigen::Vector3f centre((c.x() + dx + 0.5f) * cell_, (c.y() + dy + 0.5f) * cell_, (c.z() + dz + 0.5f) * cell_);
+            const auto it = buckets_.find(CellKey(centre, cell_));
+            if (it == buckets_.end()) continue;
+            for (int i : it->second) {
+              if ((positions_[static_cast<std::size_t>(i)] - p).squaredNorm() <= r2) fn(i);
+            }
           }
+        }
+      }
+      return;
+    }
+    const Eigen::Array3i q = c - lo_;
+    const int z0 = std::max(q.z() - r, 0), z1 = std::min(q.z() + r, dims_.z() - 1);
+    if (z0 > z1) return;
+    for (int x = std::max(q.x() - r, 0); x <= std::min(q.x() + r, dims_.x() - 1); ++x) {
+      for (int y = std::max(q.y() - r, 0); y <= std::min(q.y() + r, dims_.y() - 1); ++y) {
+        const std::size_t row = (static_cast<std::size_t>(x) * static_cast<std::size_t>(dims_.y()) + static_cast<std::size_t>(y)) *
+                                static_cast<std::size_t>(dims_.z());
+        const std::uint32_t end = starts_[row + static_cast<std::size_t>(z1) + 1];
+        for (std::uint32_t k = starts_[row + static_cast<std::size_t>(z0)]; k < end; ++k) {
+          if ((sorted_[k] - p).squaredNorm() <= r2) fn(order_[k]);
         }
       }
     }
@@ -71,8 +125,26 @@ class SpatialHash {
   }
 
  private:
+  [[nodiscard]] Eigen::Array3i Cell(const Eigen::Vector3f& p) const {
+    const auto q = [&](float v) {
+      const float f = std::floor(v / cell_);
+      return static_cast<int>(std::clamp(f, -1e9f, 1e9f));
+    };
+    return {q(p.x()), q(p.y()), q(p.z())};
+  }
+  [[nodiscard]] std::uint32_t Index(const Eigen::Array3i& q) const {
+    return static_cast<std::uint32_t>((static_cast<std::int64_t>(q.x()) * dims_.y() + q.y()) * dims_.z() + q.z());
+  }
+
   std::vector<Eigen::Vector3f> positions_;
   float cell_;
+  // Dense grid: cell (x, y, z) - lo_ holds order_[starts_[c] .. starts_[c + 1]), c = Index(...).
+  Eigen::Array3i lo_ = Eigen::Array3i::Zero();
+  Eigen::Array3i dims_ = Eigen::Array3i::Zero();
+  std::vector<std::uint32_t> starts_;
+  std::vector<int> order_;
+  std::vector<Eigen::Vector3f> sorted_;  // positions_ in order_.
+  // Sparse: cell key -> indices.
   std::unordered_map<std::int64_t, std::vector<int>> buckets_;
 };
 
