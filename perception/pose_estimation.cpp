@@ -1457,17 +1457,23 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
     std::mutex mutex;
     std::atomic<std::size_t> next{0};
     const auto vote = [&] {
-      const std::size_t cells = m.model.size() * static_cast<std::size_t>(m.alpha_bins);
+      const std::size_t n_alpha = static_cast<std::size_t>(m.alpha_bins);
+      const std::size_t cells = m.model.size() * n_alpha;
       std::vector<std::int32_t> accumulator(cells, 0);
-      std::vector<std::size_t> touched;
-      std::vector<std::pair<std::int32_t, std::size_t>> supports;  // (support, cell)
+      const std::size_t max_peaks = static_cast<std::size_t>(m.params.max_peaks_per_reference);
+      std::vector<std::pair<std::int32_t, std::size_t>> peaks;  // (support, cell), best first.
+      const float inv_step = 1.0f / m.angle_step;
+      const float pi = static_cast<float>(M_PI);
       std::vector<Hypothesis> local;
       for (std::size_t r = next++; r < references.size(); r = next++) {
         if (stop.ShouldStop()) break;
         const OrientedPoint& sr = scene[references[r]];
         const Eigen::Isometry3f Ts = LocalFrame(sr);
-        touched.clear();
-        // The votes of the pair (sr, si) under `key` of a table.
+        // The votes of the pair (sr, si) under `key` of a table: one per entry, to the entry's
+        // model reference at the rotation angle that carries the model pair onto the scene's.
+        // No branch per vote: the accumulator is scanned for its peaks afterwards, which costs
+        // less than keeping a list of the cells voted for (a third of the votes are a cell's
+        // first, an unpredictable branch).
         const auto cast = [&](const std::vector<std::uint32_t>& offsets, const std::vector<PairEntry>& entries,
                               std::uint32_t key, const OrientedPoint& si) {
           if (key + 1 >= offsets.size()) return;
@@ -1478,12 +1484,10 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
           for (std::uint32_t k = begin; k < end; ++k) {
             const PairEntry& e = entries[k];
             float alpha = alpha_s - e.alpha;
-            if (alpha < -static_cast<float>(M_PI)) alpha += 2 * static_cast<float>(M_PI);
-            if (alpha >= static_cast<float>(M_PI)) alpha -= 2 * static_cast<float>(M_PI);
-            const float f = (alpha + static_cast<float>(M_PI)) / m.angle_step;
-            const int bin = std::min(static_cast<int>(f), m.alpha_bins - 1);
-            const std::size_t cell = static_cast<std::size_t>(e.reference) * m.alpha_bins + bin;
-            if (accumulator[cell]++ == 0) touched.push_back(cell);
+            alpha += alpha < -pi ? 2 * pi : 0.0f;
+            alpha -= alpha >= pi ? 2 * pi : 0.0f;
+            const int bin = std::min(static_cast<int>((alpha + pi) * inv_step), m.alpha_bins - 1);
+            ++accumulator[static_cast<std::size_t>(e.reference) * n_alpha + static_cast<std::size_t>(bin)];
           }
         };
         scene_hash.ForEachWithin(sr.p, diameter, [&](int i) {
@@ -1498,29 +1502,30 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
           const std::uint32_t key = m.Key<true>(sr, bi, ok);
           if (ok) cast(m.edge_offsets, m.edge_entries, key, bi);
         });
-        // Vote spreading, done at the peaks rather than per vote (half the accumulator writes):
-        // a cell's support is its votes plus its stronger neighbour's over the rotation angle.
-        const auto support = [&](std::size_t cell) {
-          const std::size_t base = cell - cell % static_cast<std::size_t>(m.alpha_bins);
-          const std::size_t a = cell % static_cast<std::size_t>(m.alpha_bins);
-          const std::size_t n = static_cast<std::size_t>(m.alpha_bins);
-          return accumulator[cell] + std::max(accumulator[base + (a + n - 1) % n], accumulator[base + (a + 1) % n]);
-        };
-        supports.clear();
-        for (std::size_t cell : touched) supports.push_back({support(cell), cell});
-        // The strongest peaks become pose candidates.
-        const std::size_t peaks = std::min<std::size_t>(supports.size(), m.params.max_peaks_per_reference);
-        std::partial_sort(supports.begin(), supports.begin() + static_cast<std::ptrdiff_t>(peaks), supports.end(),
-                          [](const auto& a, const auto& b) { return a.first > b.first; });
-        for (std::size_t k = 0; k < peaks; ++k) {
-          const auto [votes, cell] = supports[k];
+        // The strongest peaks become pose candidates. Vote spreading, done at the peaks rather
+        // than per vote (half the accumulator writes): a voted cell's support is its votes plus
+        // its stronger neighbour's over the rotation angle. Ties go to the lower cell.
+        peaks.clear();
+        for (std::size_t row = 0; row < cells; row += n_alpha) {
+          const std::int32_t* a = accumulator.data() + row;
+          for (std::size_t k = 0; k < n_alpha; ++k) {
+            if (a[k] == 0) continue;
+            const std::int32_t support = a[k] + std::max(a[k == 0 ? n_alpha - 1 : k - 1], a[k + 1 == n_alpha ? 0 : k + 1]);
+            if (peaks.size() == max_peaks && support <= peaks.back().first) continue;
+            auto at = std::upper_bound(peaks.begin(), peaks.end(), support,
+                                       [](std::int32_t s, const auto& p) { return s > p.first; });
+            peaks.insert(at, {support, row + k});
+            if (peaks.size() > max_peaks) peaks.pop_back();
+          }
+        }
+        for (const auto& [votes, cell] : peaks) {
           if (votes < 3) break;
-          const std::size_t mr = cell / static_cast<std::size_t>(m.alpha_bins);
-          const float alpha = (static_cast<float>(cell % m.alpha_bins) + 0.5f) * m.angle_step - static_cast<float>(M_PI);
+          const std::size_t mr = cell / n_alpha;
+          const float alpha = (static_cast<float>(cell % n_alpha) + 0.5f) * m.angle_step - static_cast<float>(M_PI);
           const Eigen::Isometry3f X = Ts.inverse() * Eigen::AngleAxisf(alpha, Eigen::Vector3f::UnitX()) * m.model_frames[mr];
           local.push_back({X, votes});
         }
-        for (std::size_t cell : touched) accumulator[cell] = 0;
+        std::fill(accumulator.begin(), accumulator.end(), 0);
       }
       std::lock_guard<std::mutex> lock(mutex);
       hypotheses.insert(hypotheses.end(), local.begin(), local.end());
