@@ -481,7 +481,25 @@ Rendering PoseEstimator::Impl::Render(const Eigen::Isometry3f& X, const geometry
       const float inv = 1.0f / area;
       const float iza = 1.0f / a.z(), izb = 1.0f / b.z(), izc = 1.0f / c.z();
       for (int v = tv0; v <= tv1; ++v) {
-        for (int u = tu0; u <= tu1; ++u) {
+        // The row's span: where it crosses the edges, a pixel wider each side (CAD meshes are
+        // full of long thin triangles, whose bounding boxes are mostly empty); the weights
+        // below decide each pixel in it.
+        double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+        for (const auto& [P, Q] : {std::pair{&a, &b}, std::pair{&b, &c}, std::pair{&c, &a}}) {
+          const double py0 = P->y(), py1 = Q->y(), y = v;
+          if ((y - py0) * (y - py1) > 0) continue;
+          if (py0 == py1) {
+            lo = std::min({lo, static_cast<double>(P->x()), static_cast<double>(Q->x())});
+            hi = std::max({hi, static_cast<double>(P->x()), static_cast<double>(Q->x())});
+            continue;
+          }
+          const double x = P->x() + (y - py0) * (Q->x() - P->x()) / (py1 - py0);
+          lo = std::min(lo, x);
+          hi = std::max(hi, x);
+        }
+        const int su0 = lo <= hi ? std::max(tu0, static_cast<int>(std::floor(lo)) - 1) : tu0;
+        const int su1 = lo <= hi ? std::min(tu1, static_cast<int>(std::ceil(hi)) + 1) : tu1;
+        for (int u = su0; u <= su1; ++u) {
           const float px = static_cast<float>(u), py = static_cast<float>(v);
           // Barycentric weights; pixel centres on an edge belong to the triangle.
           const float wa = ((b.x() - px) * (c.y() - py) - (b.y() - py) * (c.x() - px)) * inv;
@@ -1383,7 +1401,7 @@ Detection PoseEstimator::Evaluate(const DepthFrame& frame, const Eigen::Isometry
   CheckFrame(frame);
   if (!X_SO.matrix().allFinite()) throw GeometryError("pose estimation: the pose to evaluate is not finite");
   const std::vector<OrientedPoint> fine = VoxelDownsample(m.ScenePoints(frame), m.FineVoxel());
-  const SpatialHash fine_hash(Positions(fine), 2.0f * m.voxel);
+  const SpatialHash fine_hash(Positions(fine), m.voxel);
   const SceneView view{&frame, &fine, &fine_hash, m.Band()};
   const Eigen::Isometry3f X = X_SO.cast<float>();
   if (!refine) return m.Verify(view, X, 0).det;
@@ -1430,7 +1448,7 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
   local_stats.prepare_ms = ms();
   const SpatialHash scene_hash(Positions(scene), diameter / 2);
   const SpatialHash boundary_hash(Positions(boundary), diameter / 2);
-  const SpatialHash fine_hash(Positions(fine), 2.0f * m.voxel);
+  const SpatialHash fine_hash(Positions(fine), m.voxel);
   const SceneView view{&frame, &fine, &fine_hash, m.Band()};
   // A feature that more model pairs share than there are model points (two perpendicular faces
   // of a box, seen from anywhere on them) says little about where on the model a reference
