@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <future>
 #include <cstring>
 #include <fstream>
 #include <mutex>
@@ -68,24 +69,25 @@ void SortByPosition(std::vector<OrientedPoint>& points) {
   });
 }
 
-// Averages points and normals per voxel.
+// Averages points and normals per voxel. The points are sorted by cell (a hash map of cells
+// cost five times as much on a 50k-point scene) and summed in input order within each.
 std::vector<OrientedPoint> VoxelDownsample(const std::vector<OrientedPoint>& in, float cell) {
-  std::unordered_map<std::int64_t, std::pair<OrientedPoint, int>> cells;
-  cells.reserve(in.size() / 4 + 1);
-  for (const auto& op : in) {
-    auto& [sum, count] = cells.try_emplace(CellKey(op.p, cell), OrientedPoint{Eigen::Vector3f::Zero(), Eigen::Vector3f::Zero()}, 0).first->second;
-    sum.p += op.p;
-    sum.n += op.n;
-    ++count;
-  }
+  std::vector<std::pair<std::int64_t, std::uint32_t>> keyed(in.size());
+  for (std::size_t i = 0; i < in.size(); ++i) keyed[i] = {CellKey(in[i].p, cell), static_cast<std::uint32_t>(i)};
+  std::sort(keyed.begin(), keyed.end());
   std::vector<OrientedPoint> out;
-  out.reserve(cells.size());
-  for (auto& [key, value] : cells) {
-    OrientedPoint op{value.first.p / static_cast<float>(value.second), value.first.n};
-    const float norm = op.n.norm();
-    if (norm < 1e-3f * value.second) continue;  // Normals cancel: an edge, unusable.
-    op.n /= norm;
-    out.push_back(op);
+  for (std::size_t begin = 0; begin < keyed.size();) {
+    std::size_t end = begin;
+    OrientedPoint sum{Eigen::Vector3f::Zero(), Eigen::Vector3f::Zero()};
+    for (; end < keyed.size() && keyed[end].first == keyed[begin].first; ++end) {
+      sum.p += in[keyed[end].second].p;
+      sum.n += in[keyed[end].second].n;
+    }
+    const float count = static_cast<float>(end - begin);
+    begin = end;
+    const float norm = sum.n.norm();
+    if (norm < 1e-3f * count) continue;  // Normals cancel: an edge, unusable.
+    out.push_back({sum.p / count, sum.n / norm});
   }
   SortByPosition(out);
   return out;
@@ -1079,40 +1081,44 @@ int PixelStep(const DepthFrame& frame, float spacing) {
   return std::clamp(static_cast<int>(spacing / footprint), 1, 4);
 }
 
-// Drops the points of the plane that holds more than 40% of them (RANSAC over 200 seeded
-// trials: a plane through a point along its normal, inliers within a voxel with agreeing
-// normals). Returns the input when no plane dominates.
-std::vector<OrientedPoint> WithoutDominantPlane(std::vector<OrientedPoint> points, float voxel) {
-  if (points.size() < 100) return points;
+// The plane that holds more than 40% of `points` (a floor or a table), if one does: RANSAC
+// over 200 seeded trials, a plane through a point along its normal, inliers within `voxel`
+// with agreeing normals. The trials run on two threads; the first best one wins, as in turn.
+bool OnPlane(const OrientedPoint& plane, const OrientedPoint& q, float voxel) {
+  return std::abs(plane.n.dot(q.p - plane.p)) < voxel && plane.n.dot(q.n) > 0.95f;
+}
+std::optional<OrientedPoint> DominantPlane(const std::vector<OrientedPoint>& points, float voxel) {
+  if (points.size() < 100) return std::nullopt;
+  constexpr int kTrials = 200;
   std::uint64_t state = 0x9E3779B97F4A7C15ull;
-  const auto next = [&] {
+  std::array<std::size_t, kTrials> seeds;
+  for (std::size_t& seed : seeds) {
     state ^= state << 13;
     state ^= state >> 7;
     state ^= state << 17;
-    return state;
-  };
-  std::size_t best_count = 0;
-  OrientedPoint best{Eigen::Vector3f::Zero(), Eigen::Vector3f::UnitZ()};
-  for (int trial = 0; trial < 200; ++trial) {
-    const OrientedPoint& seed = points[next() % points.size()];
-    std::size_t count = 0;
-    for (const auto& q : points) {
-      count += std::abs(seed.n.dot(q.p - seed.p)) < voxel && seed.n.dot(q.n) > 0.95f;
-    }
-    if (count > best_count) {
-      best_count = count;
-      best = seed;
-    }
+    seed = state % points.size();
   }
-  if (best_count * 10 < points.size() * 4) return points;
-  points.erase(std::remove_if(points.begin(), points.end(),
-                              [&](const OrientedPoint& q) {
-                                return std::abs(best.n.dot(q.p - best.p)) < voxel && best.n.dot(q.n) > 0.95f;
-                              }),
+  std::array<std::size_t, kTrials> counts;
+  const auto trials = [&](int begin, int end) {
+    for (int t = begin; t < end; ++t) {
+      std::size_t count = 0;
+      for (const auto& q : points) count += OnPlane(points[seeds[t]], q, voxel);
+      counts[t] = count;
+    }
+  };
+  std::thread other(trials, kTrials / 2, kTrials);
+  trials(0, kTrials / 2);
+  other.join();
+  const auto best = std::max_element(counts.begin(), counts.end());  // The first of the best.
+  if (*best * 10 < points.size() * 4) return std::nullopt;
+  return points[seeds[static_cast<std::size_t>(best - counts.begin())]];
+}
+
+std::vector<OrientedPoint> WithoutPlane(std::vector<OrientedPoint> points, const OrientedPoint& plane, float voxel) {
+  points.erase(std::remove_if(points.begin(), points.end(), [&](const OrientedPoint& q) { return OnPlane(plane, q, voxel); }),
                points.end());
   return points;
 }
-
 
 Eigen::Isometry3f Exp(const Eigen::Matrix<double, 6, 1>& x) {
   Eigen::Isometry3f T = Eigen::Isometry3f::Identity();
@@ -1423,17 +1429,28 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
   // Sampled about as densely as the finest use below needs (the ICP and verification cloud).
   const std::vector<OrientedPoint> raw = m.ScenePoints(frame);
   if (raw.size() < 10) return {};
-  const std::vector<OrientedPoint> fine = VoxelDownsample(raw, m.FineVoxel());
+  // The fine cloud and its index, on a second thread while this one prepares the voting cloud
+  // and the outline (the future waits on every way out).
+  std::vector<OrientedPoint> fine;
+  std::optional<SpatialHash> fine_hash;
+  std::future<void> fine_ready = std::async(std::launch::async, [&] {
+    fine = VoxelDownsample(raw, m.FineVoxel());
+    fine_hash.emplace(Positions(fine), m.voxel);
+  });
   // Voting runs on the scene without its dominant plane, when one plane holds most of it (a
   // floor or table around few parts): coplanar pairs never vote, but every floor point would
   // still be paired with its neighbours. A large remaining scene (a full bin) then votes on
   // points sampled scene_sampling_factor coarser: the feature bins stay the model's, and a
   // true pose still gets hundreds of votes, at less than half the pairs.
+  // The plane is found once, at the finer voting voxel.
   float vote_voxel = m.voxel;
-  std::vector<OrientedPoint> scene = WithoutDominantPlane(VoxelDownsample(raw, vote_voxel), m.voxel);
+  std::vector<OrientedPoint> scene = VoxelDownsample(raw, vote_voxel);
+  const std::optional<OrientedPoint> plane = DominantPlane(scene, m.voxel);
+  if (plane) scene = WithoutPlane(std::move(scene), *plane, m.voxel);
   if (scene.size() > 4000) {
     vote_voxel = static_cast<float>(m.params.scene_sampling_factor) * m.voxel;
-    scene = WithoutDominantPlane(VoxelDownsample(raw, vote_voxel), m.voxel);
+    scene = VoxelDownsample(raw, vote_voxel);
+    if (plane) scene = WithoutPlane(std::move(scene), *plane, m.voxel);
   }
   DetectStats local_stats;
   local_stats.scene_points = scene.size();
@@ -1445,11 +1462,11 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
                              static_cast<float>(m.params.boundary_jump_ratio) * diameter, vote_voxel);
   }
   local_stats.boundary_points = boundary.size();
-  local_stats.prepare_ms = ms();
   const SpatialHash scene_hash(Positions(scene), diameter / 2);
   const SpatialHash boundary_hash(Positions(boundary), diameter / 2);
-  const SpatialHash fine_hash(Positions(fine), m.voxel);
-  const SceneView view{&frame, &fine, &fine_hash, m.Band()};
+  fine_ready.get();
+  const SceneView view{&frame, &fine, &*fine_hash, m.Band()};
+  local_stats.prepare_ms = ms();
   // A feature that more model pairs share than there are model points (two perpendicular faces
   // of a box, seen from anywhere on them) says little about where on the model a reference
   // lies, and its votes bury the rarer features' (on 30 obj_25 bins they would cast 47% of the
