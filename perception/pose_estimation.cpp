@@ -8,11 +8,12 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <future>
 #include <cstring>
 #include <fstream>
+#include <future>
 #include <mutex>
 #include <numeric>
+#include <optional>
 #include <thread>
 #include <unordered_map>
 
@@ -1083,7 +1084,8 @@ int PixelStep(const DepthFrame& frame, float spacing) {
 
 // The plane that holds more than 40% of `points` (a floor or a table), if one does: RANSAC
 // over 200 seeded trials, a plane through a point along its normal, inliers within `voxel`
-// with agreeing normals. The trials run on two threads; the first best one wins, as in turn.
+// with agreeing normals. The trials run on two threads; of equally good ones the first wins,
+// as when they ran one after another.
 bool OnPlane(const OrientedPoint& plane, const OrientedPoint& q, float voxel) {
   return std::abs(plane.n.dot(q.p - plane.p)) < voxel && plane.n.dot(q.n) > 0.95f;
 }
