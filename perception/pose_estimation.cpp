@@ -290,6 +290,9 @@ struct PoseEstimator::Impl {
   // FineVoxel()).
   [[nodiscard]] std::vector<OrientedPoint> ScenePoints(const DepthFrame& frame) const;
   [[nodiscard]] float FineVoxel() const { return 0.35f * voxel; }
+  // The fine cloud's index for Icp, whose correspondence radius shrinks from 2 to 0.5 voxels:
+  // cells of one voxel.
+  [[nodiscard]] SpatialHash FineIndex(const std::vector<OrientedPoint>& fine) const { return {Positions(fine), voxel}; }
   [[nodiscard]] float Band() const {
     return static_cast<float>(std::max(params.inlier_ratio * diameter, params.inlier_min_m));
   }
@@ -1082,13 +1085,15 @@ int PixelStep(const DepthFrame& frame, float spacing) {
   return std::clamp(static_cast<int>(spacing / footprint), 1, 4);
 }
 
-// The plane that holds more than 40% of `points` (a floor or a table), if one does: RANSAC
-// over 200 seeded trials, a plane through a point along its normal, inliers within `voxel`
-// with agreeing normals. The trials run on two threads; of equally good ones the first wins,
-// as when they ran one after another.
+// Whether q lies on the plane through plane.p along plane.n: within `voxel` of it, with an
+// agreeing normal.
 bool OnPlane(const OrientedPoint& plane, const OrientedPoint& q, float voxel) {
   return std::abs(plane.n.dot(q.p - plane.p)) < voxel && plane.n.dot(q.n) > 0.95f;
 }
+
+// The plane that holds more than 40% of `points` (a floor or a table), if one does: RANSAC
+// over 200 seeded trials, a plane through a point along its normal (OnPlane). The trials run
+// on two threads; of equally good ones the first wins, as when they ran one after another.
 std::optional<OrientedPoint> DominantPlane(const std::vector<OrientedPoint>& points, float voxel) {
   if (points.size() < 100) return std::nullopt;
   constexpr int kTrials = 200;
@@ -1409,7 +1414,7 @@ Detection PoseEstimator::Evaluate(const DepthFrame& frame, const Eigen::Isometry
   CheckFrame(frame);
   if (!X_SO.matrix().allFinite()) throw GeometryError("pose estimation: the pose to evaluate is not finite");
   const std::vector<OrientedPoint> fine = VoxelDownsample(m.ScenePoints(frame), m.FineVoxel());
-  const SpatialHash fine_hash(Positions(fine), m.voxel);
+  const SpatialHash fine_hash = m.FineIndex(fine);
   const SceneView view{&frame, &fine, &fine_hash, m.Band()};
   const Eigen::Isometry3f X = X_SO.cast<float>();
   if (!refine) return m.Verify(view, X, 0).det;
@@ -1437,7 +1442,7 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
   std::optional<SpatialHash> fine_hash;
   std::future<void> fine_ready = std::async(std::launch::async, [&] {
     fine = VoxelDownsample(raw, m.FineVoxel());
-    fine_hash.emplace(Positions(fine), m.voxel);
+    fine_hash.emplace(m.FineIndex(fine));
   });
   // Voting runs on the scene without its dominant plane, when one plane holds most of it (a
   // floor or table around few parts): coplanar pairs never vote, but every floor point would

@@ -70,46 +70,14 @@ class SpatialHash {
   /// Calls fn(index) for every point within `radius` of p.
   template <class Fn>
   void ForEachWithin(const Eigen::Vector3f& p, float radius, Fn&& fn) const {
-    if (positions_.empty()) return;
-    const int r = static_cast<int>(std::ceil(radius / cell_));
-    const float r2 = radius * radius;
-    const Eigen::Array3i c = Cell(p);
-    if (starts_.empty()) {
-      for (int dx = -r; dx <= r; ++dx) {
-        for (int dy = -r; dy <= r; ++dy) {
-          for (int dz = -r; dz <= r; ++dz) {
-            const Eigen::Vector3f centre((c.x() + dx + 0.5f) * cell_, (c.y() + dy + 0.5f) * cell_, (c.z() + dz + 0.5f) * cell_);
-            const auto it = buckets_.find(CellKey(centre, cell_));
-            if (it == buckets_.end()) continue;
-            for (int i : it->second) {
-              if ((positions_[static_cast<std::size_t>(i)] - p).squaredNorm() <= r2) fn(i);
-            }
-          }
-        }
-      }
-      return;
-    }
-    const Eigen::Array3i q = c - lo_;
-    const int z0 = std::max(q.z() - r, 0), z1 = std::min(q.z() + r, dims_.z() - 1);
-    if (z0 > z1) return;
-    for (int x = std::max(q.x() - r, 0); x <= std::min(q.x() + r, dims_.x() - 1); ++x) {
-      for (int y = std::max(q.y() - r, 0); y <= std::min(q.y() + r, dims_.y() - 1); ++y) {
-        const std::size_t row = (static_cast<std::size_t>(x) * static_cast<std::size_t>(dims_.y()) + static_cast<std::size_t>(y)) *
-                                static_cast<std::size_t>(dims_.z());
-        const std::uint32_t end = starts_[row + static_cast<std::size_t>(z1) + 1];
-        for (std::uint32_t k = starts_[row + static_cast<std::size_t>(z0)]; k < end; ++k) {
-          if ((sorted_[k] - p).squaredNorm() <= r2) fn(order_[k]);
-        }
-      }
-    }
+    Visit(p, radius, [&](int i, float) { fn(i); });
   }
 
   /// The nearest point within `radius`, or -1.
   [[nodiscard]] int Nearest(const Eigen::Vector3f& p, float radius) const {
     int best = -1;
     float best_d = radius * radius;
-    ForEachWithin(p, radius, [&](int i) {
-      const float d = (positions_[static_cast<std::size_t>(i)] - p).squaredNorm();
+    Visit(p, radius, [&](int i, float d) {
       if (d <= best_d) {
         best_d = d;
         best = i;
@@ -125,6 +93,45 @@ class SpatialHash {
   }
 
  private:
+  // ForEachWithin, passing fn(index, squared distance) as well.
+  template <class Fn>
+  void Visit(const Eigen::Vector3f& p, float radius, Fn&& fn) const {
+    if (positions_.empty()) return;
+    const int r = static_cast<int>(std::ceil(radius / cell_));
+    const float r2 = radius * radius;
+    const Eigen::Array3i c = Cell(p);
+    if (starts_.empty()) {
+      for (int dx = -r; dx <= r; ++dx) {
+        for (int dy = -r; dy <= r; ++dy) {
+          for (int dz = -r; dz <= r; ++dz) {
+            const Eigen::Vector3f centre((c.x() + dx + 0.5f) * cell_, (c.y() + dy + 0.5f) * cell_, (c.z() + dz + 0.5f) * cell_);
+            const auto it = buckets_.find(CellKey(centre, cell_));
+            if (it == buckets_.end()) continue;
+            for (int i : it->second) {
+              const float d2 = (positions_[static_cast<std::size_t>(i)] - p).squaredNorm();
+              if (d2 <= r2) fn(i, d2);
+            }
+          }
+        }
+      }
+      return;
+    }
+    const Eigen::Array3i q = c - lo_;
+    const int z0 = std::max(q.z() - r, 0), z1 = std::min(q.z() + r, dims_.z() - 1);
+    if (z0 > z1) return;
+    for (int x = std::max(q.x() - r, 0); x <= std::min(q.x() + r, dims_.x() - 1); ++x) {
+      for (int y = std::max(q.y() - r, 0); y <= std::min(q.y() + r, dims_.y() - 1); ++y) {
+        const std::size_t row = (static_cast<std::size_t>(x) * static_cast<std::size_t>(dims_.y()) + static_cast<std::size_t>(y)) *
+                                static_cast<std::size_t>(dims_.z());
+        const std::uint32_t end = starts_[row + static_cast<std::size_t>(z1) + 1];
+        for (std::uint32_t k = starts_[row + static_cast<std::size_t>(z0)]; k < end; ++k) {
+          const float d2 = (sorted_[k] - p).squaredNorm();
+          if (d2 <= r2) fn(order_[k], d2);
+        }
+      }
+    }
+  }
+
   [[nodiscard]] Eigen::Array3i Cell(const Eigen::Vector3f& p) const {
     const auto q = [&](float v) {
       const float f = std::floor(v / cell_);
