@@ -50,6 +50,7 @@ void PoseEstimationParams::Validate() const {
   if (!(boundary_jump_ratio >= 0 && boundary_jump_ratio < 1)) bad("boundary_jump_ratio must be in [0, 1)");
   if (!(common_feature_ratio >= 0)) bad("common_feature_ratio must be >= 0");
   if (!(turn_test_confidence >= 0 && turn_test_confidence <= 1)) bad("turn_test_confidence must be in [0, 1]");
+  if (place_candidates < 0) bad("place_candidates must be >= 0");
   if (model_samples < 100) bad("model_samples must be at least 100");
 }
 
@@ -275,13 +276,34 @@ struct PoseEstimator::Impl {
   // Whether pose B (rendering `b`) rather than A (`a`) is the part, by TwinEvidence; `certainty`
   // is how clear the decision is: 1 from a margin of one half down to 0.5 for a tie.
   [[nodiscard]] bool PreferSecond(const SceneView& s, const Rendering& a, const Rendering& b, double& certainty) const;
-  // Mean depth residual (clipped at three bands) of the camera-facing model points at Y,
-  // leaving out those something nearer hides: a quick look at a pose without rendering it.
-  [[nodiscard]] double DepthResidual(const SceneView& s, const Eigen::Isometry3f& Y) const;
-  // The turn test on a verified pose below turn_test_confidence: the turn of `turns` with
-  // the least DepthResidual, refined, replaces the pose (and its confidence is scaled by the
-  // decision's certainty) when PreferSecond sides with it. Whether it did.
-  bool TryTurn(const SceneView& s, Verified& v) const;
+  // A quick look at a pose without rendering it: of every 16th camera-facing model point at X,
+  // the share that lands within `tol` of the measured depth, less the share the sensor sees
+  // through.
+  [[nodiscard]] double Look(const DepthFrame& frame, const Eigen::Isometry3f& X, float tol) const;
+  // The place search's quick-look tolerance: 0.05 x diameter (or the band).
+  [[nodiscard]] float PlaceTolerance(const SceneView& s) const {
+    return std::max(0.05f * static_cast<float>(diameter), s.band);
+  }
+  // A kept detection's pose and its quick looks, at PlaceTolerance and at the band.
+  struct Place {
+    Eigen::Isometry3f X;
+    double look = 0, look_band = 0;
+  };
+  [[nodiscard]] Place PlaceOf(const SceneView& s, const Eigen::Isometry3f& X) const;
+  // A pose tried at a kept detection's place (the place search): refined, rendered, verified.
+  // Left unrefined or unrendered (confidence 0) when a quick look says it could not contend,
+  // or when ICP takes it off the place (to a neighbour) or back to the place's own pose.
+  struct Tried {
+    Verified v;
+    Rendering r;
+  };
+  [[nodiscard]] Tried Try(const SceneView& s, const Eigen::Isometry3f& X0, const Place& place) const;
+  // The place search's decision for the verified pose `v` among the poses tried at its place:
+  // those still at the place (within nms_ratio x diameter) and confirmed at least kContender x
+  // as well are taken best first, and each replaces the pose so far when it is another pose
+  // (cluster_rotation_deg apart) and PreferSecond sides with it. The winner's confidence is
+  // scaled by the last decision's certainty. Whether `v` changed.
+  bool Contest(const SceneView& s, Verified& v, std::vector<Tried>& tried) const;
   // ICP from X0, verification, and the twin decision: what Detect does with one cluster.
   [[nodiscard]] Verified RefineAndVerify(const SceneView& s, const Eigen::Isometry3f& X0, int votes) const;
 
@@ -822,7 +844,7 @@ std::uint64_t HashParams(std::uint64_t h, const PoseEstimationParams& p) {
     h = Fnv(h, &x, sizeof x);
   }
   for (int x : {p.reference_stride, p.max_peaks_per_reference, p.clusters_to_refine, p.clusters_per_place, p.clusters_per_result,
-                p.icp_iterations, p.model_samples, p.extra_passes}) {
+                p.icp_iterations, p.model_samples, p.extra_passes, p.place_candidates}) {
     h = Fnv(h, &x, sizeof x);
   }
   return h;
@@ -1324,44 +1346,83 @@ bool PoseEstimator::Impl::PreferSecond(const SceneView& s, const Rendering& a, c
   return flip > keep;
 }
 
-double PoseEstimator::Impl::DepthResidual(const SceneView& s, const Eigen::Isometry3f& Y) const {
-  const DepthFrame& frame = *s.frame;
-  const float cap = 3 * s.band;
-  double sum = 0;
-  int n = 0;
-  for (std::size_t i = 0; i < dense_model.size(); i += 8) {
-    const Eigen::Vector3f p = Y * dense_model[i].p;
-    if ((Y.linear() * dense_model[i].n).dot(p) >= 0 || p.z() <= 0) continue;
+double PoseEstimator::Impl::Look(const DepthFrame& frame, const Eigen::Isometry3f& X, float tol) const {
+  int facing = 0, near = 0, through = 0;
+  for (std::size_t i = 0; i < dense_model.size(); i += 16) {
+    const Eigen::Vector3f p = X * dense_model[i].p;
+    if ((X.linear() * dense_model[i].n).dot(p) >= 0 || p.z() <= 0) continue;
     const Eigen::Vector2d uv = frame.K.Project(p.cast<double>());
     const int u = static_cast<int>(std::lround(uv.x())), v = static_cast<int>(std::lround(uv.y()));
+    ++facing;
     if (u < 0 || v < 0 || u >= frame.K.width || v >= frame.K.height) continue;
     const float d = frame.depth.at(u, v);
-    if (!(d > 0) || !std::isfinite(d) || d < p.z() - s.band) continue;
-    sum += std::min(std::abs(d - p.z()), cap);
-    ++n;
-  }
-  return n > 0 ? sum / n : std::numeric_limits<double>::infinity();
-}
-
-bool PoseEstimator::Impl::TryTurn(const SceneView& s, Verified& v) const {
-  if (turns.empty() || !(v.det.surface * v.det.outline < params.turn_test_confidence)) return false;
-  const Eigen::Isometry3f X = v.det.X_SO.cast<float>();
-  const Eigen::Isometry3f* S = nullptr;
-  double least = std::numeric_limits<double>::infinity();
-  for (const Eigen::Isometry3f& T : turns) {
-    const double r = DepthResidual(s, X * T);
-    if (r < least) {
-      least = r;
-      S = &T;
+    if (!(d > 0) || !std::isfinite(d)) continue;
+    if (std::abs(d - p.z()) < tol) {
+      ++near;
+    } else if (d > p.z() + tol) {
+      ++through;
     }
   }
-  if (S == nullptr) return false;
-  const Eigen::Isometry3f X_turn = Icp(s, X * *S, params.icp_iterations);
-  const Rendering turn = Render(X_turn, s.frame->K);
+  return facing > 0 ? static_cast<double>(near - through) / facing : 0.0;
+}
+
+PoseEstimator::Impl::Place PoseEstimator::Impl::PlaceOf(const SceneView& s, const Eigen::Isometry3f& X) const {
+  return {X, Look(*s.frame, X, PlaceTolerance(s)), Look(*s.frame, X, s.band)};
+}
+
+PoseEstimator::Impl::Tried PoseEstimator::Impl::Try(const SceneView& s, const Eigen::Isometry3f& X0, const Place& place) const {
+  // Quick looks screen out what could not contend (Contest's kContender): before ICP, at the
+  // place search's tolerance, and after it, at the inlier band. On the 30 development bins of
+  // obj_25 this kept the parts found (443 against 444) at a third of the cost.
+  constexpr double kBefore = 0.7, kAfter = 0.6;
+  if (Look(*s.frame, X0, PlaceTolerance(s)) < kBefore * place.look) return {};
+  const Eigen::Isometry3f X = Icp(s, X0, params.icp_iterations);
+  if ((X.translation() - place.X.translation()).norm() > params.nms_ratio * diameter ||
+      RotationAngle(X.linear(), place.X.linear()) < params.cluster_rotation_deg * M_PI / 180.0 ||
+      Look(*s.frame, X, s.band) < kAfter * place.look_band) {
+    return {};
+  }
+  Rendering r = Render(X, s.frame->K);
+  Verified v = Verify(s, X, r, 0);
+  return {std::move(v), std::move(r)};
+}
+
+bool PoseEstimator::Impl::Contest(const SceneView& s, Verified& v, std::vector<Tried>& tried) const {
+  // A pose that explains far less of the scene than the kept one is no contender: the evidence
+  // where two poses differ can side with one that misses most of the part.
+  constexpr double kContender = 0.6;
+  const double place = params.nms_ratio * diameter;
+  const double other = params.cluster_rotation_deg * M_PI / 180.0;
+  std::vector<Tried*> contenders;
+  for (Tried& t : tried) {
+    if (t.r.z.empty()) continue;  // Screened out, or off the image.
+    if ((t.v.det.X_SO.translation() - v.det.X_SO.translation()).norm() > place) continue;  // Slid to a neighbour.
+    if (t.v.det.confidence < kContender * v.det.confidence) continue;
+    contenders.push_back(&t);
+  }
+  if (contenders.empty()) return false;
+  std::stable_sort(contenders.begin(), contenders.end(),
+                   [](const Tried* a, const Tried* b) { return a->v.det.confidence > b->v.det.confidence; });
+  const Rendering kept = Render(v.det.X_SO.cast<float>(), s.frame->K);
+  const Rendering* best = &kept;
+  Eigen::Matrix3f R_best = v.det.X_SO.linear().cast<float>();
+  Tried* winner = nullptr;
   double certainty = 1.0;
-  if (!PreferSecond(s, Render(X, s.frame->K), turn, certainty)) return false;
+  for (Tried* t : contenders) {
+    const Eigen::Matrix3f R = t->v.det.X_SO.linear().cast<float>();
+    if (RotationAngle(R_best, R) < other) continue;  // The same pose, found again.
+    double clear = 1.0;
+    if (PreferSecond(s, *best, t->r, clear)) {
+      winner = t;
+      best = &t->r;
+      R_best = R;
+      certainty = clear;
+    }
+  }
+  if (winner == nullptr) return false;
   const int votes = v.det.votes;
-  v = Verify(s, X_turn, turn, votes);
+  v = std::move(winner->v);
+  v.det.votes = votes;
   v.det.confidence *= certainty;
   return true;
 }
@@ -1419,7 +1480,12 @@ Detection PoseEstimator::Evaluate(const DepthFrame& frame, const Eigen::Isometry
   const Eigen::Isometry3f X = X_SO.cast<float>();
   if (!refine) return m.Verify(view, X, 0).det;
   Verified v = m.RefineAndVerify(view, X, 0);
-  (void)m.TryTurn(view, v);
+  if (v.det.surface * v.det.outline < m.params.turn_test_confidence) {
+    std::vector<Impl::Tried> tried;
+    const Impl::Place place = m.PlaceOf(view, v.det.X_SO.cast<float>());
+    for (const Eigen::Isometry3f& T : m.turns) tried.push_back(m.Try(view, place.X * T, place));
+    (void)m.Contest(view, v, tried);
+  }
   return v.det;
 }
 
@@ -1492,6 +1558,7 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
   const auto& K = frame.K;
   // Every pass appends its refined detections and the pixels each explains.
   std::vector<Detection> all_detections;
+  std::vector<Hypothesis> all_hypotheses;  // Of every pass, for the place search.
   std::vector<std::vector<std::int32_t>> all_explained;
   const auto run_pass = [&](const std::vector<std::size_t>& references, std::size_t to_refine) {
     const double t_pass = ms();
@@ -1579,6 +1646,7 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
     }
     local_stats.references += references.size();
     local_stats.hypotheses += hypotheses.size();
+    all_hypotheses.insert(all_hypotheses.end(), hypotheses.begin(), hypotheses.end());
     local_stats.vote_ms += ms() - t_pass;
     const double t_refine = ms();
     // ---- Pose clustering (greedy, strongest first).
@@ -1618,26 +1686,7 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
       std::vector<double> look(clusters.size(), 0.0);
       std::atomic<std::size_t> next_look{0};
       const auto quick = [&] {
-        for (std::size_t c = next_look++; c < clusters.size(); c = next_look++) {
-          const Eigen::Isometry3f& X = clusters[c].X;
-          int facing = 0, near = 0, through = 0;
-          for (std::size_t i = 0; i < m.dense_model.size(); i += 16) {
-            const Eigen::Vector3f p = X * m.dense_model[i].p;
-            if ((X.linear() * m.dense_model[i].n).dot(p) >= 0 || p.z() <= 0) continue;
-            const Eigen::Vector2d uv = frame.K.Project(p.cast<double>());
-            const int u = static_cast<int>(std::lround(uv.x())), v = static_cast<int>(std::lround(uv.y()));
-            ++facing;
-            if (u < 0 || v < 0 || u >= frame.K.width || v >= frame.K.height) continue;
-            const float d = frame.depth.at(u, v);
-            if (!(d > 0) || !std::isfinite(d)) continue;
-            if (std::abs(d - p.z()) < tol) {
-              ++near;
-            } else if (d > p.z() + tol) {
-              ++through;
-            }
-          }
-          look[c] = facing > 0 ? static_cast<double>(near - through) / facing : 0.0;
-        }
+        for (std::size_t c = next_look++; c < clusters.size(); c = next_look++) look[c] = m.Look(frame, clusters[c].X, tol);
       };
       std::thread second(quick);
       quick();
@@ -1762,35 +1811,82 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
     run_pass(again, std::max<std::size_t>(20, static_cast<std::size_t>(m.params.clusters_per_result) * missing));
     suppress();
   }
-  // ---- The turn test. A box-like part can be found at the right place in a wrong turn of its
-  // box (on 30 obj_25 bins, most misses were such), which explains nearly as much as the
-  // right one. Each kept detection that is not near certain is tried in the turn whose depth
-  // residual is least (each turn moved to where the turned model overlays the model, where
-  // the wrong detection converged), refined, and turned when the pixels where the two differ
-  // side with it (as the twin test decides). Then the suppression runs again: a turned pose
-  // explains other pixels.
-  if (!m.turns.empty() && m.params.turn_test_confidence > 0 && !stop.ShouldStop()) {
-    std::vector<std::size_t> todo;
+  // ---- The place search. A part can be kept at the right place in a wrong pose that explains
+  // nearly as much as the right one: a box-like part in a wrong turn of its box (on 30 obj_25
+  // bins, most misses were such), or a pose whose cluster took in the right hypotheses and kept
+  // its own (the greedy clustering joins poses 30 degrees apart). Each kept detection that is
+  // not near certain is tried, refined, in every turn of the box (each moved to where the
+  // turned model overlays the model, where a detection of the wrong turn converged) and from
+  // the place_candidates hypotheses at its place that look best (Look, to 0.05 x diameter),
+  // one per cluster; Contest decides among them by the pixels where they differ. Then the
+  // suppression runs again: another pose explains other pixels.
+  if (m.params.turn_test_confidence > 0 && !stop.ShouldStop()) {
+    const double place = m.params.nms_ratio * m.diameter;
+    const float t_thr = static_cast<float>(m.params.cluster_translation_ratio * m.diameter);
+    const double r_thr = m.params.cluster_rotation_deg * M_PI / 180.0;
+    const float tol = m.PlaceTolerance(view);
+    struct Start {
+      std::size_t place;  // Of `searched`.
+      Eigen::Isometry3f X;
+    };
+    std::vector<Start> starts;
+    std::vector<std::size_t> searched;
+    std::vector<Impl::Place> places;  // Of `searched`.
     for (std::size_t i : kept_index) {
-      if (all_detections[i].surface * all_detections[i].outline < m.params.turn_test_confidence) todo.push_back(i);
+      const Detection& d = all_detections[i];
+      if (!(d.surface * d.outline < m.params.turn_test_confidence)) continue;
+      searched.push_back(i);
+      const Eigen::Isometry3f X = d.X_SO.cast<float>();
+      places.push_back(m.PlaceOf(view, X));
+      for (const Eigen::Isometry3f& T : m.turns) starts.push_back({searched.size() - 1, X * T});
+      if (m.params.place_candidates == 0) continue;
+      std::vector<std::pair<double, std::size_t>> at_place;  // (look, hypothesis)
+      for (std::size_t h = 0; h < all_hypotheses.size(); ++h) {
+        if ((all_hypotheses[h].X_SO.translation() - X.translation()).norm() < place) at_place.push_back({0.0, h});
+      }
+      for (auto& [look, h] : at_place) look = m.Look(frame, all_hypotheses[h].X_SO, tol);
+      std::stable_sort(at_place.begin(), at_place.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+      std::vector<Eigen::Isometry3f> chosen{X};  // The kept pose's cluster is refined already.
+      for (const auto& [look, h] : at_place) {
+        if (static_cast<int>(chosen.size()) > m.params.place_candidates) break;
+        const Eigen::Isometry3f& Y = all_hypotheses[h].X_SO;
+        const bool seen = std::any_of(chosen.begin(), chosen.end(), [&](const Eigen::Isometry3f& C) {
+          return (C.translation() - Y.translation()).norm() < t_thr && RotationAngle(C.linear(), Y.linear()) < r_thr;
+        });
+        if (seen) continue;
+        chosen.push_back(Y);
+        starts.push_back({searched.size() - 1, Y});
+      }
     }
-    std::atomic<std::size_t> next{0}, turned{0};
-    const auto turn = [&] {
-      for (std::size_t t = next++; t < todo.size(); t = next++) {
+    std::vector<Impl::Tried> tried(starts.size());
+    std::atomic<std::size_t> next{0};
+    const auto work = [&] {
+      for (std::size_t t = next++; t < starts.size(); t = next++) {
         if (stop.ShouldStop()) break;
-        const std::size_t i = todo[t];
+        tried[t] = m.Try(view, starts[t].X, places[starts[t].place]);
+      }
+    };
+    {
+      std::thread second(work);
+      work();
+      second.join();
+    }
+    std::size_t changed = 0;
+    if (!stop.ShouldStop()) {
+      std::size_t t = 0;
+      for (std::size_t k = 0; k < searched.size(); ++k) {
+        const std::size_t i = searched[k];
+        std::vector<Impl::Tried> here;
+        for (; t < starts.size() && starts[t].place == k; ++t) here.push_back(std::move(tried[t]));
         Verified v{all_detections[i], std::move(all_explained[i])};
-        turned += m.TryTurn(view, v);
+        changed += m.Contest(view, v, here);
         all_detections[i] = v.det;
         all_explained[i] = std::move(v.explained);
       }
-    };
-    std::thread second(turn);
-    turn();
-    second.join();
-    local_stats.turn_tests = todo.size();
-    local_stats.turned = turned;
-    if (turned > 0) suppress();
+    }
+    local_stats.turn_tests = searched.size();
+    local_stats.turned = changed;
+    if (changed > 0) suppress();
   }
   if (stats != nullptr) *stats = local_stats;
   return kept;

@@ -57,11 +57,13 @@ struct PoseEstimationParams {
   /// A feature that more model pairs share than this x the model's points does not vote (too
   /// common to say where on the model a reference lies). 0: every feature votes.
   double common_feature_ratio = 1.0;
-  /// The turn test: a kept detection whose surface x outline is below this is also tried in
-  /// the turn of the model's principal box (half turns about its axes; quarter turns where two
-  /// extents are equal) whose depth residual is least, and is turned when the pixels where the
-  /// two poses differ side with the turn. 0: no turn test.
+  /// The place search: a kept detection whose surface x outline is below this is also tried,
+  /// refined, in every turn of the model's principal box (half turns about its axes; quarter
+  /// turns where two extents are equal) and from the place_candidates best-looking pose
+  /// hypotheses at its place; it takes the pose that the pixels where the poses differ side
+  /// with. 0: no place search.
   double turn_test_confidence = 0.97;
+  int place_candidates = 16;  ///< Hypotheses tried per searched place (one per pose cluster).
   int model_samples = 12000;       ///< Surface samples for verification (1 in 8 for ICP).
   void Validate() const;
 };
@@ -100,8 +102,8 @@ struct DetectStats {
   std::size_t references = 0;    ///< Voting references.
   std::size_t hypotheses = 0;    ///< Pose candidates from the votes.
   std::size_t clusters = 0;      ///< Clusters refined and verified.
-  std::size_t turn_tests = 0;    ///< Kept detections tried in a turn of the model's box...
-  std::size_t turned = 0;        ///< ...and of those, turned.
+  std::size_t turn_tests = 0;    ///< Kept detections searched at their place (the place search)...
+  std::size_t turned = 0;        ///< ...and of those, given another pose.
   double prepare_ms = 0;         ///< Normals, cropping, sampling, the outline.
   double vote_ms = 0;
   double refine_ms = 0;          ///< ICP and verification.
@@ -144,7 +146,7 @@ class PoseEstimator {
 
   /// What Detect makes of a part at `X_SO`. With `refine`, what it does with a pose cluster:
   /// point-to-plane ICP from X_SO, verification, for a model with twins the twin decision, and
-  /// the turn test (see turn_test_confidence). Without, the verification of X_SO as given. For
+  /// the place search over the box's turns (see turn_test_confidence). Without, the verification of X_SO as given. For
   /// checking a pose from elsewhere: a tracker, the last frame, a ground truth in an
   /// evaluation. `votes` is 0.
   /// Throws geometry::GeometryError for a non-finite pose or a frame Detect would refuse.

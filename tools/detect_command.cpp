@@ -194,7 +194,7 @@ int RunDetect(const DetectArgs& args) {
       const auto& st = detector.last_stats();
       std::printf("%s\n", input.description.c_str());
       std::printf("work type %llu (%s), model %s in %.2f s; detection %.0f ms (prepare %.0f, vote %.0f, "
-                  "refine %.0f; %zu scene points, %zu outline points, %zu clusters; %zu of %zu tried turned)\n",
+                  "refine %.0f; %zu scene points, %zu outline points, %zu clusters; %zu of %zu searched places given another pose)\n",
                   static_cast<unsigned long long>(type.id), type.name.c_str(),
                   source_info.from_cache ? "read from the cache" : "built", model_s, detect_ms, st.prepare_ms,
                   st.vote_ms, st.refine_ms, st.scene_points, st.boundary_points, st.clusters, st.turned, st.turn_tests);

@@ -230,11 +230,11 @@ TEST(PoseEstimation, TurnsAreTheNearSymmetriesOfThePrincipalBox) {
 }
 
 // A pose found in a wrong turn of the box comes back: Evaluate (as Detect does with each kept
-// detection) refines it to where the wrong turn fits best, then tries the turn that fits the
-// measured depth best and takes it where the pixels the two poses disagree on side with it.
-// Without the turn test only the twin (obj_25's half turn about z, which the twin test decides)
-// comes back; with it, two more of the seven (on this frame: a half turn about one of the box's
-// axes and one about a diagonal; neither quarter turn comes back here).
+// detection) refines it to where the wrong turn fits best, then tries every turn of the box,
+// refined, and takes the one that the pixels where the poses disagree side with. Without the
+// place search only the twin (obj_25's half turn about z, which the twin test decides) comes
+// back; with it, 6 of the 7 on this frame (session 12's test of the single best-screened turn
+// brought back 3).
 TEST(PoseEstimation, APoseInAWrongTurnOfTheBoxIsTurnedBack) {
   const OnePartScene s = MakeOnePart(true);
   const PoseEstimator estimator(s.part);
@@ -252,7 +252,7 @@ TEST(PoseEstimation, APoseInAWrongTurnOfTheBoxIsTurnedBack) {
     }
   }
   EXPECT_EQ(back_without, 1);
-  EXPECT_GE(back_with, back_without + 2);
+  EXPECT_GE(back_with, 5);
 }
 
 TEST(PoseEstimation, NoConfidentPoseWhereThereIsNoPart) {
