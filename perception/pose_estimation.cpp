@@ -1373,7 +1373,8 @@ PoseEstimator::Impl::Place PoseEstimator::Impl::PlaceOf(const SceneView& s, cons
 PoseEstimator::Impl::Tried PoseEstimator::Impl::Try(const SceneView& s, const Eigen::Isometry3f& X0, const Place& place) const {
   // Quick looks screen out what could not contend (Contest's kContender): before ICP, at the
   // place search's tolerance, and after it, at the inlier band. On the 30 development bins of
-  // obj_25 this kept the parts found (443 against 444) at a third of the cost.
+  // obj_25, every part asked, this kept the parts found (443 against 444) and cut what the
+  // search adds to a frame from about 370 to 60 ms.
   constexpr double kBefore = 0.7, kAfter = 0.6;
   if (Look(*s.frame, X0, PlaceTolerance(s)) < kBefore * place.look) return {};
   const Eigen::Isometry3f X = Icp(s, X0, params.icp_iterations);

@@ -63,7 +63,7 @@ struct PoseEstimationParams {
   /// hypotheses at its place; it takes the pose that the pixels where the poses differ side
   /// with. 0: no place search.
   double turn_test_confidence = 0.97;
-  int place_candidates = 16;  ///< Hypotheses tried per searched place (one per pose cluster).
+  int place_candidates = 16;       ///< Hypotheses tried per searched place, one per pose cluster (0: turns only).
   int model_samples = 12000;       ///< Surface samples for verification (1 in 8 for ICP).
   void Validate() const;
 };
@@ -146,9 +146,9 @@ class PoseEstimator {
 
   /// What Detect makes of a part at `X_SO`. With `refine`, what it does with a pose cluster:
   /// point-to-plane ICP from X_SO, verification, for a model with twins the twin decision, and
-  /// the place search over the box's turns (see turn_test_confidence). Without, the verification of X_SO as given. For
-  /// checking a pose from elsewhere: a tracker, the last frame, a ground truth in an
-  /// evaluation. `votes` is 0.
+  /// the place search over the box's turns (see turn_test_confidence; there are no hypotheses
+  /// here). Without, the verification of X_SO as given. For checking a pose from elsewhere: a
+  /// tracker, the last frame, a ground truth in an evaluation. `votes` is 0.
   /// Throws geometry::GeometryError for a non-finite pose or a frame Detect would refuse.
   [[nodiscard]] Detection Evaluate(const DepthFrame& frame, const Eigen::Isometry3d& X_SO, bool refine = true) const;
 
