@@ -290,9 +290,16 @@ struct PoseEstimator::Impl {
     double look = 0, look_band = 0;
   };
   [[nodiscard]] Place PlaceOf(const SceneView& s, const Eigen::Isometry3f& X) const;
-  // A pose tried at a kept detection's place (the place search): refined, rendered, verified.
-  // Left unrefined or unrendered (confidence 0) when a quick look says it could not contend,
-  // or when ICP takes it off the place (to a neighbour) or back to the place's own pose.
+  // Whether a start whose quick look at PlaceTolerance is `look` is worth refining at `place`:
+  // one that looks far worse than the kept pose could not contend (Contest's kContender).
+  // Before ICP; Try screens again after it. On the 30 development bins of obj_25, every part
+  // asked, the two screens kept the parts found (443 against 444) and cut what the search adds
+  // to a frame from about 370 to 60 ms.
+  static bool Promising(double look, const Place& place) { return look >= 0.7 * place.look; }
+  // A pose tried at a kept detection's place (the place search), from a Promising start:
+  // refined, rendered, verified. Left unrendered (confidence 0) when ICP takes it off the place
+  // (to a neighbour) or back to the place's own pose, or when its quick look at the band says
+  // it could not contend.
   struct Tried {
     Verified v;
     Rendering r;
@@ -1371,12 +1378,7 @@ PoseEstimator::Impl::Place PoseEstimator::Impl::PlaceOf(const SceneView& s, cons
 }
 
 PoseEstimator::Impl::Tried PoseEstimator::Impl::Try(const SceneView& s, const Eigen::Isometry3f& X0, const Place& place) const {
-  // Quick looks screen out what could not contend (Contest's kContender): before ICP, at the
-  // place search's tolerance, and after it, at the inlier band. On the 30 development bins of
-  // obj_25, every part asked, this kept the parts found (443 against 444) and cut what the
-  // search adds to a frame from about 370 to 60 ms.
-  constexpr double kBefore = 0.7, kAfter = 0.6;
-  if (Look(*s.frame, X0, PlaceTolerance(s)) < kBefore * place.look) return {};
+  constexpr double kAfter = 0.6;  // The screen after ICP, at the band (Promising is before).
   const Eigen::Isometry3f X = Icp(s, X0, params.icp_iterations);
   if ((X.translation() - place.X.translation()).norm() > params.nms_ratio * diameter ||
       RotationAngle(X.linear(), place.X.linear()) < params.cluster_rotation_deg * M_PI / 180.0 ||
@@ -1484,7 +1486,10 @@ Detection PoseEstimator::Evaluate(const DepthFrame& frame, const Eigen::Isometry
   if (v.det.surface * v.det.outline < m.params.turn_test_confidence) {
     std::vector<Impl::Tried> tried;
     const Impl::Place place = m.PlaceOf(view, v.det.X_SO.cast<float>());
-    for (const Eigen::Isometry3f& T : m.turns) tried.push_back(m.Try(view, place.X * T, place));
+    for (const Eigen::Isometry3f& T : m.turns) {
+      const Eigen::Isometry3f X0 = place.X * T;
+      if (Impl::Promising(m.Look(frame, X0, m.PlaceTolerance(view)), place)) tried.push_back(m.Try(view, X0, place));
+    }
     (void)m.Contest(view, v, tried);
   }
   return v.det;
@@ -1839,7 +1844,9 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
       searched.push_back(i);
       const Eigen::Isometry3f X = d.X_SO.cast<float>();
       places.push_back(m.PlaceOf(view, X));
-      for (const Eigen::Isometry3f& T : m.turns) starts.push_back({searched.size() - 1, X * T});
+      for (const Eigen::Isometry3f& T : m.turns) {
+        if (Impl::Promising(m.Look(frame, X * T, tol), places.back())) starts.push_back({searched.size() - 1, X * T});
+      }
       if (m.params.place_candidates == 0) continue;
       std::vector<std::pair<double, std::size_t>> at_place;  // (look, hypothesis)
       for (std::size_t h = 0; h < all_hypotheses.size(); ++h) {
@@ -1849,7 +1856,8 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
       std::stable_sort(at_place.begin(), at_place.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
       std::vector<Eigen::Isometry3f> chosen{X};  // The kept pose's cluster is refined already.
       for (const auto& [look, h] : at_place) {
-        if (static_cast<int>(chosen.size()) > m.params.place_candidates) break;
+        // Best first: once one is not Promising, none after it is.
+        if (static_cast<int>(chosen.size()) > m.params.place_candidates || !Impl::Promising(look, places.back())) break;
         const Eigen::Isometry3f& Y = all_hypotheses[h].X_SO;
         const bool seen = std::any_of(chosen.begin(), chosen.end(), [&](const Eigen::Isometry3f& C) {
           return (C.translation() - Y.translation()).norm() < t_thr && RotationAngle(C.linear(), Y.linear()) < r_thr;
