@@ -77,12 +77,53 @@ class SpatialHash {
   [[nodiscard]] int Nearest(const Eigen::Vector3f& p, float radius) const {
     int best = -1;
     float best_d = radius * radius;
-    Visit(p, radius, [&](int i, float d) {
-      if (d <= best_d) {
-        best_d = d;
-        best = i;
+    if (starts_.empty()) {
+      Visit(p, radius, [&](int i, float d) {
+        if (d <= best_d) {
+          best_d = d;
+          best = i;
+        }
+      });
+      return best;
+    }
+    // Dense grid: rows of cells from p's outward, each skipped (or its run of cells cut) where
+    // it lies farther than the nearest point found so far. The ICP queries at twice the cell
+    // size would otherwise read 125 cells each.
+    const int r = static_cast<int>(std::ceil(radius / cell_));
+    const Eigen::Array3i c = Cell(p);
+    const Eigen::Array3i q = c - lo_;
+    const Eigen::Array3f f = p.array() / cell_ - c.cast<float>();  // p within its cell, in [0, 1).
+    // How far p lies from the cell k cells away along an axis.
+    const auto gap = [&](int k, float fk) { return (k > 0 ? k - fk : k < 0 ? -k - 1 + fk : 0.0f) * cell_; };
+    for (int i = 0; i <= 2 * r; ++i) {
+      const int dx = (i & 1) ? -(i + 1) / 2 : i / 2;
+      const int x = q.x() + dx;
+      if (x < 0 || x >= dims_.x()) continue;
+      const float gx = gap(dx, f.x());
+      if (gx * gx > best_d) continue;
+      for (int j = 0; j <= 2 * r; ++j) {
+        const int dy = (j & 1) ? -(j + 1) / 2 : j / 2;
+        const int y = q.y() + dy;
+        if (y < 0 || y >= dims_.y()) continue;
+        const float gy = gap(dy, f.y());
+        const float rest = best_d - gx * gx - gy * gy;
+        if (rest < 0) continue;
+        const float span = std::sqrt(rest) / cell_;
+        const int z0 = std::max({q.z() - r, 0, static_cast<int>(std::floor(f.z() - span)) + q.z()});
+        const int z1 = std::min({q.z() + r, dims_.z() - 1, static_cast<int>(std::floor(f.z() + span)) + q.z()});
+        if (z0 > z1) continue;
+        const std::size_t row = (static_cast<std::size_t>(x) * static_cast<std::size_t>(dims_.y()) + static_cast<std::size_t>(y)) *
+                                static_cast<std::size_t>(dims_.z());
+        const std::uint32_t end = starts_[row + static_cast<std::size_t>(z1) + 1];
+        for (std::uint32_t k = starts_[row + static_cast<std::size_t>(z0)]; k < end; ++k) {
+          const float d2 = (sorted_[k] - p).squaredNorm();
+          if (d2 <= best_d) {
+            best_d = d2;
+            best = order_[k];
+          }
+        }
       }
-    });
+    }
     return best;
   }
 
