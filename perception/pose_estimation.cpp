@@ -1175,10 +1175,14 @@ Eigen::Isometry3f PoseEstimator::Impl::Icp(const SceneView& s, Eigen::Isometry3f
   constexpr double kHuber = 0.25;
   for (int it = 0; it < iterations; ++it) {
     const float radius = std::max(0.5f * m.voxel, 2.0f * m.voxel * (1.0f - static_cast<float>(it) / iterations));
+    // Coarse to fine: every 16th dense sample while the radius is wide, every 8th in the second
+    // half. 750 random samples leave a box's in-plane pose loose by about a millimetre, enough
+    // for obj_25's twin test to side with the wrong twin; 1500 all the way cost twice the ICP.
+    const std::size_t stride = 2 * it < iterations ? 16 : 8;
     Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
     Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
     int pairs = 0;
-    for (std::size_t i = 0; i < m.dense_model.size(); i += 16) {
+    for (std::size_t i = 0; i < m.dense_model.size(); i += stride) {
       const Eigen::Vector3f p = X * m.dense_model[i].p;
       const Eigen::Vector3f n_model = X.linear() * m.dense_model[i].n;
       if (n_model.dot(p) >= 0 || !(p.z() > 0)) continue;  // Faces away from the camera, or behind it.

@@ -64,7 +64,7 @@ struct PoseEstimationParams {
   /// with. 0: no place search.
   double turn_test_confidence = 0.97;
   int place_candidates = 16;       ///< Hypotheses tried per searched place, one per pose cluster (0: turns only).
-  int model_samples = 12000;       ///< Surface samples for verification (1 in 8 for ICP).
+  int model_samples = 12000;       ///< Surface samples for verification (1 in 16, then 1 in 8, for ICP).
   void Validate() const;
 };
 
