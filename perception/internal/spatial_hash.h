@@ -76,6 +76,7 @@ class SpatialHash {
   /// The nearest point within `radius`, or -1.
   [[nodiscard]] int Nearest(const Eigen::Vector3f& p, float radius) const {
     int best = -1;
+    if (!p.allFinite() || !(radius >= 0)) return best;
     float best_d = radius * radius;
     if (starts_.empty()) {
       Visit(p, radius, [&](int i, float d) {
@@ -108,9 +109,10 @@ class SpatialHash {
         const float gy = gap(dy, f.y());
         const float rest = best_d - gx * gx - gy * gy;
         if (rest < 0) continue;
-        const float span = std::sqrt(rest) / cell_;
-        const int z0 = std::max({q.z() - r, 0, static_cast<int>(std::floor(f.z() - span)) + q.z()});
-        const int z1 = std::min({q.z() + r, dims_.z() - 1, static_cast<int>(std::floor(f.z() + span)) + q.z()});
+        // The cells within the rest of the distance along z, as offsets from p's (at most r).
+        const float span = std::sqrt(rest) / cell_, reach = static_cast<float>(r);
+        const int z0 = std::max(0, q.z() + static_cast<int>(std::clamp(std::floor(f.z() - span), -reach, reach)));
+        const int z1 = std::min(dims_.z() - 1, q.z() + static_cast<int>(std::clamp(std::floor(f.z() + span), -reach, reach)));
         if (z0 > z1) continue;
         const std::size_t row = (static_cast<std::size_t>(x) * static_cast<std::size_t>(dims_.y()) + static_cast<std::size_t>(y)) *
                                 static_cast<std::size_t>(dims_.z());

@@ -3,6 +3,7 @@
 
 #include "perception/internal/spatial_hash.h"
 
+#include <cmath>
 #include <limits>
 #include <random>
 #include <vector>
@@ -79,6 +80,19 @@ TEST(SpatialHash, NearestOfNothingIsNone) {
   const SpatialHash one({Eigen::Vector3f(0.0f, 0.0f, 0.0f)}, 0.01f);
   EXPECT_EQ(one.Nearest(Eigen::Vector3f(0.05f, 0.0f, 0.0f), 0.049f), -1);
   EXPECT_EQ(one.Nearest(Eigen::Vector3f(0.05f, 0.0f, 0.0f), 0.051f), 0);
+}
+
+TEST(SpatialHash, NearestOfAFarOrNonFiniteQueryIsNone) {
+  std::vector<Eigen::Vector3f> points;
+  for (int i = 0; i < 100; ++i) points.emplace_back(0.001f * i, 0.0005f * i, 0.02f);
+  const SpatialHash hash(points, 0.004f);
+  EXPECT_EQ(hash.Nearest(Eigen::Vector3f(0.05f, 0.025f, 1e12f), 0.01f), -1);
+  EXPECT_EQ(hash.Nearest(Eigen::Vector3f(0.05f, 0.025f, -1e12f), 0.01f), -1);
+  EXPECT_EQ(hash.Nearest(Eigen::Vector3f(std::nanf(""), 0.0f, 0.02f), 0.01f), -1);
+  EXPECT_EQ(hash.Nearest(Eigen::Vector3f(0.05f, std::numeric_limits<float>::infinity(), 0.02f), 0.01f), -1);
+  EXPECT_EQ(hash.Nearest(Eigen::Vector3f(0.05f, 0.025f, 0.02f), -0.01f), -1);
+  EXPECT_EQ(hash.Nearest(Eigen::Vector3f(0.05f, 0.025f, 0.02f), std::nanf("")), -1);
+  EXPECT_EQ(hash.Nearest(Eigen::Vector3f(0.05f, 0.025f, 0.02f), 0.01f), 50);
 }
 
 }  // namespace
