@@ -296,6 +296,15 @@ struct PoseEstimator::Impl {
   // asked, the two screens kept the parts found (443 against 444) and cut what the search adds
   // to a frame from about 370 to 60 ms.
   static bool Promising(double look, const Place& place) { return look >= 0.7 * place.look; }
+  // The place's pose in each turn of the box that is Promising: the place search's first starts.
+  [[nodiscard]] std::vector<Eigen::Isometry3f> TurnStarts(const SceneView& s, const Place& place) const {
+    std::vector<Eigen::Isometry3f> out;
+    for (const Eigen::Isometry3f& T : turns) {
+      const Eigen::Isometry3f X0 = place.X * T;
+      if (Promising(Look(*s.frame, X0, PlaceTolerance(s)), place)) out.push_back(X0);
+    }
+    return out;
+  }
   // A pose tried at a kept detection's place (the place search), from a Promising start:
   // refined, rendered, verified. Left unrendered (confidence 0) when ICP takes it off the place
   // (to a neighbour) or back to the place's own pose, or when its quick look at the band says
@@ -305,9 +314,9 @@ struct PoseEstimator::Impl {
     Rendering r;
   };
   [[nodiscard]] Tried Try(const SceneView& s, const Eigen::Isometry3f& X0, const Place& place) const;
-  // The place search's decision for the verified pose `v` among the poses tried at its place:
-  // those still at the place (within nms_ratio x diameter) and confirmed at least kContender x
-  // as well are taken best first, and each replaces the pose so far when it is another pose
+  // The place search's decision for the verified pose `v` among the poses Try refined at v's
+  // place: those it rendered (still at the place, within nms_ratio x diameter) and confirmed at
+  // least kContender x as well are taken best first, and each replaces the pose so far when it is another pose
   // (cluster_rotation_deg apart) and PreferSecond sides with it. The winner's confidence is
   // scaled by the last decision's certainty. Whether `v` changed.
   bool Contest(const SceneView& s, Verified& v, std::vector<Tried>& tried) const;
@@ -1398,12 +1407,11 @@ bool PoseEstimator::Impl::Contest(const SceneView& s, Verified& v, std::vector<T
   // A pose that explains far less of the scene than the kept one is no contender: the evidence
   // where two poses differ can side with one that misses most of the part.
   constexpr double kContender = 0.6;
-  const double place = params.nms_ratio * diameter;
   const double other = params.cluster_rotation_deg * M_PI / 180.0;
   std::vector<Tried*> contenders;
   for (Tried& t : tried) {
-    if (t.r.z.empty()) continue;  // Screened out, or off the image.
-    if ((t.v.det.X_SO.translation() - v.det.X_SO.translation()).norm() > place) continue;  // Slid to a neighbour.
+    // Screened out, slid to a neighbour or back to v's pose (Try, at v's place), or off the image.
+    if (t.r.z.empty()) continue;
     if (t.v.det.confidence < kContender * v.det.confidence) continue;
     contenders.push_back(&t);
   }
@@ -1490,10 +1498,7 @@ Detection PoseEstimator::Evaluate(const DepthFrame& frame, const Eigen::Isometry
   if (v.det.surface * v.det.outline < m.params.turn_test_confidence) {
     std::vector<Impl::Tried> tried;
     const Impl::Place place = m.PlaceOf(view, v.det.X_SO.cast<float>());
-    for (const Eigen::Isometry3f& T : m.turns) {
-      const Eigen::Isometry3f X0 = place.X * T;
-      if (Impl::Promising(m.Look(frame, X0, m.PlaceTolerance(view)), place)) tried.push_back(m.Try(view, X0, place));
-    }
+    for (const Eigen::Isometry3f& X0 : m.TurnStarts(view, place)) tried.push_back(m.Try(view, X0, place));
     (void)m.Contest(view, v, tried);
   }
   return v.det;
@@ -1848,9 +1853,7 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
       searched.push_back(i);
       const Eigen::Isometry3f X = d.X_SO.cast<float>();
       places.push_back(m.PlaceOf(view, X));
-      for (const Eigen::Isometry3f& T : m.turns) {
-        if (Impl::Promising(m.Look(frame, X * T, tol), places.back())) starts.push_back({searched.size() - 1, X * T});
-      }
+      for (const Eigen::Isometry3f& X0 : m.TurnStarts(view, places.back())) starts.push_back({searched.size() - 1, X0});
       if (m.params.place_candidates == 0) continue;
       std::vector<std::pair<double, std::size_t>> at_place;  // (look, hypothesis)
       for (std::size_t h = 0; h < all_hypotheses.size(); ++h) {
