@@ -51,6 +51,7 @@ void PoseEstimationParams::Validate() const {
   if (!(common_feature_ratio >= 0)) bad("common_feature_ratio must be >= 0");
   if (!(turn_test_confidence >= 0 && turn_test_confidence <= 1)) bad("turn_test_confidence must be in [0, 1]");
   if (place_candidates < 0) bad("place_candidates must be >= 0");
+  if (outline_iterations < 0) bad("outline_iterations must be >= 0");
   if (model_samples < 100) bad("model_samples must be at least 100");
 }
 
@@ -133,6 +134,16 @@ struct SceneView {
 struct Rendering {
   std::vector<float> z;
   int u0 = 0, v0 = 0, u1 = 0, v1 = 0;
+};
+
+// A silhouette pixel (u, v) of a rendering at X matched to the measured outline: the model point
+// seen there (model frame), the outline's outward normal in the image, and how far along that
+// normal, in pixels, the measured outline lies from the rendered one.
+struct OutlineMatch {
+  Eigen::Vector3f p;
+  Eigen::Vector2f n;
+  Eigen::Vector2f uv;
+  float offset;
 };
 
 // The turn test's turns (defined with the constructors).
@@ -263,6 +274,19 @@ struct PoseEstimator::Impl {
 
   // Point-to-plane ICP from X against the fine scene, `iterations` steps at most.
   [[nodiscard]] Eigen::Isometry3f Icp(const SceneView& s, Eigen::Isometry3f X, int iterations) const;
+  // One step's point-to-plane terms at X (every stride-th dense sample, correspondences within
+  // radius) added to the normal equations A x = b; the pairs found.
+  int AddPlaneTerms(const SceneView& s, const Eigen::Isometry3f& X, float radius, std::size_t stride,
+                    Eigen::Matrix<double, 6, 6>& A, Eigen::Matrix<double, 6, 1>& b) const;
+  // Where the outline of the rendering `r` at X meets the part's measured outline.
+  [[nodiscard]] std::vector<OutlineMatch> OutlineMatches(const SceneView& s, const Eigen::Isometry3f& X,
+                                                         const Rendering& r) const;
+  // Outline alignment: point-to-plane at ICP's final radius together with the outline's matches,
+  // outline_iterations steps from X (rendered as `r`). Pins the directions across the line of
+  // sight, which the faces of a box-like part seen from above leave loose.
+  [[nodiscard]] Eigen::Isometry3f AlignOutline(const SceneView& s, Eigen::Isometry3f X, const Rendering& r) const;
+  // A reported detection aligned to the outline, kept when it is confirmed at least as well.
+  void Polish(const SceneView& s, Detection& d) const;
   // Compares the model's rendering at X (`rendering`) with the measured depth (the
   // confidence's terms).
   [[nodiscard]] Verified Verify(const SceneView& s, const Eigen::Isometry3f& X, const Rendering& rendering,
@@ -860,7 +884,7 @@ std::uint64_t HashParams(std::uint64_t h, const PoseEstimationParams& p) {
     h = Fnv(h, &x, sizeof x);
   }
   for (int x : {p.reference_stride, p.max_peaks_per_reference, p.clusters_to_refine, p.clusters_per_place, p.clusters_per_result,
-                p.icp_iterations, p.model_samples, p.extra_passes, p.place_candidates}) {
+                p.icp_iterations, p.model_samples, p.extra_passes, p.place_candidates, p.outline_iterations}) {
     h = Fnv(h, &x, sizeof x);
   }
   return h;
@@ -1176,57 +1200,199 @@ Eigen::Isometry3f Exp(const Eigen::Matrix<double, 6, 1>& x) {
 
 }  // namespace
 
-Eigen::Isometry3f PoseEstimator::Impl::Icp(const SceneView& s, Eigen::Isometry3f X, int iterations) const {
-  const Impl& m = *this;
+int PoseEstimator::Impl::AddPlaneTerms(const SceneView& s, const Eigen::Isometry3f& X, float radius, std::size_t stride,
+                                       Eigen::Matrix<double, 6, 6>& A, Eigen::Matrix<double, 6, 1>& b) const {
   const DepthFrame& frame = *s.frame;
   const geometry::PinholeIntrinsics& K = frame.K;
   // Huber threshold of the residual, x the correspondence radius.
   constexpr double kHuber = 0.25;
+  int pairs = 0;
+  for (std::size_t i = 0; i < dense_model.size(); i += stride) {
+    const Eigen::Vector3f p = X * dense_model[i].p;
+    const Eigen::Vector3f n_model = X.linear() * dense_model[i].n;
+    if (n_model.dot(p) >= 0 || !(p.z() > 0)) continue;  // Faces away from the camera, or behind it.
+    // Hidden behind what the sensor saw (a neighbour lying over it, or the model's own
+    // front): its nearest scene point would be the occluder's.
+    const Eigen::Vector2d uv = K.Project(p.cast<double>());
+    const int u = static_cast<int>(std::lround(uv.x())), v = static_cast<int>(std::lround(uv.y()));
+    if (u >= 0 && v >= 0 && u < K.width && v < K.height) {
+      const float d = frame.depth.at(u, v);
+      if (d > 0 && d < p.z() - radius - s.band) continue;
+    }
+    const int j = s.fine_hash->Nearest(p, radius);
+    if (j < 0) continue;
+    const OrientedPoint& q = (*s.fine)[static_cast<std::size_t>(j)];
+    if (q.n.dot(n_model) < 0.5f) continue;
+    // Symmetric point-to-plane (Rusinkiewicz 2019): the plane's normal is the mean of the
+    // model's (exact) and the scene's (from depth differences, off at edges and in noise).
+    const Eigen::Vector3d pd = p.cast<double>(), nd = (q.n + n_model).normalized().cast<double>();
+    Eigen::Matrix<double, 6, 1> J;
+    J.head<3>() = pd.cross(nd);
+    J.tail<3>() = nd;
+    const double r = (pd - q.p.cast<double>()).dot(nd);
+    // Huber weights: a few correspondences on a neighbour do not drag the pose.
+    const double w = std::abs(r) > kHuber * radius ? kHuber * radius / std::abs(r) : 1.0;
+    A += w * J * J.transpose();
+    b -= w * J * r;
+    ++pairs;
+  }
+  return pairs;
+}
+
+namespace {
+
+// Applies the solution of A x = b to X, as ICP does. False when the system is singular (X
+// unchanged) or the step was too small to go on.
+bool Step(const Eigen::Matrix<double, 6, 6>& A, const Eigen::Matrix<double, 6, 1>& b, Eigen::Isometry3f& X) {
+  const Eigen::Matrix<double, 6, 1> x = A.ldlt().solve(b);
+  if (!x.allFinite()) return false;
+  X = Exp(x) * X;
+  return !(x.head<3>().norm() < 1e-5 && x.tail<3>().norm() < 1e-6);
+}
+
+}  // namespace
+
+Eigen::Isometry3f PoseEstimator::Impl::Icp(const SceneView& s, Eigen::Isometry3f X, int iterations) const {
   for (int it = 0; it < iterations; ++it) {
-    const float radius = std::max(0.5f * m.voxel, 2.0f * m.voxel * (1.0f - static_cast<float>(it) / iterations));
+    const float radius = std::max(0.5f * voxel, 2.0f * voxel * (1.0f - static_cast<float>(it) / iterations));
     // Coarse to fine: every 16th dense sample while the radius is wide, every 8th in the second
     // half. 750 random samples leave a box's in-plane pose loose by about a millimetre, enough
     // for obj_25's twin test to side with the wrong twin; 1500 all the way cost twice the ICP.
     const std::size_t stride = 2 * it < iterations ? 16 : 8;
     Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
     Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
-    int pairs = 0;
-    for (std::size_t i = 0; i < m.dense_model.size(); i += stride) {
-      const Eigen::Vector3f p = X * m.dense_model[i].p;
-      const Eigen::Vector3f n_model = X.linear() * m.dense_model[i].n;
-      if (n_model.dot(p) >= 0 || !(p.z() > 0)) continue;  // Faces away from the camera, or behind it.
-      // Hidden behind what the sensor saw (a neighbour lying over it, or the model's own
-      // front): its nearest scene point would be the occluder's.
-      const Eigen::Vector2d uv = K.Project(p.cast<double>());
-      const int u = static_cast<int>(std::lround(uv.x())), v = static_cast<int>(std::lround(uv.y()));
-      if (u >= 0 && v >= 0 && u < K.width && v < K.height) {
-        const float d = frame.depth.at(u, v);
-        if (d > 0 && d < p.z() - radius - s.band) continue;
-      }
-      const int j = s.fine_hash->Nearest(p, radius);
-      if (j < 0) continue;
-      const OrientedPoint& q = (*s.fine)[static_cast<std::size_t>(j)];
-      if (q.n.dot(n_model) < 0.5f) continue;
-      // Symmetric point-to-plane (Rusinkiewicz 2019): the plane's normal is the mean of the
-      // model's (exact) and the scene's (from depth differences, off at edges and in noise).
-      const Eigen::Vector3d pd = p.cast<double>(), nd = (q.n + n_model).normalized().cast<double>();
-      Eigen::Matrix<double, 6, 1> J;
-      J.head<3>() = pd.cross(nd);
-      J.tail<3>() = nd;
-      const double r = (pd - q.p.cast<double>()).dot(nd);
-      // Huber weights: a few correspondences on a neighbour do not drag the pose.
-      const double w = std::abs(r) > kHuber * radius ? kHuber * radius / std::abs(r) : 1.0;
-      A += w * J * J.transpose();
-      b -= w * J * r;
-      ++pairs;
-    }
-    if (pairs < 12) break;
-    const Eigen::Matrix<double, 6, 1> x = A.ldlt().solve(b);
-    if (!x.allFinite()) break;
-    X = Exp(x) * X;
-    if (x.head<3>().norm() < 1e-5 && x.tail<3>().norm() < 1e-6) break;
+    if (AddPlaneTerms(s, X, radius, stride, A, b) < 12 || !Step(A, b, X)) break;
   }
   return X;
+}
+
+std::vector<OutlineMatch> PoseEstimator::Impl::OutlineMatches(const SceneView& s, const Eigen::Isometry3f& X,
+                                                              const Rendering& r) const {
+  const DepthFrame& frame = *s.frame;
+  const geometry::PinholeIntrinsics& K = frame.K;
+  const float band = s.band;
+  constexpr int kReach = 6;  // Pixels each way: ICP leaves a confirmed pose's outline within ~2 mm.
+  std::vector<OutlineMatch> out;
+  if (r.z.empty()) return out;
+  const int bw = r.u1 - r.u0;
+  const auto z_at = [&](int u, int v) {
+    return (u >= r.u0 && v >= r.v0 && u < r.u1 && v < r.v1) ? r.z[static_cast<std::size_t>(v - r.v0) * bw + (u - r.u0)]
+                                                            : std::numeric_limits<float>::infinity();
+  };
+  const auto covered = [&](int u, int v) { return std::isfinite(z_at(u, v)) ? 1.0f : 0.0f; };
+  const auto measured = [&](int u, int v) {  // 0: no measurement.
+    if (u < 0 || v < 0 || u >= K.width || v >= K.height) return 0.0f;
+    const float d = frame.depth.at(u, v);
+    return d > 0 && std::isfinite(d) ? d : 0.0f;
+  };
+  const Eigen::Isometry3f X_OS = X.inverse();
+  for (int v = r.v0; v < r.v1; ++v) {
+    for (int u = r.u0; u < r.u1; ++u) {
+      const float z = z_at(u, v);
+      if (!std::isfinite(z)) continue;
+      if (covered(u - 1, v) + covered(u + 1, v) + covered(u, v - 1) + covered(u, v + 1) == 4) continue;
+      // The outline's outward normal: against the coverage's gradient (Sobel).
+      const float gu = (covered(u + 1, v - 1) + 2 * covered(u + 1, v) + covered(u + 1, v + 1)) -
+                       (covered(u - 1, v - 1) + 2 * covered(u - 1, v) + covered(u - 1, v + 1));
+      const float gv = (covered(u - 1, v + 1) + 2 * covered(u, v + 1) + covered(u + 1, v + 1)) -
+                       (covered(u - 1, v - 1) + 2 * covered(u, v - 1) + covered(u + 1, v - 1));
+      Eigen::Vector2f n(-gu, -gv);
+      if (n.norm() < 1e-3f) continue;
+      n.normalize();
+      // Walk along the pixel axis nearest the normal.
+      const int du = std::abs(n.x()) >= std::abs(n.y()) ? (n.x() > 0 ? 1 : -1) : 0;
+      const int dv = du == 0 ? (n.y() > 0 ? 1 : -1) : 0;
+      if (covered(u + du, v + dv) > 0) continue;
+      // The model's depth slope across the edge, to follow a slanted face beyond it.
+      const float z_in = z_at(u - du, v - dv);
+      const float slope = std::isfinite(z_in) && std::abs(z - z_in) < band ? z - z_in : 0.0f;
+      const float d0 = measured(u, v);
+      if (d0 == 0) continue;
+      int offset = 0;
+      bool found = false;
+      if (std::abs(d0 - z) <= band) {
+        // The part is seen here: its outline is where the measured depth falls behind it.
+        for (int k = 1; k <= kReach; ++k) {
+          const float d = measured(u + k * du, v + k * dv);
+          const float zk = z + static_cast<float>(k) * slope;
+          if (d == 0) break;         // Unmeasured (the projector's shadow): cannot tell.
+          if (d < zk - band) break;  // A nearer part beyond: its outline, not this one's.
+          if (d > zk + band) {
+            offset = k - 1;
+            found = true;
+            break;
+          }
+        }
+      } else if (d0 > z + band) {
+        // Seen through: the outline lies inside the rendering.
+        for (int k = 1; k <= kReach; ++k) {
+          const float zk = z_at(u - k * du, v - k * dv);
+          const float d = measured(u - k * du, v - k * dv);
+          if (!std::isfinite(zk) || d == 0 || d < zk - band) break;
+          if (std::abs(d - zk) <= band) {
+            offset = -k;
+            found = true;
+            break;
+          }
+        }
+      }
+      if (!found) continue;
+      // An axis step of `offset` pixels is offset x |n . axis| along the normal.
+      const float along = std::abs(du != 0 ? n.x() : n.y());
+      out.push_back({X_OS * K.Unproject(u, v, z).cast<float>(), n,
+                     Eigen::Vector2f(static_cast<float>(u), static_cast<float>(v)), static_cast<float>(offset) * along});
+    }
+  }
+  return out;
+}
+
+Eigen::Isometry3f PoseEstimator::Impl::AlignOutline(const SceneView& s, Eigen::Isometry3f X, const Rendering& r) const {
+  const std::vector<OutlineMatch> matches = OutlineMatches(s, X, r);
+  if (matches.size() < 12) return X;
+  const geometry::PinholeIntrinsics& K = s.frame->K;
+  for (int it = 0; it < params.outline_iterations; ++it) {
+    Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
+    if (AddPlaneTerms(s, X, 0.5f * voxel, 8, A, b) < 12) break;
+    // The outline: each matched model point's image position, along the outline's normal, to
+    // the measured outline; in metres at the point's depth (pixels x z / fx), one weight per
+    // match like a plane pair's, Huber beyond a pixel.
+    for (const OutlineMatch& e : matches) {
+      const Eigen::Vector3d P = (X * e.p).cast<double>();
+      if (!(P.z() > 0)) continue;
+      const double z = P.z(), scale = z / K.fx;
+      const Eigen::Vector2d uv(K.fx * P.x() / z + K.cx, K.fy * P.y() / z + K.cy);
+      const Eigen::Vector2d n = e.n.cast<double>();
+      const double res = scale * (n.dot(uv - e.uv.cast<double>()) - e.offset);
+      const Eigen::Vector3d a = scale * (n.x() * K.fx / z * Eigen::Vector3d(1, 0, -P.x() / z) +
+                                         n.y() * K.fy / z * Eigen::Vector3d(0, 1, -P.y() / z));
+      Eigen::Matrix<double, 6, 1> J;
+      J.head<3>() = P.cross(a);
+      J.tail<3>() = a;
+      const double w = std::abs(res) > scale ? scale / std::abs(res) : 1.0;
+      A += w * J * J.transpose();
+      b -= w * J * res;
+    }
+    if (!Step(A, b, X)) break;
+  }
+  return X;
+}
+
+void PoseEstimator::Impl::Polish(const SceneView& s, Detection& d) const {
+  const double before = d.surface * d.outline;
+  if (params.outline_iterations == 0 || !(before > 0)) return;
+  const Eigen::Isometry3f X = d.X_SO.cast<float>();
+  const Eigen::Isometry3f Y = AlignOutline(s, X, Render(X, s.frame->K));
+  if (!Y.matrix().allFinite()) return;
+  const Detection aligned = Verify(s, Y, d.votes).det;
+  const double after = aligned.surface * aligned.outline;
+  if (!(after >= before)) return;
+  // The twin test's and the place search's doubt stays.
+  const double doubt = d.confidence / before;
+  d.X_SO = aligned.X_SO;
+  d.surface = aligned.surface;
+  d.outline = aligned.outline;
+  d.confidence = std::min(1.0, after * doubt);
 }
 
 Verified PoseEstimator::Impl::Verify(const SceneView& s, const Eigen::Isometry3f& X, const Rendering& rendering,
@@ -1501,6 +1667,7 @@ Detection PoseEstimator::Evaluate(const DepthFrame& frame, const Eigen::Isometry
     for (const Eigen::Isometry3f& X0 : m.TurnStarts(view, place)) tried.push_back(m.Try(view, X0, place));
     (void)m.Contest(view, v, tried);
   }
+  m.Polish(view, v.det);
   return v.det;
 }
 
@@ -1903,6 +2070,16 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
     local_stats.turn_tests = searched.size();
     local_stats.turned = changed;
     if (changed > 0) suppress();
+  }
+  // The reported poses, aligned to the measured outline (two threads).
+  if (m.params.outline_iterations > 0 && !stop.ShouldStop()) {
+    std::atomic<std::size_t> next{0};
+    const auto work = [&] {
+      for (std::size_t k = next++; k < kept.size() && !stop.ShouldStop(); k = next++) m.Polish(view, kept[k]);
+    };
+    std::thread second(work);
+    work();
+    second.join();
   }
   if (stats != nullptr) *stats = local_stats;
   return kept;

@@ -64,6 +64,9 @@ struct PoseEstimationParams {
   /// with. 0: no place search.
   double turn_test_confidence = 0.97;
   int place_candidates = 16;       ///< Hypotheses tried per searched place, one per pose cluster (0: turns only).
+  /// Outline alignment of each reported pose: steps of point-to-plane together with the
+  /// rendered outline matched to the measured one (0: none).
+  int outline_iterations = 3;
   int model_samples = 12000;       ///< Surface samples for verification (1 in 16, then 1 in 8, for ICP).
   void Validate() const;
 };
@@ -147,7 +150,8 @@ class PoseEstimator {
   /// What Detect makes of a part at `X_SO`. With `refine`, what it does with a pose cluster:
   /// point-to-plane ICP from X_SO, verification, for a model with twins the twin decision, and
   /// the place search over the box's turns (see turn_test_confidence; there are no hypotheses
-  /// here). Without, the verification of X_SO as given. For checking a pose from elsewhere: a
+  /// here), and the outline alignment of the result (outline_iterations). Without, the
+  /// verification of X_SO as given. For checking a pose from elsewhere: a
   /// tracker, the last frame, a ground truth in an evaluation. `votes` is 0.
   /// Throws geometry::GeometryError for a non-finite pose or a frame Detect would refuse.
   [[nodiscard]] Detection Evaluate(const DepthFrame& frame, const Eigen::Isometry3d& X_SO, bool refine = true) const;

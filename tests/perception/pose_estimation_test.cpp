@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include "datasets/generate.h"
@@ -42,6 +43,14 @@ OnePartScene MakeOnePart(bool artefacts, bool with_part = true) {
   s.frame.K = s.camera.K;
   s.X_SO = s.camera.X_WS.inverse() * X_WO;
   return s;
+}
+
+// An estimator of s's part with the parameters `change` makes (one step of Detect off, say).
+template <typename Change>
+PoseEstimator EstimatorWith(const OnePartScene& s, Change change) {
+  PoseEstimationParams p;
+  change(p);
+  return PoseEstimator(s.part, p);
 }
 
 double Error(const OnePartScene& s, const Eigen::Isometry3d& X) {
@@ -238,9 +247,7 @@ TEST(PoseEstimation, TurnsAreTheNearSymmetriesOfThePrincipalBox) {
 TEST(PoseEstimation, APoseInAWrongTurnOfTheBoxIsTurnedBack) {
   const OnePartScene s = MakeOnePart(true);
   const PoseEstimator estimator(s.part);
-  PoseEstimationParams no_turns;
-  no_turns.turn_test_confidence = 0;
-  const PoseEstimator without(s.part, no_turns);
+  const PoseEstimator without = EstimatorWith(s, [](PoseEstimationParams& p) { p.turn_test_confidence = 0; });
   int back_with = 0, back_without = 0;
   for (const Eigen::Isometry3d& S : estimator.turns()) {
     const Eigen::Isometry3d wrong = s.X_SO * S.inverse();
@@ -253,6 +260,36 @@ TEST(PoseEstimation, APoseInAWrongTurnOfTheBoxIsTurnedBack) {
   }
   EXPECT_EQ(back_without, 1);
   EXPECT_GE(back_with, 5);
+}
+
+// The outline alignment (outline_iterations) pins what the faces leave loose. From poses moved
+// across the line of sight and turned about it, Evaluate refines with ICP and then aligns the
+// rendered outline to the measured one: it ends nearer the truth than ICP alone, on average
+// and in the worst case, and no less well confirmed.
+TEST(PoseEstimation, TheOutlineAlignsAPoseAcrossTheLineOfSight) {
+  const OnePartScene s = MakeOnePart(true);
+  const PoseEstimator estimator(s.part);
+  const PoseEstimator without = EstimatorWith(s, [](PoseEstimationParams& p) { p.outline_iterations = 0; });
+  double sum_with = 0, sum_without = 0, worst_with = 0, worst_without = 0;
+  int n = 0;
+  for (int k = 0; k < 8; ++k) {
+    const double a = k * M_PI / 4;
+    Eigen::Isometry3d X = s.X_SO;
+    X.translation() += 0.0015 * Eigen::Vector3d(std::cos(a), std::sin(a), 0);
+    X.linear() = Eigen::AngleAxisd((k % 2 ? 2.0 : -2.0) * M_PI / 180, Eigen::Vector3d::UnitZ()) * X.linear();
+    const Detection with = estimator.Evaluate(s.frame, X);
+    const Detection plain = without.Evaluate(s.frame, X);
+    EXPECT_GE(with.surface * with.outline, plain.surface * plain.outline - 1e-9) << "start " << k;
+    sum_with += Error(s, with.X_SO);
+    sum_without += Error(s, plain.X_SO);
+    worst_with = std::max(worst_with, Error(s, with.X_SO));
+    worst_without = std::max(worst_without, Error(s, plain.X_SO));
+    ++n;
+  }
+  std::printf("mean error %.3f mm with the outline, %.3f without; worst %.3f, %.3f\n", 1e3 * sum_with / n,
+              1e3 * sum_without / n, 1e3 * worst_with, 1e3 * worst_without);
+  EXPECT_LT(sum_with, 0.8 * sum_without);
+  EXPECT_LT(worst_with, worst_without);
 }
 
 TEST(PoseEstimation, NoConfidentPoseWhereThereIsNoPart) {
