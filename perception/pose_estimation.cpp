@@ -2080,6 +2080,10 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
     std::thread second(work);
     work();
     second.join();
+    // Aligned, a detection is confirmed at least as well as before, perhaps better than one
+    // ranked above it: best first again.
+    std::stable_sort(kept.begin(), kept.end(),
+                     [](const Detection& a, const Detection& b) { return a.confidence > b.confidence; });
   }
   if (stats != nullptr) *stats = local_stats;
   return kept;

@@ -6,10 +6,13 @@
 //   BOP's average recall of MSSD and MSPD is >= 0.85 (as many estimates as parts).
 // Only the goals that hold on 50 unseen bins per part (`binpick dataset eval`,
 // docs/benchmarks.md) are here: top-1 and top-5 for obj_04 and obj_19, top-1 for obj_25 (its
-// top-5, below), recall and AR for obj_04 and obj_19. obj_25's recall (79%) and AR (0.80) do
-// not meet them yet. Four bins per part (eight for obj_19's recall, which lies close to its
+// top-5, below), recall and AR for obj_04 and obj_19. obj_25's recall (86.7% on its latest
+// 50 unseen bins) does not meet its goal yet; its AR (0.869) does, too close to 0.85 for a
+// few bins to tell (about 0.04 either way on four). Four bins per part (eight for obj_19's recall, which lies close to its
 // goal) keep the test to a few minutes.
 #include <gtest/gtest.h>
+
+#include <algorithm>
 
 #include "datasets/evaluation.h"
 #include "datasets/generate.h"
@@ -39,6 +42,9 @@ datasets::EvaluationSummary DetectBins(const std::string& part_name, std::uint64
     const auto detections =
         estimator.Detect({scene.image.depth, scene.image.K, {}, Eigen::Isometry3d::Identity()},
                          every_part ? static_cast<int>(scene.image.gt.size()) : 10);
+    EXPECT_TRUE(std::is_sorted(detections.begin(), detections.end(),
+                               [](const Detection& a, const Detection& b) { return a.confidence > b.confidence; }))
+        << "best first, bin " << s;
     std::vector<datasets::PoseEstimate> estimates;
     for (const auto& d : detections) estimates.push_back({d.confidence, d.X_SO});
     evaluator.AddImage(scene.image, estimates);
