@@ -1243,6 +1243,19 @@ namespace {
 
 // Applies the solution of A x = b to X, as ICP does. False when the system is singular (X
 // unchanged) or the step was too small to go on.
+// f(i) for every i in [0, n), on this thread and a second one, each taking the next index;
+// no new index is taken once `stop` says so.
+template <typename F>
+void OnTwoThreads(std::size_t n, const spec::StopCondition& stop, F f) {
+  std::atomic<std::size_t> next{0};
+  const auto work = [&] {
+    for (std::size_t i = next++; i < n && !stop.ShouldStop(); i = next++) f(i);
+  };
+  std::thread second(work);
+  work();
+  second.join();
+}
+
 bool Step(const Eigen::Matrix<double, 6, 6>& A, const Eigen::Matrix<double, 6, 1>& b, Eigen::Isometry3f& X) {
   const Eigen::Matrix<double, 6, 1> x = A.ldlt().solve(b);
   if (!x.allFinite()) return false;
@@ -1361,7 +1374,7 @@ Eigen::Isometry3f PoseEstimator::Impl::AlignOutline(const SceneView& s, Eigen::I
       const Eigen::Vector3d P = (X * e.p).cast<double>();
       if (!(P.z() > 0)) continue;
       const double z = P.z(), scale = z / K.fx;
-      const Eigen::Vector2d uv(K.fx * P.x() / z + K.cx, K.fy * P.y() / z + K.cy);
+      const Eigen::Vector2d uv = K.Project(P);
       const Eigen::Vector2d n = e.n.cast<double>();
       const double res = scale * (n.dot(uv - e.uv.cast<double>()) - e.offset);
       const Eigen::Vector3d a = scale * (n.x() * K.fx / z * Eigen::Vector3d(1, 0, -P.x() / z) +
@@ -1866,13 +1879,7 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
       clusters.resize(looked);
       const float tol = std::max(0.1f * diameter, 2.0f * m.voxel);
       std::vector<double> look(clusters.size(), 0.0);
-      std::atomic<std::size_t> next_look{0};
-      const auto quick = [&] {
-        for (std::size_t c = next_look++; c < clusters.size(); c = next_look++) look[c] = m.Look(frame, clusters[c].X, tol);
-      };
-      std::thread second(quick);
-      quick();
-      second.join();
+      OnTwoThreads(clusters.size(), spec::StopCondition{}, [&](std::size_t c) { look[c] = m.Look(frame, clusters[c].X, tol); });
       std::vector<std::size_t> by_look(clusters.size());
       std::iota(by_look.begin(), by_look.end(), 0);
       std::stable_sort(by_look.begin(), by_look.end(), [&](std::size_t a, std::size_t b) {
@@ -1902,20 +1909,11 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
     std::vector<Detection> detections(clusters.size());
     // Per cluster, the pixels (v * width + u) its rendering explains: measured within the band.
     std::vector<std::vector<std::int32_t>> explained(clusters.size());
-    std::atomic<std::size_t> next_cluster{0};
-    const auto refine = [&] {
-      for (std::size_t c = next_cluster++; c < clusters.size(); c = next_cluster++) {
-        if (stop.ShouldStop()) break;
-        Verified best = m.RefineAndVerify(view, clusters[c].X, clusters[c].votes);
-        detections[c] = best.det;
-        explained[c] = std::move(best.explained);
-      }
-    };
-    {
-      std::thread second(refine);
-      refine();
-      second.join();
-    }
+    OnTwoThreads(clusters.size(), stop, [&](std::size_t c) {
+      Verified best = m.RefineAndVerify(view, clusters[c].X, clusters[c].votes);
+      detections[c] = best.det;
+      explained[c] = std::move(best.explained);
+    });
     local_stats.clusters += clusters.size();
     local_stats.refine_ms += ms() - t_refine;
     for (std::size_t c = 0; c < clusters.size(); ++c) {
@@ -2042,18 +2040,7 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
       }
     }
     std::vector<Impl::Tried> tried(starts.size());
-    std::atomic<std::size_t> next{0};
-    const auto work = [&] {
-      for (std::size_t t = next++; t < starts.size(); t = next++) {
-        if (stop.ShouldStop()) break;
-        tried[t] = m.Try(view, starts[t].X, places[starts[t].place]);
-      }
-    };
-    {
-      std::thread second(work);
-      work();
-      second.join();
-    }
+    OnTwoThreads(starts.size(), stop, [&](std::size_t t) { tried[t] = m.Try(view, starts[t].X, places[starts[t].place]); });
     std::size_t changed = 0;
     if (!stop.ShouldStop()) {
       std::size_t t = 0;
@@ -2073,13 +2060,7 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
   }
   // The reported poses, aligned to the measured outline (two threads).
   if (m.params.outline_iterations > 0 && !stop.ShouldStop()) {
-    std::atomic<std::size_t> next{0};
-    const auto work = [&] {
-      for (std::size_t k = next++; k < kept.size() && !stop.ShouldStop(); k = next++) m.Polish(view, kept[k]);
-    };
-    std::thread second(work);
-    work();
-    second.join();
+    OnTwoThreads(kept.size(), stop, [&](std::size_t k) { m.Polish(view, kept[k]); });
     // Aligned, a detection is confirmed at least as well as before, perhaps better than one
     // ranked above it: best first again.
     std::stable_sort(kept.begin(), kept.end(),
