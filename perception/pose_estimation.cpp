@@ -1418,7 +1418,7 @@ Verified PoseEstimator::Impl::Verify(const SceneView& s, const Eigen::Isometry3f
   // Verification: render the model's depth at this pose (Render), then compare the
   // interior of that silhouette (pixels whose four neighbours are covered too, so edges
   // blurred by pixel rounding do not count) with the measured depth.
-  int facing = 0, unknown = 0, inliers = 0, through = 0;
+  int facing = 0, inliers = 0, through = 0;
   int edge_supported = 0, edge_flush = 0;
   {
     const std::vector<float>& zbuf = rendering.z;
@@ -1479,8 +1479,9 @@ Verified PoseEstimator::Impl::Verify(const SceneView& s, const Eigen::Isometry3f
         ++facing;
         const float d = frame.depth.at(u, v);
         if (!(d > 0) || !std::isfinite(d)) {
-          ++unknown;
-        } else if (std::abs(d - z) <= band) {
+          continue;  // Unmeasured: confirms nothing (see surface below).
+        }
+        if (std::abs(d - z) <= band) {
           ++inliers;
           explained_px.push_back(v * K.width + u);
         } else if (d > z + band) {
@@ -1494,8 +1495,12 @@ Verified PoseEstimator::Impl::Verify(const SceneView& s, const Eigen::Isometry3f
   // Float products drift off orthonormality (~1e-4): project back onto a rotation.
   det.X_SO.linear() = Eigen::Quaterniond(det.X_SO.linear()).normalized().toRotationMatrix();
   det.votes = votes;
-  const int counted = facing - unknown;
-  const double surface = counted > 0 ? std::clamp(static_cast<double>(inliers - through) / counted, 0.0, 1.0) : 0.0;
+  // Of all the silhouette's interior, measured or not. A pose laid over pixels where nothing
+  // was measured claims a part where the sensor saw none: on 30 obj_25 bins, parts standing on
+  // end were reported lying flat, their end face on the measured one and their body over its
+  // own projector shadow, and scored as high as the truth when the share was taken of the
+  // measured pixels only (427 of 499 found then, 438 now).
+  const double surface = facing > 0 ? std::clamp(static_cast<double>(inliers - through) / facing, 0.0, 1.0) : 0.0;
   // A pose whose outline continues flush into the surrounding surface (a face of the model
   // laid into a plane, as on an empty bin floor) is not a part standing out of the scene.
   // Where hardly any of the edge can be judged (the scene beyond it occluded by nearer parts,

@@ -75,8 +75,9 @@ struct PoseEstimationParams {
 struct Detection {
   Eigen::Isometry3d X_SO = Eigen::Isometry3d::Identity();  ///< Part in the sensor frame, m.
   /// In [0, 1]: (surface) the fraction of the model's rendered silhouette interior (at this
-  /// pose, with depth measured) that the measured depth confirms within the inlier band, less
-  /// the fraction it contradicts (measured behind the model: seen through it), times (outline)
+  /// pose) that the measured depth confirms within the inlier band, less the fraction it
+  /// contradicts (measured behind the model: seen through it); unmeasured pixels confirm
+  /// nothing. Times (outline)
   /// the fraction of the silhouette's edge where the scene beyond lies behind the model rather
   /// than flush with it (where fewer than 20 edge pixels can be judged, occluded or unmeasured
   /// beyond, the missing ones count one half). A fully visible, well-aligned part scores near 1;

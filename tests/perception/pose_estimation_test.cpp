@@ -2,9 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <vector>
 
 #include "datasets/generate.h"
 #include "datasets/metrics.h"
@@ -102,6 +104,35 @@ TEST(PoseEstimation, APartWithNothingMeasuredAroundItIsFoundAtHalfConfidence) {
   // two judged pixels alone, as before, swung it to 0 or 1).
   EXPECT_GT(detections[0].outline, 0.4);
   EXPECT_LT(detections[0].outline, 0.65);
+}
+
+// Where nothing is measured under the model, nothing confirms it: the surface term is the share
+// of the whole silhouette interior. (Taken of the measured pixels only, a pose laid over a
+// projector's shadow scored as high as the truth; in full bins such poses won.)
+TEST(PoseEstimation, UnmeasuredPixelsUnderTheModelDoNotConfirmIt) {
+  OnePartScene s = MakeOnePart(false);
+  const PoseEstimator estimator(s.part);
+  EXPECT_GT(estimator.Evaluate(s.frame, s.X_SO, /*refine=*/false).surface, 0.95);
+  // The part's left half (its pixels: nearer than the floor, 0.6 m below the camera) lost.
+  std::vector<int> columns;
+  for (int v = 0; v < s.frame.depth.height; ++v) {
+    for (int u = 0; u < s.frame.depth.width; ++u) {
+      const float d = s.frame.depth.at(u, v);
+      if (d > 0 && d < 0.595f) columns.push_back(u);
+    }
+  }
+  ASSERT_GT(columns.size(), 1000u);
+  std::nth_element(columns.begin(), columns.begin() + columns.size() / 2, columns.end());
+  const int middle = columns[columns.size() / 2];
+  for (int v = 0; v < s.frame.depth.height; ++v) {
+    for (int u = 0; u < middle; ++u) {
+      float& d = s.frame.depth.at(u, v);
+      if (d > 0 && d < 0.595f) d = 0;
+    }
+  }
+  const Detection half = estimator.Evaluate(s.frame, s.X_SO, /*refine=*/false);
+  EXPECT_GT(half.surface, 0.4);
+  EXPECT_LT(half.surface, 0.6);
 }
 
 // Evaluate scores a pose from elsewhere as Detect would: the truth high, a pose a few
