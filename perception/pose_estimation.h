@@ -61,8 +61,10 @@ struct PoseEstimationParams {
   /// refined, in every turn of the model's principal box (half turns about its axes; quarter
   /// turns where two extents are equal) and from the place_candidates best-looking pose
   /// hypotheses at its place; it takes the pose that the pixels where the poses differ side
-  /// with. 0: no place search.
-  double turn_test_confidence = 0.97;
+  /// with. 0: no place search. (0.97 until unmeasured pixels counted against the surface term;
+  /// true poses whose grazing faces the sensor drops then score a little lower, and at 0.97 the
+  /// search ran for nearly all of obj_04's ten best, for nothing.)
+  double turn_test_confidence = 0.95;
   int place_candidates = 16;       ///< Hypotheses tried per searched place, one per pose cluster (0: turns only).
   /// Outline alignment of each reported pose: steps of point-to-plane together with the
   /// rendered outline matched to the measured one (0: none).
