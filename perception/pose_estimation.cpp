@@ -1497,7 +1497,7 @@ Verified PoseEstimator::Impl::Verify(const SceneView& s, const Eigen::Isometry3f
   det.votes = votes;
   // Of all the silhouette's interior, measured or not. A pose laid over pixels where nothing
   // was measured claims a part where the sensor saw none: on 30 obj_25 bins, parts standing on
-  // end were reported lying flat, their end face on the measured one and their body over its
+  // end were reported lying flat, their upper face over the measured end face and the part's
   // own projector shadow, and scored as high as the truth when the share was taken of the
   // measured pixels only (427 of 499 found then, 438 now).
   const double surface = facing > 0 ? std::clamp(static_cast<double>(inliers - through) / facing, 0.0, 1.0) : 0.0;
