@@ -1241,8 +1241,6 @@ int PoseEstimator::Impl::AddPlaneTerms(const SceneView& s, const Eigen::Isometry
 
 namespace {
 
-// Applies the solution of A x = b to X, as ICP does. False when the system is singular (X
-// unchanged) or the step was too small to go on.
 // f(i) for every i in [0, n), on this thread and a second one, each taking the next index;
 // no new index is taken once `stop` says so.
 template <typename F>
@@ -1256,6 +1254,8 @@ void OnTwoThreads(std::size_t n, const spec::StopCondition& stop, F f) {
   second.join();
 }
 
+// Applies the solution of A x = b to X, as ICP does. False when the system is singular (X
+// unchanged) or the step was too small to go on.
 bool Step(const Eigen::Matrix<double, 6, 6>& A, const Eigen::Matrix<double, 6, 1>& b, Eigen::Isometry3f& X) {
   const Eigen::Matrix<double, 6, 1> x = A.ldlt().solve(b);
   if (!x.allFinite()) return false;

@@ -79,12 +79,12 @@ struct Detection {
   /// In [0, 1]: (surface) the fraction of the model's rendered silhouette interior (at this
   /// pose) that the measured depth confirms within the inlier band, less the fraction it
   /// contradicts (measured behind the model: seen through it); unmeasured pixels confirm
-  /// nothing. Times (outline)
-  /// the fraction of the silhouette's edge where the scene beyond lies behind the model rather
-  /// than flush with it (where fewer than 20 edge pixels can be judged, occluded or unmeasured
-  /// beyond, the missing ones count one half). A fully visible, well-aligned part scores near 1;
-  /// a half-buried one about 0.5; a model face laid into a plane near 0. For a part with a near-symmetric twin,
-  /// times the twin test's certainty (docs/work-detection.md).
+  /// nothing. Times (outline) the fraction of the silhouette's edge where the scene beyond lies
+  /// behind the model rather than flush with it (where fewer than 20 edge pixels can be judged,
+  /// occluded or unmeasured beyond, the missing ones count one half). A fully visible,
+  /// well-aligned part scores near 1; a half-buried one about 0.5; a model face laid into a
+  /// plane near 0. For a part with a near-symmetric twin, times the twin test's certainty
+  /// (docs/work-detection.md).
   double confidence = 0.0;
   double surface = 0.0;  ///< The surface term of the confidence.
   double outline = 0.0;  ///< The outline term of the confidence.

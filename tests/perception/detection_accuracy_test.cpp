@@ -6,10 +6,10 @@
 //   BOP's average recall of MSSD and MSPD is >= 0.85 (as many estimates as parts).
 // Only the goals that hold on 50 unseen bins per part (`binpick dataset eval`,
 // docs/benchmarks.md) are here: top-1 and top-5 for obj_04 and obj_19, top-1 for obj_25 (its
-// top-5, below), recall and AR for obj_04 and obj_19. obj_25's recall (86.7% on its latest
-// 50 unseen bins) does not meet its goal yet; its AR (0.869) does, too close to 0.85 for a
-// few bins to tell (about 0.04 either way on four). Four bins per part (eight for obj_19's recall, which lies close to its
-// goal) keep the test to a few minutes.
+// top-5, below), recall and AR for obj_04 and obj_19. obj_25's recall (85.6% on its latest
+// 50 unseen bins) does not meet its goal yet; its AR (0.859) does, too close to 0.85 for a
+// few bins to tell (about 0.04 either way on four). Four bins per part (eight for obj_19's
+// recall) keep the test to a few minutes.
 #include <gtest/gtest.h>
 
 #include <algorithm>
