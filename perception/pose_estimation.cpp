@@ -51,6 +51,7 @@ void PoseEstimationParams::Validate() const {
   if (!(common_feature_ratio >= 0)) bad("common_feature_ratio must be >= 0");
   if (!(turn_test_confidence >= 0 && turn_test_confidence <= 1)) bad("turn_test_confidence must be in [0, 1]");
   if (place_candidates < 0) bad("place_candidates must be >= 0");
+  if (face_starts_per_result < 0) bad("face_starts_per_result must be >= 0");
   if (outline_iterations < 0) bad("outline_iterations must be >= 0");
   if (model_samples < 100) bad("model_samples must be at least 100");
 }
@@ -150,6 +151,97 @@ struct OutlineMatch {
 std::vector<Eigen::Isometry3f> BoxTurns(const std::vector<OrientedPoint>& samples);
 std::vector<Eigen::Isometry3f> SelfAligned(std::vector<Eigen::Isometry3f> turns, const std::vector<OrientedPoint>& model,
                                            float diameter);
+
+// A planar region: the frame of its least-area bounding rectangle (origin at the rectangle's
+// centre, z the region's normal, x along the longer side) and the rectangle's sides.
+struct PlanarRegion {
+  Eigen::Isometry3f F = Eigen::Isometry3f::Identity();
+  float length = 0, width = 0;  // m, length >= width.
+};
+
+// The PlanarRegion of `points` in the plane through their mean with the unit normal n: the
+// least-area bounding rectangle over turns of one degree.
+PlanarRegion FitRegion(const std::vector<Eigen::Vector3f>& points, const Eigen::Vector3f& n) {
+  PlanarRegion out;
+  if (points.empty()) return out;
+  Eigen::Vector3f mean = Eigen::Vector3f::Zero();
+  for (const auto& p : points) mean += p;
+  mean /= static_cast<float>(points.size());
+  const Eigen::Vector3f a = n.unitOrthogonal(), b = n.cross(a);
+  std::vector<Eigen::Vector2f> q;
+  q.reserve(points.size());
+  for (const auto& p : points) q.push_back({a.dot(p - mean), b.dot(p - mean)});
+  float best_area = std::numeric_limits<float>::infinity(), best_turn = 0;
+  Eigen::Vector2f best_lo = Eigen::Vector2f::Zero(), best_hi = Eigen::Vector2f::Zero();
+  for (int deg = 0; deg < 90; ++deg) {
+    const float t = static_cast<float>(deg * M_PI / 180.0), c = std::cos(t), s = std::sin(t);
+    Eigen::Vector2f lo = Eigen::Vector2f::Constant(std::numeric_limits<float>::infinity()), hi = -lo;
+    for (const auto& x : q) {
+      const Eigen::Vector2f r(c * x.x() + s * x.y(), -s * x.x() + c * x.y());
+      lo = lo.cwiseMin(r);
+      hi = hi.cwiseMax(r);
+    }
+    const float area = (hi - lo).prod();
+    if (area < best_area) {
+      best_area = area;
+      best_turn = t;
+      best_lo = lo;
+      best_hi = hi;
+    }
+  }
+  const float c = std::cos(best_turn), s = std::sin(best_turn);
+  Eigen::Vector3f x = c * a + s * b;
+  const Eigen::Vector3f y = -s * a + c * b;
+  const Eigen::Vector2f mid = 0.5f * (best_lo + best_hi), side = best_hi - best_lo;
+  out.length = side.x();
+  out.width = side.y();
+  if (out.width > out.length) {
+    std::swap(out.length, out.width);
+    x = y;
+  }
+  out.F.linear().col(0) = x;
+  out.F.linear().col(1) = n.cross(x);
+  out.F.linear().col(2) = n;
+  out.F.translation() = mean + mid.x() * (c * a + s * b) + mid.y() * y;
+  return out;
+}
+
+// The model's planar faces of at least 2% of its surface samples (z: the outward normal), most
+// samples first: greedily, the plane through a sample (every 16th a seed) that gathers most of
+// the samples not yet in a face, those within 5 degrees of its normal and `tol` of it.
+std::vector<PlanarRegion> ModelFaces(const std::vector<OrientedPoint>& dense, float tol) {
+  std::vector<PlanarRegion> faces;
+  std::vector<bool> taken(dense.size(), false);
+  const float cos_max = std::cos(static_cast<float>(5.0 * M_PI / 180.0));
+  const auto member = [&](const OrientedPoint& seed, std::size_t j) {
+    return !taken[j] && seed.n.dot(dense[j].n) > cos_max && std::abs(seed.n.dot(dense[j].p - seed.p)) < tol;
+  };
+  const std::size_t least = std::max<std::size_t>(10, dense.size() / 50);
+  for (;;) {
+    std::size_t best = 0, best_seed = 0;
+    for (std::size_t i = 0; i < dense.size(); i += 16) {
+      if (taken[i]) continue;
+      std::size_t n = 0;
+      for (std::size_t j = 0; j < dense.size(); ++j) n += member(dense[i], j);
+      if (n > best) {
+        best = n;
+        best_seed = i;
+      }
+    }
+    if (best < least) break;
+    const OrientedPoint seed = dense[best_seed];
+    std::vector<Eigen::Vector3f> points;
+    Eigen::Vector3f n = Eigen::Vector3f::Zero();
+    for (std::size_t j = 0; j < dense.size(); ++j) {
+      if (!member(seed, j)) continue;
+      taken[j] = true;
+      points.push_back(dense[j].p);
+      n += dense[j].n;
+    }
+    faces.push_back(FitRegion(points, n.normalized()));
+  }
+  return faces;
+}
 
 // A verified pose and the pixels (v * width + u) its rendering explains: measured within the
 // band.
@@ -262,6 +354,24 @@ struct PoseEstimator::Impl {
   // BoxTurns, each moved to where the turned model best overlays the model (SelfAligned):
   // where a detection of the wrong turn converges, seen from the right one. The turn test's.
   std::vector<Eigen::Isometry3f> turns;
+  // The model's planar faces (ModelFaces; not stored, derived from dense_model).
+  std::vector<PlanarRegion> faces;
+  // The model laid with a face onto a measured planar region (z towards the camera) whose
+  // sides are that face's to 15% and 2 mm: the face's rectangle on the region's, in its two
+  // half turns about the normal (four quarter turns for a face square to 10%).
+  [[nodiscard]] std::vector<Eigen::Isometry3f> FaceStarts(const PlanarRegion& region) const {
+    std::vector<Eigen::Isometry3f> out;
+    const auto fits = [](float measured, float side) { return std::abs(measured - side) <= 0.15f * side + 0.002f; };
+    for (const PlanarRegion& f : faces) {
+      if (!fits(region.length, f.length) || !fits(region.width, f.width)) continue;
+      const int turns_about_normal = f.width >= 0.9f * f.length ? 4 : 2;
+      for (int k = 0; k < turns_about_normal; ++k) {
+        const float angle = static_cast<float>(2 * M_PI * k / turns_about_normal);
+        out.push_back(region.F * Eigen::AngleAxisf(angle, Eigen::Vector3f::UnitZ()) * f.F.inverse());
+      }
+    }
+    return out;
+  }
 
   // The mesh, for rendering (empty for a model cloud).
   std::vector<Eigen::Vector3f> mesh_vertices;
@@ -388,6 +498,7 @@ void PoseEstimator::Impl::Build(const std::vector<OrientedPoint>& samples, std::
   model = VoxelDownsample(samples, voxel);
   dense_model = std::move(dense);
   turns = SelfAligned(BoxTurns(dense_model), dense_model, static_cast<float>(diameter));
+  faces = ModelFaces(dense_model, 0.005f * static_cast<float>(diameter));
   sample_spacing = spacing;
   model_frames.clear();
   for (const auto& op : model) model_frames.push_back(LocalFrame(op));
@@ -884,7 +995,7 @@ std::uint64_t HashParams(std::uint64_t h, const PoseEstimationParams& p) {
     h = Fnv(h, &x, sizeof x);
   }
   for (int x : {p.reference_stride, p.max_peaks_per_reference, p.clusters_to_refine, p.clusters_per_place, p.clusters_per_result,
-                p.icp_iterations, p.model_samples, p.extra_passes, p.place_candidates, p.outline_iterations}) {
+                p.icp_iterations, p.model_samples, p.extra_passes, p.place_candidates, p.outline_iterations, p.face_starts_per_result}) {
     h = Fnv(h, &x, sizeof x);
   }
   return h;
@@ -978,6 +1089,7 @@ std::unique_ptr<PoseEstimator> PoseEstimator::Load(const std::string& path, std:
   }
   if (!(m.diameter > 0) || !std::isfinite(m.diameter)) return nullptr;
   m.Derive();
+  m.faces = ModelFaces(m.dense_model, 0.005f * static_cast<float>(m.diameter));
   // The table must fit the keys and model points it indexes.
   if (m.offsets.size() != static_cast<std::size_t>(m.KeyCount()) + 1 || m.offsets.back() != m.entries.size()) return nullptr;
   if (!std::is_sorted(m.offsets.begin(), m.offsets.end())) return nullptr;
@@ -1131,6 +1243,55 @@ std::vector<OrientedPoint> SceneBoundary(const DepthFrame& frame, int step, floa
   }
   SortByPosition(out);
   return out;
+}
+
+// The planar regions among `points` (SceneFromDepth's, on the pixel grid of `step`), each a list
+// of indices: grown from each point not yet in one over its four grid neighbours, taking those
+// whose normal is within 15 degrees of the region's mean normal and that lie within `tol` of
+// the plane through the region's mean. Regions of fewer than `least` points are left out.
+std::vector<std::vector<std::size_t>> PlanarRegions(const std::vector<OrientedPoint>& points, const geometry::PinholeIntrinsics& K,
+                                                    int step, float tol, std::size_t least) {
+  const int gw = (K.width + step - 1) / step, gh = (K.height + step - 1) / step;
+  std::vector<std::int32_t> grid(static_cast<std::size_t>(gw) * gh, -1);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector2d uv = K.Project(points[i].p.cast<double>());
+    const long u = std::lround(uv.x()) / step, v = std::lround(uv.y()) / step;
+    if (u < 0 || v < 0 || u >= gw || v >= gh) continue;
+    grid[static_cast<std::size_t>(v) * gw + static_cast<std::size_t>(u)] = static_cast<std::int32_t>(i);
+  }
+  const float cos_max = std::cos(static_cast<float>(15.0 * M_PI / 180.0));
+  std::vector<bool> visited(grid.size(), false);
+  std::vector<std::vector<std::size_t>> regions;
+  std::vector<std::size_t> members, queue;
+  for (std::size_t g0 = 0; g0 < grid.size(); ++g0) {
+    if (grid[g0] < 0 || visited[g0]) continue;
+    visited[g0] = true;
+    members.assign(1, static_cast<std::size_t>(grid[g0]));
+    queue.assign(1, g0);
+    Eigen::Vector3f sum_p = points[members[0]].p, sum_n = points[members[0]].n;
+    while (!queue.empty()) {
+      const std::size_t g = queue.back();
+      queue.pop_back();
+      const Eigen::Vector3f mean = sum_p / static_cast<float>(members.size());
+      const Eigen::Vector3f n = sum_n.normalized();
+      const int gu = static_cast<int>(g % static_cast<std::size_t>(gw)), gv = static_cast<int>(g / static_cast<std::size_t>(gw));
+      for (const auto& [du, dv] : {std::pair{-1, 0}, std::pair{1, 0}, std::pair{0, -1}, std::pair{0, 1}}) {
+        const int nu = gu + du, nv = gv + dv;
+        if (nu < 0 || nv < 0 || nu >= gw || nv >= gh) continue;
+        const std::size_t ng = static_cast<std::size_t>(nv) * gw + static_cast<std::size_t>(nu);
+        if (grid[ng] < 0 || visited[ng]) continue;
+        const OrientedPoint& q = points[static_cast<std::size_t>(grid[ng])];
+        if (q.n.dot(n) < cos_max || std::abs(n.dot(q.p - mean)) > tol) continue;
+        visited[ng] = true;
+        members.push_back(static_cast<std::size_t>(grid[ng]));
+        queue.push_back(ng);
+        sum_p += q.p;
+        sum_n += q.n;
+      }
+    }
+    if (members.size() >= least) regions.push_back(members);
+  }
+  return regions;
 }
 
 // The pixel step at which neighbouring depth pixels lie about `spacing` apart: the footprint
@@ -1995,6 +2156,69 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
     if (again.size() < 10) break;
     run_pass(again, std::max<std::size_t>(20, static_cast<std::size_t>(m.params.clusters_per_result) * missing));
     suppress();
+  }
+  // ---- Face starts. A box-like part standing on end shows the camera one planar face: its
+  // pairs never vote (Key), and its outline, a rectangle, votes as much for a lying part's face.
+  // On 30 obj_25 development bins (seed 6025), every part asked, 27 of the 61 parts missed stood
+  // on end (their long axis within 25 degrees of the line of sight), 27 of the 90 that did. So
+  // while fewer parts than asked are found, every planar region of the scene that no
+  // near-certain detection (from turn_test_confidence) mostly explains gets the model laid
+  // onto it by each face of its size (FaceStarts). Each start takes four ICP steps and the
+  // quick look at the band; the two best of each region, and at most face_starts_per_result per
+  // part asked, best first, are refined and verified as new detections, and the suppression
+  // runs again.
+  const std::size_t still_missing = static_cast<std::size_t>(top_k) - std::min(found, static_cast<std::size_t>(top_k));
+  if (m.params.face_starts_per_result > 0 && still_missing > 0 && !m.faces.empty() && !stop.ShouldStop()) {
+    std::vector<bool> sure(static_cast<std::size_t>(K.width) * K.height, false);
+    for (std::size_t k = 0; k < kept.size(); ++k) {
+      if (kept[k].surface * kept[k].outline < m.params.turn_test_confidence) continue;
+      for (std::int32_t px : all_explained[kept_index[k]]) sure[static_cast<std::size_t>(px)] = true;
+    }
+    // Normals at the voting voxel: the fine cloud's, a pixel or two apart, are too noisy to grow
+    // planes over.
+    const int step = PixelStep(frame, m.voxel);
+    const std::vector<OrientedPoint> coarse = SceneFromDepth(frame, 0.25f * m.voxel + 0.002f, step);
+    struct FaceStart {
+      Eigen::Isometry3f X;
+      std::size_t region;
+      double look = 0;
+    };
+    std::vector<FaceStart> face_starts;
+    std::size_t regions = 0;
+    for (const std::vector<std::size_t>& members : PlanarRegions(coarse, K, step, std::max(view.band, 0.0015f), 10)) {
+      std::vector<Eigen::Vector3f> points;
+      Eigen::Vector3f n = Eigen::Vector3f::Zero();
+      std::size_t on_sure = 0;
+      for (std::size_t i : members) {
+        points.push_back(coarse[i].p);
+        n += coarse[i].n;
+        const Eigen::Vector2d uv = K.Project(coarse[i].p.cast<double>());
+        on_sure += sure[static_cast<std::size_t>(std::lround(uv.y())) * K.width + static_cast<std::size_t>(std::lround(uv.x()))];
+      }
+      if (2 * on_sure > members.size()) continue;
+      for (const Eigen::Isometry3f& X : m.FaceStarts(FitRegion(points, n.normalized()))) face_starts.push_back({X, regions});
+      ++regions;
+    }
+    OnTwoThreads(face_starts.size(), stop, [&](std::size_t k) {
+      face_starts[k].X = m.Icp(view, face_starts[k].X, 4);
+      face_starts[k].look = m.Look(frame, face_starts[k].X, view.band);
+    });
+    std::stable_sort(face_starts.begin(), face_starts.end(), [](const FaceStart& a, const FaceStart& b) { return a.look > b.look; });
+    std::vector<int> per_region(regions, 0);
+    std::vector<Eigen::Isometry3f> chosen;
+    const std::size_t most = static_cast<std::size_t>(m.params.face_starts_per_result) * static_cast<std::size_t>(top_k);
+    for (const FaceStart& f : face_starts) {
+      if (chosen.size() >= most) break;
+      if (per_region[f.region]++ < 2) chosen.push_back(f.X);
+    }
+    std::vector<Verified> refined(chosen.size());
+    OnTwoThreads(chosen.size(), stop, [&](std::size_t k) { refined[k] = m.RefineAndVerify(view, chosen[k], 0); });
+    for (Verified& v : refined) {
+      all_detections.push_back(v.det);
+      all_explained.push_back(std::move(v.explained));
+    }
+    local_stats.face_starts = chosen.size();
+    if (!chosen.empty()) suppress();
   }
   // ---- The place search. A part can be kept at the right place in a wrong pose that explains
   // nearly as much as the right one: a box-like part in a wrong turn of its box (on 30 obj_25

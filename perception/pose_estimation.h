@@ -66,6 +66,11 @@ struct PoseEstimationParams {
   /// search ran for nearly all of obj_04's ten best, for nothing.)
   double turn_test_confidence = 0.95;
   int place_candidates = 16;       ///< Hypotheses tried per searched place, one per pose cluster (0: turns only).
+  /// Face starts, while fewer parts than asked were found: the model laid by each face onto
+  /// each measured planar region of that face's size (a box-like part standing on end shows
+  /// one face, whose pairs never vote). At most this many are refined per result asked (0:
+  /// none).
+  int face_starts_per_result = 3;
   /// Outline alignment of each reported pose: steps of point-to-plane together with the
   /// rendered outline matched to the measured one (0: none).
   int outline_iterations = 3;
@@ -110,6 +115,7 @@ struct DetectStats {
   std::size_t clusters = 0;      ///< Clusters refined and verified.
   std::size_t turn_tests = 0;    ///< Kept detections searched at their place (the place search)...
   std::size_t turned = 0;        ///< ...and of those, given another pose.
+  std::size_t face_starts = 0;   ///< Face starts refined and verified.
   double prepare_ms = 0;         ///< Normals, cropping, sampling, the outline.
   double vote_ms = 0;
   double refine_ms = 0;          ///< ICP and verification.

@@ -202,7 +202,8 @@ TEST(PoseEstimation, APoseAPixelOffKeepsItsOutlineBesideAShadow) {
 
 // A plain box lying flat right under the camera shows only its top face: every pair of its
 // points is coplanar and none votes. Its outline, where the depth drops to the floor, does
-// (surface-to-boundary pairs); without them the box is not found.
+// (surface-to-boundary pairs). So do the face starts, which lay the model's top face onto the
+// measured one; without either the box is not found.
 TEST(PoseEstimation, AFaceOnPartIsFoundByItsOutline) {
   const geometry::TriangleMesh box = datasets::BoxMesh({0.06, 0.04, 0.02});
   const Eigen::Isometry3d X_WO = Eigen::Translation3d(0.0, 0.0, 0.01) * Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitZ());
@@ -232,6 +233,10 @@ TEST(PoseEstimation, AFaceOnPartIsFoundByItsOutline) {
   EXPECT_LT(best_error(found), 0.1 * diameter);
   PoseEstimationParams no_outline;
   no_outline.boundary_jump_ratio = 0;
+  // Without the outline's votes the face starts (fewer found than asked) find it by its face;
+  // without either, nothing does.
+  EXPECT_LT(best_error(PoseEstimator(box, no_outline).Detect(frame, 3)), 0.1 * diameter);
+  no_outline.face_starts_per_result = 0;
   EXPECT_GT(best_error(PoseEstimator(box, no_outline).Detect(frame, 3)), 0.1 * diameter);
 }
 
@@ -321,6 +326,43 @@ TEST(PoseEstimation, TheOutlineAlignsAPoseAcrossTheLineOfSight) {
               1e3 * sum_without / n, 1e3 * worst_with, 1e3 * worst_without);
   EXPECT_LT(sum_with, 0.8 * sum_without);
   EXPECT_LT(worst_with, worst_without);
+}
+
+// A box-like part standing on end shows the camera one face (obj_25's end: 36 x 29 mm of
+// plane): that face's pairs never vote, and its outline votes as much for a part lying there.
+// The face starts lay each model face of a measured region's size onto it. In a bin of the
+// development seed 6025, every part asked, they find parts standing on end (long axis within
+// 25 degrees of the line of sight, at least half visible) that the votes alone miss. (A lone
+// standing part, or one between two lying ones, the votes find too.)
+TEST(PoseEstimation, PartsStandingOnEndAreFoundByTheirFace) {
+  datasets::GenerateOptions options;
+  options.part_path = kPart;
+  options.seed = 6025;
+  const geometry::TriangleMesh part = geometry::LoadMesh(kPart, options.unit);
+  const datasets::SyntheticScene scene = datasets::MakeScene(part, datasets::MakeCollisionModel(part), options, 6);
+  const DepthFrame frame{scene.image.depth, scene.image.K, {}, Eigen::Isometry3d::Identity()};
+  const int asked = static_cast<int>(scene.image.gt.size());
+  PoseEstimationParams no_faces;
+  no_faces.face_starts_per_result = 0;
+  const auto with = PoseEstimator(part).Detect(frame, asked);
+  const auto without = PoseEstimator(part, no_faces).Detect(frame, asked);
+  const auto found = [&](const std::vector<Detection>& detections, const Eigen::Isometry3d& X) {
+    return std::any_of(detections.begin(), detections.end(), [&](const Detection& d) {
+      return datasets::Mssd(d.X_SO, X, part.vertices, {Eigen::Isometry3d::Identity()}) < 0.1 * part.Diameter();
+    });
+  };
+  const Eigen::Vector3d centre = part.BoundingBox().center();
+  int standing = 0, found_with = 0, found_without = 0;
+  for (std::size_t g = 0; g < scene.image.gt.size(); ++g) {
+    const Eigen::Isometry3d& X = scene.image.gt[g].X_CO;
+    const double along_sight = std::abs((X.linear() * Eigen::Vector3d::UnitX()).dot((X * centre).normalized()));
+    if (scene.image.gt_info[g].visib_fract < 0.5 || along_sight < 0.9) continue;
+    ++standing;
+    found_with += found(with, X);
+    found_without += found(without, X);
+  }
+  std::printf("parts standing on end: %d; found %d with face starts, %d without\n", standing, found_with, found_without);
+  EXPECT_GE(found_with, found_without + 2);
 }
 
 TEST(PoseEstimation, NoConfidentPoseWhereThereIsNoPart) {

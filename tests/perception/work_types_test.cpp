@@ -127,7 +127,8 @@ TEST(WorkTypes, DetectionParametersFromJsonText) {
   base.icp_iterations = 5;
   const PoseEstimationParams p = DetectionParamsFromJsonText(
       R"({"extra_passes": 2, "found_confidence": 0.3, "boundary_jump_ratio": 0, "common_feature_ratio": 2.5,)"
-      R"("turn_test_confidence": 0.8, "place_candidates": 4, "outline_iterations": 0})", "--detection",
+      R"("turn_test_confidence": 0.8, "place_candidates": 4, "face_starts_per_result": 1, "outline_iterations": 0})",
+      "--detection",
       base);
   EXPECT_EQ(p.extra_passes, 2);
   EXPECT_DOUBLE_EQ(p.found_confidence, 0.3);
@@ -135,6 +136,7 @@ TEST(WorkTypes, DetectionParametersFromJsonText) {
   EXPECT_DOUBLE_EQ(p.common_feature_ratio, 2.5);
   EXPECT_DOUBLE_EQ(p.turn_test_confidence, 0.8);
   EXPECT_EQ(p.place_candidates, 4);
+  EXPECT_EQ(p.face_starts_per_result, 1);
   EXPECT_EQ(p.outline_iterations, 0);
   EXPECT_EQ(p.icp_iterations, 5);  // The rest are the base's.
   const auto error = [](const std::string& text) {
@@ -154,6 +156,7 @@ TEST(WorkTypes, DetectionParametersFromJsonText) {
   EXPECT_NE(error(R"({"turn_test_confidence": 2})").find("turn_test_confidence must be in [0, 1]"), std::string::npos);
   EXPECT_NE(error(R"({"place_candidates": -1})").find("place_candidates must be >= 0"), std::string::npos);
   EXPECT_NE(error(R"({"place_candidates": 2.5})").find("must be an integer"), std::string::npos);
+  EXPECT_NE(error(R"({"face_starts_per_result": -1})").find("face_starts_per_result must be >= 0"), std::string::npos);
   EXPECT_NE(error(R"({"outline_iterations": -1})").find("outline_iterations must be >= 0"), std::string::npos);
   EXPECT_NE(error("[1, 2]").find("must be an object"), std::string::npos);
 }
