@@ -6,10 +6,10 @@
 //   BOP's average recall of MSSD and MSPD is >= 0.85 (as many estimates as parts).
 // Only the goals that hold on 50 unseen bins per part (`binpick dataset eval`,
 // docs/benchmarks.md) are here: top-1 and top-5 for obj_04 and obj_19, top-1 for obj_25 (its
-// top-5, below), recall and AR for obj_04 and obj_19. obj_25's recall (85.6% on its latest
-// 50 unseen bins) does not meet its goal yet; its AR (0.859) does, too close to 0.85 for a
-// few bins to tell (about 0.04 either way on four). Four bins per part (eight for obj_19's
-// recall) keep the test to a few minutes.
+// top-5, below), recall and AR for all three. obj_25's recall (90.5% on its latest 50 unseen
+// bins, seed 3425) is the nearest to its goal: eight bins (about 140 parts) are a check that
+// it has not fallen far, not proof that it holds. Four bins per part (eight for the recall of
+// obj_19 and obj_25) keep the test to a few minutes.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -77,6 +77,12 @@ TEST(DetectionAccuracy, PickGradeTop1Obj25) {
 
 TEST(DetectionAccuracy, RecallAndAverageRecallObj04) {
   const datasets::EvaluationSummary s = DetectBins("obj_04", 31804, true);
+  EXPECT_GE(s.recall(), 0.90) << s.found << " of " << s.instances;
+  EXPECT_GE(s.ar(), 0.85) << "AR MSSD " << s.ar_mssd << ", MSPD " << s.ar_mspd;
+}
+
+TEST(DetectionAccuracy, RecallAndAverageRecallObj25) {
+  const datasets::EvaluationSummary s = DetectBins("obj_25", 31825, true, 2 * kBinsPerPart);
   EXPECT_GE(s.recall(), 0.90) << s.found << " of " << s.instances;
   EXPECT_GE(s.ar(), 0.85) << "AR MSSD " << s.ar_mssd << ", MSPD " << s.ar_mspd;
 }
