@@ -2160,13 +2160,13 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
   // ---- Face starts. A box-like part standing on end shows the camera one planar face: its
   // pairs never vote (Key), and its outline, a rectangle, votes as much for a lying part's face.
   // On 30 obj_25 development bins (seed 6025), every part asked, 27 of the 61 parts missed stood
-  // on end (their long axis within 25 degrees of the line of sight), 27 of the 90 that did. So
-  // while fewer parts than asked are found, every planar region of the scene that no
-  // near-certain detection (from turn_test_confidence) mostly explains gets the model laid
-  // onto it by each face of its size (FaceStarts). Each start takes four ICP steps and the
-  // quick look at the band; the two best of each region, and at most face_starts_per_result per
-  // part asked, best first, are refined and verified as new detections, and the suppression
-  // runs again.
+  // on end (their long axis within 25 degrees of the line of sight): of the 90 that did, 27
+  // were missed; of the other 409, 34. So while fewer parts than asked are found, every planar
+  // region of the scene that no near-certain detection (from turn_test_confidence) mostly
+  // explains gets the model laid onto it by each face of its size (FaceStarts). Each start
+  // takes four ICP steps and the quick look at the band; the two best of each region, and at
+  // most face_starts_per_result per part asked, best first, are refined and verified as new
+  // detections, and the suppression runs again.
   const std::size_t still_missing = static_cast<std::size_t>(top_k) - std::min(found, static_cast<std::size_t>(top_k));
   if (m.params.face_starts_per_result > 0 && still_missing > 0 && !m.faces.empty() && !stop.ShouldStop()) {
     std::vector<bool> sure(static_cast<std::size_t>(K.width) * K.height, false);
@@ -2185,7 +2185,7 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
     };
     std::vector<FaceStart> face_starts;
     std::size_t regions = 0;
-    for (const std::vector<std::size_t>& members : PlanarRegions(coarse, K, step, std::max(view.band, 0.0015f), 10)) {
+    for (const std::vector<std::size_t>& members : PlanarRegions(coarse, K, step, view.band, 10)) {
       std::vector<Eigen::Vector3f> points;
       Eigen::Vector3f n = Eigen::Vector3f::Zero();
       std::size_t on_sure = 0;
