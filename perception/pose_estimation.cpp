@@ -207,8 +207,11 @@ PlanarRegion FitRegion(const std::vector<Eigen::Vector3f>& points, const Eigen::
 }
 
 // The model's planar faces of at least 2% of its surface samples (z: the outward normal), most
-// samples first: greedily, the plane through a sample (every 16th a seed) that gathers most of
-// the samples not yet in a face, those within 5 degrees of its normal and `tol` of it.
+// samples first: greedily, the plane through a sample that gathers most of the samples not yet
+// in a face, those within 5 degrees of its normal and `tol` of it. Seeds are every 64th sample
+// and counted over every 4th (a face of 2% holds several seeds; every seed on a plane gathers
+// the same samples): at every 16th over all of them, obj_25's faces took 0.4 s, there at every
+// build and every load from the cache.
 std::vector<PlanarRegion> ModelFaces(const std::vector<OrientedPoint>& dense, float tol) {
   std::vector<PlanarRegion> faces;
   std::vector<bool> taken(dense.size(), false);
@@ -216,13 +219,13 @@ std::vector<PlanarRegion> ModelFaces(const std::vector<OrientedPoint>& dense, fl
   const auto member = [&](const OrientedPoint& seed, std::size_t j) {
     return !taken[j] && seed.n.dot(dense[j].n) > cos_max && std::abs(seed.n.dot(dense[j].p - seed.p)) < tol;
   };
-  const std::size_t least = std::max<std::size_t>(10, dense.size() / 50);
+  const std::size_t least = std::max<std::size_t>(3, dense.size() / 200);  // 2%, of every 4th.
   for (;;) {
     std::size_t best = 0, best_seed = 0;
-    for (std::size_t i = 0; i < dense.size(); i += 16) {
+    for (std::size_t i = 0; i < dense.size(); i += 64) {
       if (taken[i]) continue;
       std::size_t n = 0;
-      for (std::size_t j = 0; j < dense.size(); ++j) n += member(dense[i], j);
+      for (std::size_t j = 0; j < dense.size(); j += 4) n += member(dense[i], j);
       if (n > best) {
         best = n;
         best_seed = i;
