@@ -998,7 +998,8 @@ std::uint64_t HashParams(std::uint64_t h, const PoseEstimationParams& p) {
     h = Fnv(h, &x, sizeof x);
   }
   for (int x : {p.reference_stride, p.max_peaks_per_reference, p.clusters_to_refine, p.clusters_per_place, p.clusters_per_result,
-                p.icp_iterations, p.model_samples, p.extra_passes, p.place_candidates, p.outline_iterations, p.face_starts_per_result}) {
+                p.icp_iterations, p.model_samples, p.extra_passes, p.place_candidates, p.outline_iterations,
+                p.face_starts_per_result}) {
     h = Fnv(h, &x, sizeof x);
   }
   return h;
@@ -1252,8 +1253,9 @@ std::vector<OrientedPoint> SceneBoundary(const DepthFrame& frame, int step, floa
 // of indices: grown from each point not yet in one over its four grid neighbours, taking those
 // whose normal is within 15 degrees of the region's mean normal and that lie within `tol` of
 // the plane through the region's mean. Regions of fewer than `least` points are left out.
-std::vector<std::vector<std::size_t>> PlanarRegions(const std::vector<OrientedPoint>& points, const geometry::PinholeIntrinsics& K,
-                                                    int step, float tol, std::size_t least) {
+std::vector<std::vector<std::size_t>> PlanarRegions(const std::vector<OrientedPoint>& points,
+                                                    const geometry::PinholeIntrinsics& K, int step, float tol,
+                                                    std::size_t least) {
   const int gw = (K.width + step - 1) / step, gh = (K.height + step - 1) / step;
   std::vector<std::int32_t> grid(static_cast<std::size_t>(gw) * gh, -1);
   for (std::size_t i = 0; i < points.size(); ++i) {
@@ -1277,7 +1279,8 @@ std::vector<std::vector<std::size_t>> PlanarRegions(const std::vector<OrientedPo
       queue.pop_back();
       const Eigen::Vector3f mean = sum_p / static_cast<float>(members.size());
       const Eigen::Vector3f n = sum_n.normalized();
-      const int gu = static_cast<int>(g % static_cast<std::size_t>(gw)), gv = static_cast<int>(g / static_cast<std::size_t>(gw));
+      const int gu = static_cast<int>(g % static_cast<std::size_t>(gw));
+      const int gv = static_cast<int>(g / static_cast<std::size_t>(gw));
       for (const auto& [du, dv] : {std::pair{-1, 0}, std::pair{1, 0}, std::pair{0, -1}, std::pair{0, 1}}) {
         const int nu = gu + du, nv = gv + dv;
         if (nu < 0 || nv < 0 || nu >= gw || nv >= gh) continue;
@@ -2196,20 +2199,26 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
         points.push_back(coarse[i].p);
         n += coarse[i].n;
         const Eigen::Vector2d uv = K.Project(coarse[i].p.cast<double>());
-        on_sure += sure[static_cast<std::size_t>(std::lround(uv.y())) * K.width + static_cast<std::size_t>(std::lround(uv.x()))];
+        const std::size_t px =
+            static_cast<std::size_t>(std::lround(uv.y())) * K.width + static_cast<std::size_t>(std::lround(uv.x()));
+        on_sure += sure[px];
       }
       if (2 * on_sure > members.size()) continue;
-      for (const Eigen::Isometry3f& X : m.FaceStarts(FitRegion(points, n.normalized()))) face_starts.push_back({X, regions});
+      for (const Eigen::Isometry3f& X : m.FaceStarts(FitRegion(points, n.normalized()))) {
+        face_starts.push_back({X, regions});
+      }
       ++regions;
     }
     OnTwoThreads(face_starts.size(), stop, [&](std::size_t k) {
       face_starts[k].X = m.Icp(view, face_starts[k].X, 4);
       face_starts[k].look = m.Look(frame, face_starts[k].X, view.band);
     });
-    std::stable_sort(face_starts.begin(), face_starts.end(), [](const FaceStart& a, const FaceStart& b) { return a.look > b.look; });
+    std::stable_sort(face_starts.begin(), face_starts.end(),
+                     [](const FaceStart& a, const FaceStart& b) { return a.look > b.look; });
     std::vector<int> per_region(regions, 0);
     std::vector<Eigen::Isometry3f> chosen;
-    const std::size_t most = static_cast<std::size_t>(m.params.face_starts_per_result) * static_cast<std::size_t>(top_k);
+    const std::size_t most =
+        static_cast<std::size_t>(m.params.face_starts_per_result) * static_cast<std::size_t>(top_k);
     for (const FaceStart& f : face_starts) {
       if (chosen.size() >= most) break;
       if (per_region[f.region]++ < 2) chosen.push_back(f.X);

@@ -361,7 +361,8 @@ TEST(PoseEstimation, PartsStandingOnEndAreFoundByTheirFace) {
     found_with += found(with, X);
     found_without += found(without, X);
   }
-  std::printf("parts standing on end: %d; found %d with face starts, %d without\n", standing, found_with, found_without);
+  std::printf("parts standing on end: %d; found %d with face starts, %d without\n", standing, found_with,
+              found_without);
   EXPECT_GE(found_with, found_without + 2);
 }
 
