@@ -208,11 +208,12 @@ PlanarRegion FitRegion(const std::vector<Eigen::Vector3f>& points, const Eigen::
 
 // The model's planar faces of at least 2% of its surface samples (z: the outward normal), most
 // samples first: greedily, the plane through a sample that gathers most of the samples not yet
-// in a face, those within 5 degrees of its normal and `tol` of it. Seeds are every 64th sample
+// in a face, those within 5 degrees of its normal and 0.005 x `diameter` of it. Seeds are every 64th sample
 // and counted over every 4th (a face of 2% holds several seeds; every seed on a plane gathers
 // the same samples): at every 16th over all of them, obj_25's faces took 0.4 s, there at every
 // build and every load from the cache.
-std::vector<PlanarRegion> ModelFaces(const std::vector<OrientedPoint>& dense, float tol) {
+std::vector<PlanarRegion> ModelFaces(const std::vector<OrientedPoint>& dense, double diameter) {
+  const float tol = 0.005f * static_cast<float>(diameter);
   std::vector<PlanarRegion> faces;
   std::vector<bool> taken(dense.size(), false);
   const float cos_max = std::cos(static_cast<float>(5.0 * M_PI / 180.0));
@@ -501,7 +502,7 @@ void PoseEstimator::Impl::Build(const std::vector<OrientedPoint>& samples, std::
   model = VoxelDownsample(samples, voxel);
   dense_model = std::move(dense);
   turns = SelfAligned(BoxTurns(dense_model), dense_model, static_cast<float>(diameter));
-  faces = ModelFaces(dense_model, 0.005f * static_cast<float>(diameter));
+  faces = ModelFaces(dense_model, diameter);
   sample_spacing = spacing;
   model_frames.clear();
   for (const auto& op : model) model_frames.push_back(LocalFrame(op));
@@ -1093,7 +1094,7 @@ std::unique_ptr<PoseEstimator> PoseEstimator::Load(const std::string& path, std:
   }
   if (!(m.diameter > 0) || !std::isfinite(m.diameter)) return nullptr;
   m.Derive();
-  m.faces = ModelFaces(m.dense_model, 0.005f * static_cast<float>(m.diameter));
+  m.faces = ModelFaces(m.dense_model, m.diameter);
   // The table must fit the keys and model points it indexes.
   if (m.offsets.size() != static_cast<std::size_t>(m.KeyCount()) + 1 || m.offsets.back() != m.entries.size()) return nullptr;
   if (!std::is_sorted(m.offsets.begin(), m.offsets.end())) return nullptr;
