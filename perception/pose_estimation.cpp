@@ -663,35 +663,57 @@ Rendering PoseEstimator::Impl::Render(const Eigen::Isometry3f& X, const geometry
       if (tu0 > tu1 || tv0 > tv1) continue;
       const float inv = 1.0f / area;
       const float iza = 1.0f / a.z(), izb = 1.0f / b.z(), izc = 1.0f / c.z();
-      for (int v = tv0; v <= tv1; ++v) {
-        // The row's span: where it crosses the edges, a pixel wider each side (CAD meshes are
-        // full of long thin triangles, whose bounding boxes are mostly empty); the weights
-        // below decide each pixel in it.
-        double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-        for (const auto& [P, Q] : {std::pair{&a, &b}, std::pair{&b, &c}, std::pair{&c, &a}}) {
-          const double py0 = P->y(), py1 = Q->y(), y = v;
-          if ((y - py0) * (y - py1) > 0) continue;
-          if (py0 == py1) {
-            lo = std::min({lo, static_cast<double>(P->x()), static_cast<double>(Q->x())});
-            hi = std::max({hi, static_cast<double>(P->x()), static_cast<double>(Q->x())});
-            continue;
-          }
-          const double x = P->x() + (y - py0) * (Q->x() - P->x()) / (py1 - py0);
-          lo = std::min(lo, x);
-          hi = std::max(hi, x);
+      // Rows of a narrow triangle are scanned whole; a wide one's are cut to their span: where
+      // the row crosses the edges, a pixel wider each side (CAD meshes are full of long thin
+      // triangles, whose bounding boxes are mostly empty). The weights below decide each pixel
+      // in it, so the span need only hold every pixel inside.
+      const bool narrow = tu1 - tu0 < 8;
+      struct Edge {
+        float y0 = 1, y1 = 0;  // Rows from, to (as set, none).
+        float x0 = 0, slope = 0;  // x at y0, dx / dy.
+      };
+      std::array<Edge, 3> edges;
+      if (!narrow) {
+        const std::array<std::pair<const Eigen::Vector3f*, const Eigen::Vector3f*>, 3> sides{
+            std::pair{&a, &b}, std::pair{&b, &c}, std::pair{&c, &a}};
+        for (std::size_t k = 0; k < 3; ++k) {
+          const Eigen::Vector3f& P = sides[k].first->y() <= sides[k].second->y() ? *sides[k].first : *sides[k].second;
+          const Eigen::Vector3f& Q = &P == sides[k].first ? *sides[k].second : *sides[k].first;
+          const float dy = Q.y() - P.y();
+          // A level edge's ends are the other two edges' ends: they hold its row's span.
+          if (dy > 0) edges[k] = {P.y(), Q.y(), P.x(), (Q.x() - P.x()) / dy};
         }
-        const int su0 = lo <= hi ? std::max(tu0, static_cast<int>(std::floor(lo)) - 1) : tu0;
-        const int su1 = lo <= hi ? std::min(tu1, static_cast<int>(std::ceil(hi)) + 1) : tu1;
+      }
+      for (int v = tv0; v <= tv1; ++v) {
+        int su0 = tu0, su1 = tu1;
+        if (!narrow) {
+          const float y = static_cast<float>(v);
+          float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+          for (const Edge& e : edges) {
+            if (y < e.y0 || y > e.y1) continue;
+            const float x = e.x0 + (y - e.y0) * e.slope;
+            lo = std::min(lo, x);
+            hi = std::max(hi, x);
+          }
+          if (lo <= hi) {
+            su0 = std::max(tu0, static_cast<int>(std::floor(lo)) - 1);
+            su1 = std::min(tu1, static_cast<int>(std::ceil(hi)) + 1);
+          }
+        }
+        // Without a branch per pixel, so that the loop is vectorised: every pixel of the span
+        // is written, those outside the triangle with their own depth.
+        const float py = static_cast<float>(v);
+        float* row = zbuf.data() + static_cast<std::size_t>(v - v0) * bw;
         for (int u = su0; u <= su1; ++u) {
-          const float px = static_cast<float>(u), py = static_cast<float>(v);
+          const float px = static_cast<float>(u);
           // Barycentric weights; pixel centres on an edge belong to the triangle.
           const float wa = ((b.x() - px) * (c.y() - py) - (b.y() - py) * (c.x() - px)) * inv;
           const float wb = ((c.x() - px) * (a.y() - py) - (c.y() - py) * (a.x() - px)) * inv;
           const float wc = 1.0f - wa - wb;
-          if (wa < 0 || wb < 0 || wc < 0) continue;
+          const bool inside = !(wa < 0) && !(wb < 0) && !(wc < 0);
           const float z = 1.0f / (wa * iza + wb * izb + wc * izc);  // Perspective-correct.
-          float& cell = zbuf[static_cast<std::size_t>(v - v0) * bw + (u - u0)];
-          cell = std::min(cell, z);
+          float& cell = row[u - u0];
+          cell = inside ? std::min(cell, z) : cell;
         }
       }
     }
@@ -1982,9 +2004,19 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
         // The strongest peaks become pose candidates. Vote spreading, done at the peaks rather
         // than per vote (half the accumulator writes): a voted cell's support is its votes plus
         // its stronger neighbour's over the rotation angle. Ties go to the lower cell.
+        // A row whose largest count is c holds no support above 2c: rows that cannot beat the
+        // weakest peak kept are passed over after one (vectorised) maximum, and each row is
+        // cleared for the next reference while it is in the cache.
         peaks.clear();
         for (std::size_t row = 0; row < cells; row += n_alpha) {
-          const std::int32_t* a = accumulator.data() + row;
+          std::int32_t* a = accumulator.data() + row;
+          std::int32_t most = 0;
+          for (std::size_t k = 0; k < n_alpha; ++k) most = std::max(most, a[k]);
+          if (most == 0) continue;
+          if (peaks.size() == max_peaks && 2 * most <= peaks.back().first) {
+            std::fill(a, a + n_alpha, 0);
+            continue;
+          }
           for (std::size_t k = 0; k < n_alpha; ++k) {
             if (a[k] == 0) continue;
             const std::int32_t support = a[k] + std::max(a[k == 0 ? n_alpha - 1 : k - 1], a[k + 1 == n_alpha ? 0 : k + 1]);
@@ -1994,6 +2026,7 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
             peaks.insert(at, {support, row + k});
             if (peaks.size() > max_peaks) peaks.pop_back();
           }
+          std::fill(a, a + n_alpha, 0);
         }
         for (const auto& [votes, cell] : peaks) {
           if (votes < 3) break;
@@ -2002,7 +2035,6 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
           const Eigen::Isometry3f X = Ts.inverse() * Eigen::AngleAxisf(alpha, Eigen::Vector3f::UnitX()) * m.model_frames[mr];
           local.push_back({X, votes});
         }
-        std::fill(accumulator.begin(), accumulator.end(), 0);
       }
       std::lock_guard<std::mutex> lock(mutex);
       hypotheses.insert(hypotheses.end(), local.begin(), local.end());
