@@ -252,6 +252,10 @@ std::vector<PlanarRegion> ModelFaces(const std::vector<OrientedPoint>& dense, do
 struct Verified {
   Detection det;
   std::vector<std::int32_t> explained;
+  // The rendering verified, where the caller keeps it for later comparisons (RefineAndVerify,
+  // Try); empty otherwise. It is of the pose before det.X_SO's rotation was projected back onto
+  // a rotation matrix (some 1e-4 apart).
+  Rendering rendering;
 };
 
 }  // namespace
@@ -400,7 +404,8 @@ struct PoseEstimator::Impl {
   // sight, which the faces of a box-like part seen from above leave loose.
   [[nodiscard]] Eigen::Isometry3f AlignOutline(const SceneView& s, Eigen::Isometry3f X, const Rendering& r) const;
   // A reported detection aligned to the outline, kept when it is confirmed at least as well.
-  void Polish(const SceneView& s, Detection& d) const;
+  // `r` is d's rendering when it was kept (Verified::rendering), else empty.
+  void Polish(const SceneView& s, Detection& d, const Rendering& r) const;
   // Compares the model's rendering at X (`rendering`) with the measured depth (the
   // confidence's terms).
   [[nodiscard]] Verified Verify(const SceneView& s, const Eigen::Isometry3f& X, const Rendering& rendering,
@@ -447,17 +452,13 @@ struct PoseEstimator::Impl {
   // refined, rendered, verified. Left unrendered (confidence 0) when ICP takes it off the place
   // (to a neighbour) or back to the place's own pose, or when its quick look at the band says
   // it could not contend.
-  struct Tried {
-    Verified v;
-    Rendering r;
-  };
-  [[nodiscard]] Tried Try(const SceneView& s, const Eigen::Isometry3f& X0, const Place& place) const;
+  [[nodiscard]] Verified Try(const SceneView& s, const Eigen::Isometry3f& X0, const Place& place) const;
   // The place search's decision for the verified pose `v` among the poses Try refined at v's
   // place: those it rendered (still at the place, within nms_ratio x diameter) and confirmed at
   // least kContender x as well are taken best first, and each replaces the pose so far when it is another pose
   // (cluster_rotation_deg apart) and PreferSecond sides with it. The winner's confidence is
   // scaled by the last decision's certainty. Whether `v` changed.
-  bool Contest(const SceneView& s, Verified& v, std::vector<Tried>& tried) const;
+  bool Contest(const SceneView& s, Verified& v, std::vector<Verified>& tried) const;
   // ICP from X0, verification, and the twin decision: what Detect does with one cluster.
   [[nodiscard]] Verified RefineAndVerify(const SceneView& s, const Eigen::Isometry3f& X0, int votes) const;
 
@@ -1581,11 +1582,11 @@ Eigen::Isometry3f PoseEstimator::Impl::AlignOutline(const SceneView& s, Eigen::I
   return X;
 }
 
-void PoseEstimator::Impl::Polish(const SceneView& s, Detection& d) const {
+void PoseEstimator::Impl::Polish(const SceneView& s, Detection& d, const Rendering& r) const {
   const double before = d.surface * d.outline;
   if (params.outline_iterations == 0 || !(before > 0)) return;
   const Eigen::Isometry3f X = d.X_SO.cast<float>();
-  const Eigen::Isometry3f Y = AlignOutline(s, X, Render(X, s.frame->K));
+  const Eigen::Isometry3f Y = AlignOutline(s, X, r.z.empty() ? Render(X, s.frame->K) : r);
   if (!Y.matrix().allFinite()) return;
   const Detection aligned = Verify(s, Y, d.votes).det;
   const double after = aligned.surface * aligned.outline;
@@ -1764,7 +1765,7 @@ PoseEstimator::Impl::Place PoseEstimator::Impl::PlaceOf(const SceneView& s, cons
   return {X, Look(*s.frame, X, PlaceTolerance(s)), Look(*s.frame, X, s.band)};
 }
 
-PoseEstimator::Impl::Tried PoseEstimator::Impl::Try(const SceneView& s, const Eigen::Isometry3f& X0, const Place& place) const {
+Verified PoseEstimator::Impl::Try(const SceneView& s, const Eigen::Isometry3f& X0, const Place& place) const {
   constexpr double kAfter = 0.6;  // The screen after ICP, at the band (Promising is before).
   const Eigen::Isometry3f X = Icp(s, X0, params.icp_iterations);
   if ((X.translation() - place.X.translation()).norm() > params.nms_ratio * diameter ||
@@ -1774,43 +1775,44 @@ PoseEstimator::Impl::Tried PoseEstimator::Impl::Try(const SceneView& s, const Ei
   }
   Rendering r = Render(X, s.frame->K);
   Verified v = Verify(s, X, r, 0);
-  return {std::move(v), std::move(r)};
+  v.rendering = std::move(r);
+  return v;
 }
 
-bool PoseEstimator::Impl::Contest(const SceneView& s, Verified& v, std::vector<Tried>& tried) const {
+bool PoseEstimator::Impl::Contest(const SceneView& s, Verified& v, std::vector<Verified>& tried) const {
   // A pose that explains far less of the scene than the kept one is no contender: the evidence
   // where two poses differ can side with one that misses most of the part.
   constexpr double kContender = 0.6;
   const double other = params.cluster_rotation_deg * M_PI / 180.0;
-  std::vector<Tried*> contenders;
-  for (Tried& t : tried) {
+  std::vector<Verified*> contenders;
+  for (Verified& t : tried) {
     // Screened out, slid to a neighbour or back to v's pose (Try, at v's place), or off the image.
-    if (t.r.z.empty()) continue;
-    if (t.v.det.confidence < kContender * v.det.confidence) continue;
+    if (t.rendering.z.empty()) continue;
+    if (t.det.confidence < kContender * v.det.confidence) continue;
     contenders.push_back(&t);
   }
   if (contenders.empty()) return false;
   std::stable_sort(contenders.begin(), contenders.end(),
-                   [](const Tried* a, const Tried* b) { return a->v.det.confidence > b->v.det.confidence; });
-  const Rendering kept = Render(v.det.X_SO.cast<float>(), s.frame->K);
-  const Rendering* best = &kept;
+                   [](const Verified* a, const Verified* b) { return a->det.confidence > b->det.confidence; });
+  const Rendering kept = v.rendering.z.empty() ? Render(v.det.X_SO.cast<float>(), s.frame->K) : Rendering{};
+  const Rendering* best = v.rendering.z.empty() ? &kept : &v.rendering;
   Eigen::Matrix3f R_best = v.det.X_SO.linear().cast<float>();
-  Tried* winner = nullptr;
+  Verified* winner = nullptr;
   double certainty = 1.0;
-  for (Tried* t : contenders) {
-    const Eigen::Matrix3f R = t->v.det.X_SO.linear().cast<float>();
+  for (Verified* t : contenders) {
+    const Eigen::Matrix3f R = t->det.X_SO.linear().cast<float>();
     if (RotationAngle(R_best, R) < other) continue;  // The same pose, found again.
     double clear = 1.0;
-    if (PreferSecond(s, *best, t->r, clear)) {
+    if (PreferSecond(s, *best, t->rendering, clear)) {
       winner = t;
-      best = &t->r;
+      best = &t->rendering;
       R_best = R;
       certainty = clear;
     }
   }
   if (winner == nullptr) return false;
   const int votes = v.det.votes;
-  v = std::move(winner->v);
+  v = std::move(*winner);
   v.det.votes = votes;
   v.det.confidence *= certainty;
   return true;
@@ -1840,6 +1842,7 @@ Verified PoseEstimator::Impl::RefineAndVerify(const SceneView& s, const Eigen::I
     certainty = std::min(certainty, clear);
   }
   best.det.confidence *= certainty;
+  best.rendering = std::move(rendering);
   return best;
 }
 
@@ -1870,12 +1873,12 @@ Detection PoseEstimator::Evaluate(const DepthFrame& frame, const Eigen::Isometry
   if (!refine) return m.Verify(view, X, 0).det;
   Verified v = m.RefineAndVerify(view, X, 0);
   if (v.det.surface * v.det.outline < m.params.turn_test_confidence) {
-    std::vector<Impl::Tried> tried;
+    std::vector<Verified> tried;
     const Impl::Place place = m.PlaceOf(view, v.det.X_SO.cast<float>());
     for (const Eigen::Isometry3f& X0 : m.TurnStarts(view, place)) tried.push_back(m.Try(view, X0, place));
     (void)m.Contest(view, v, tried);
   }
-  m.Polish(view, v.det);
+  m.Polish(view, v.det, v.rendering);
   return v.det;
 }
 
@@ -1950,6 +1953,12 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
   std::vector<Detection> all_detections;
   std::vector<Hypothesis> all_hypotheses;  // Of every pass, for the place search.
   std::vector<std::vector<std::int32_t>> all_explained;
+  std::vector<Rendering> all_renderings;  // For the place search's contest and the polish.
+  const auto add = [&](Verified&& v) {
+    all_detections.push_back(v.det);
+    all_explained.push_back(std::move(v.explained));
+    all_renderings.push_back(std::move(v.rendering));
+  };
   const auto run_pass = [&](const std::vector<std::size_t>& references, std::size_t to_refine) {
     const double t_pass = ms();
     std::vector<Hypothesis> hypotheses;
@@ -2111,20 +2120,15 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
     }
 
     // ---- Refinement (point-to-plane ICP) and verification, per cluster.
-    std::vector<Detection> detections(clusters.size());
-    // Per cluster, the pixels (v * width + u) its rendering explains: measured within the band.
-    std::vector<std::vector<std::int32_t>> explained(clusters.size());
+    // Per cluster, the detection and the pixels (v * width + u) its rendering explains:
+    // measured within the band.
+    std::vector<Verified> refined(clusters.size());
     OnTwoThreads(clusters.size(), stop, [&](std::size_t c) {
-      Verified best = m.RefineAndVerify(view, clusters[c].X, clusters[c].votes);
-      detections[c] = best.det;
-      explained[c] = std::move(best.explained);
+      refined[c] = m.RefineAndVerify(view, clusters[c].X, clusters[c].votes);
     });
     local_stats.clusters += clusters.size();
     local_stats.refine_ms += ms() - t_refine;
-    for (std::size_t c = 0; c < clusters.size(); ++c) {
-      all_detections.push_back(detections[c]);
-      all_explained.push_back(std::move(explained[c]));
-    }
+    for (Verified& v : refined) add(std::move(v));
   };
   // ---- Non-maximum suppression, best first: by instance position (the same part found twice,
   // whatever the rotation, so symmetric twins too), and by measured surface (a pixel shows one
@@ -2258,10 +2262,7 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
     }
     std::vector<Verified> refined(chosen.size());
     OnTwoThreads(chosen.size(), stop, [&](std::size_t k) { refined[k] = m.RefineAndVerify(view, chosen[k], 0); });
-    for (Verified& v : refined) {
-      all_detections.push_back(v.det);
-      all_explained.push_back(std::move(v.explained));
-    }
+    for (Verified& v : refined) add(std::move(v));
     local_stats.face_starts = chosen.size();
     if (!chosen.empty()) suppress();
   }
@@ -2313,19 +2314,20 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
         starts.push_back({searched.size() - 1, Y});
       }
     }
-    std::vector<Impl::Tried> tried(starts.size());
+    std::vector<Verified> tried(starts.size());
     OnTwoThreads(starts.size(), stop, [&](std::size_t t) { tried[t] = m.Try(view, starts[t].X, places[starts[t].place]); });
     std::size_t changed = 0;
     if (!stop.ShouldStop()) {
       std::size_t t = 0;
       for (std::size_t k = 0; k < searched.size(); ++k) {
         const std::size_t i = searched[k];
-        std::vector<Impl::Tried> here;
+        std::vector<Verified> here;
         for (; t < starts.size() && starts[t].place == k; ++t) here.push_back(std::move(tried[t]));
-        Verified v{all_detections[i], std::move(all_explained[i])};
+        Verified v{all_detections[i], std::move(all_explained[i]), std::move(all_renderings[i])};
         changed += m.Contest(view, v, here);
         all_detections[i] = v.det;
         all_explained[i] = std::move(v.explained);
+        all_renderings[i] = std::move(v.rendering);
       }
     }
     local_stats.turn_tests = searched.size();
@@ -2334,7 +2336,7 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
   }
   // The reported poses, aligned to the measured outline (two threads).
   if (m.params.outline_iterations > 0 && !stop.ShouldStop()) {
-    OnTwoThreads(kept.size(), stop, [&](std::size_t k) { m.Polish(view, kept[k]); });
+    OnTwoThreads(kept.size(), stop, [&](std::size_t k) { m.Polish(view, kept[k], all_renderings[kept_index[k]]); });
     // Aligned, a detection is confirmed at least as well as before, perhaps better than one
     // ranked above it: best first again.
     std::stable_sort(kept.begin(), kept.end(),
