@@ -31,7 +31,7 @@ struct PoseEstimationParams {
   double angle_step_deg = 12.0;    ///< Quantisation of the feature angles and the vote angle.
   double scene_sampling_factor = 1.5;  ///< Voting voxel in scenes of > 4000 points, x the model's.
   int reference_stride = 20;       ///< At most every n-th scene point votes (>= ~300 do).
-  int max_peaks_per_reference = 3; ///< Pose candidates taken from one reference's votes.
+  int max_peaks_per_reference = 5; ///< Pose candidates taken from one reference's votes.
   double cluster_translation_ratio = 0.1;  ///< Pose clustering: translation, x diameter.
   double cluster_rotation_deg = 30.0;      ///< Pose clustering: rotation.
   int clusters_to_refine = 30;     ///< Best clusters refined and verified, at least...
