@@ -455,7 +455,7 @@ struct PoseEstimator::Impl {
   [[nodiscard]] Verified Try(const SceneView& s, const Eigen::Isometry3f& X0, const Place& place) const;
   // The place search's decision for the verified pose `v` among the poses Try refined at v's
   // place: those it rendered (still at the place, within nms_ratio x diameter) and confirmed at
-  // least kContender x as well are taken best first, and each replaces the pose so far when it is another pose
+  // least kContender x as well (the surface term) are taken best first, and each replaces the pose so far when it is another pose
   // (cluster_rotation_deg apart) and PreferSecond sides with it. The winner's confidence is
   // scaled by the last decision's certainty. Whether `v` changed.
   bool Contest(const SceneView& s, Verified& v, std::vector<Verified>& tried) const;
@@ -1780,15 +1780,18 @@ Verified PoseEstimator::Impl::Try(const SceneView& s, const Eigen::Isometry3f& X
 }
 
 bool PoseEstimator::Impl::Contest(const SceneView& s, Verified& v, std::vector<Verified>& tried) const {
-  // A pose that explains far less of the scene than the kept one is no contender: the evidence
-  // where two poses differ can side with one that misses most of the part.
+  // A pose that explains far less of the scene than the kept one (its surface term) is no
+  // contender: the evidence where two poses differ can side with one that misses most of the
+  // part. The outline term does not screen: a part lying against a neighbour of its own height
+  // is flush there, so its true pose can score half the outline of a wrong one (on the obj_25
+  // development bins, a part 84% visible at 0.31 against its wrong turn's 0.68).
   constexpr double kContender = 0.6;
   const double other = params.cluster_rotation_deg * M_PI / 180.0;
   std::vector<Verified*> contenders;
   for (Verified& t : tried) {
     // Screened out, slid to a neighbour or back to v's pose (Try, at v's place), or off the image.
     if (t.rendering.z.empty()) continue;
-    if (t.det.confidence < kContender * v.det.confidence) continue;
+    if (t.det.surface < kContender * v.det.surface) continue;
     contenders.push_back(&t);
   }
   if (contenders.empty()) return false;
@@ -2317,6 +2320,8 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
     std::vector<Verified> tried(starts.size());
     OnTwoThreads(starts.size(), stop, [&](std::size_t t) { tried[t] = m.Try(view, starts[t].X, places[starts[t].place]); });
     std::size_t changed = 0;
+    std::vector<Eigen::Isometry3d> losers;  // The poses Contest replaced...
+    std::vector<std::size_t> replaced;      // ...at these detections.
     if (!stop.ShouldStop()) {
       std::size_t t = 0;
       for (std::size_t k = 0; k < searched.size(); ++k) {
@@ -2324,11 +2329,28 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
         std::vector<Verified> here;
         for (; t < starts.size() && starts[t].place == k; ++t) here.push_back(std::move(tried[t]));
         Verified v{all_detections[i], std::move(all_explained[i]), std::move(all_renderings[i])};
-        changed += m.Contest(view, v, here);
+        const Eigen::Isometry3d lost = all_detections[i].X_SO;
+        if (m.Contest(view, v, here)) {
+          ++changed;
+          losers.push_back(lost);
+          replaced.push_back(i);
+        }
         all_detections[i] = v.det;
         all_explained[i] = std::move(v.explained);
         all_renderings[i] = std::move(v.rendering);
       }
+    }
+    // A pose that lost the contest at its place loses it wherever else it was found: another
+    // cluster refined to the same pose (within the clustering's thresholds) would otherwise
+    // outrank the winner at the next suppression and push it out as a duplicate.
+    for (std::size_t j = 0; j < all_detections.size(); ++j) {
+      if (std::find(replaced.begin(), replaced.end(), j) != replaced.end()) continue;
+      Detection& d = all_detections[j];
+      const bool lost_already = std::any_of(losers.begin(), losers.end(), [&](const Eigen::Isometry3d& L) {
+        return (d.X_SO.translation() - L.translation()).norm() < t_thr &&
+               RotationAngle(d.X_SO.linear().cast<float>(), L.linear().cast<float>()) < r_thr;
+      });
+      if (lost_already) d.confidence = 0;
     }
     local_stats.turn_tests = searched.size();
     local_stats.turned = changed;
