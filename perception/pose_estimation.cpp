@@ -118,6 +118,12 @@ double RotationAngle(const Eigen::Matrix3f& a, const Eigen::Matrix3f& b) {
   return std::acos(std::clamp(c, -1.0, 1.0));
 }
 
+// Whether a and b are one pose to the pose clustering: centres within t_thr (m), rotations
+// within r_thr (rad).
+bool SamePose(const Eigen::Isometry3f& a, const Eigen::Isometry3f& b, float t_thr, double r_thr) {
+  return (a.translation() - b.translation()).norm() < t_thr && RotationAngle(a.linear(), b.linear()) < r_thr;
+}
+
 struct PairEntry {
   std::int32_t reference;  // Model reference point.
   float alpha;             // Angle of the other point about x in the reference's local frame.
@@ -252,9 +258,9 @@ std::vector<PlanarRegion> ModelFaces(const std::vector<OrientedPoint>& dense, do
 struct Verified {
   Detection det;
   std::vector<std::int32_t> explained;
-  // The rendering verified, where the caller keeps it for later comparisons (RefineAndVerify,
-  // Try); empty otherwise. It is of the pose before det.X_SO's rotation was projected back onto
-  // a rotation matrix (some 1e-4 apart).
+  // The rendering verified, where the caller keeps it for the contest and the polish
+  // (RefineAndVerify, Try); empty otherwise, or when the pose is off the image. It is of the pose
+  // before det.X_SO's rotation was projected back onto a rotation matrix (some 1e-4 apart).
   Rendering rendering;
 };
 
@@ -404,7 +410,7 @@ struct PoseEstimator::Impl {
   // sight, which the faces of a box-like part seen from above leave loose.
   [[nodiscard]] Eigen::Isometry3f AlignOutline(const SceneView& s, Eigen::Isometry3f X, const Rendering& r) const;
   // A reported detection aligned to the outline, kept when it is confirmed at least as well.
-  // `r` is d's rendering when it was kept (Verified::rendering), else empty.
+  // `r` is d's rendering (Verified::rendering).
   void Polish(const SceneView& s, Detection& d, const Rendering& r) const;
   // Compares the model's rendering at X (`rendering`) with the measured depth (the
   // confidence's terms).
@@ -453,11 +459,12 @@ struct PoseEstimator::Impl {
   // (to a neighbour) or back to the place's own pose, or when its quick look at the band says
   // it could not contend.
   [[nodiscard]] Verified Try(const SceneView& s, const Eigen::Isometry3f& X0, const Place& place) const;
-  // The place search's decision for the verified pose `v` among the poses Try refined at v's
-  // place: those it rendered (still at the place, within nms_ratio x diameter) and confirmed at
-  // least kContender x as well (the surface term) are taken best first, and each replaces the pose so far when it is another pose
-  // (cluster_rotation_deg apart) and PreferSecond sides with it. The winner's confidence is
-  // scaled by the last decision's certainty. Whether `v` changed.
+  // The place search's decision for the verified pose `v` (with its rendering, as
+  // RefineAndVerify returns it) among the poses Try refined at v's place: those it rendered
+  // (still at the place, within nms_ratio x diameter) and confirmed at least kContender x as
+  // well (the surface term) are taken best first, and each replaces the pose so far when it is
+  // another pose (cluster_rotation_deg apart) and PreferSecond sides with it. The winner's
+  // confidence is scaled by the last decision's certainty. Whether `v` changed.
   bool Contest(const SceneView& s, Verified& v, std::vector<Verified>& tried) const;
   // ICP from X0, verification, and the twin decision: what Detect does with one cluster.
   [[nodiscard]] Verified RefineAndVerify(const SceneView& s, const Eigen::Isometry3f& X0, int votes) const;
@@ -1586,7 +1593,7 @@ void PoseEstimator::Impl::Polish(const SceneView& s, Detection& d, const Renderi
   const double before = d.surface * d.outline;
   if (params.outline_iterations == 0 || !(before > 0)) return;
   const Eigen::Isometry3f X = d.X_SO.cast<float>();
-  const Eigen::Isometry3f Y = AlignOutline(s, X, r.z.empty() ? Render(X, s.frame->K) : r);
+  const Eigen::Isometry3f Y = AlignOutline(s, X, r);
   if (!Y.matrix().allFinite()) return;
   const Detection aligned = Verify(s, Y, d.votes).det;
   const double after = aligned.surface * aligned.outline;
@@ -1797,8 +1804,7 @@ bool PoseEstimator::Impl::Contest(const SceneView& s, Verified& v, std::vector<V
   if (contenders.empty()) return false;
   std::stable_sort(contenders.begin(), contenders.end(),
                    [](const Verified* a, const Verified* b) { return a->det.confidence > b->det.confidence; });
-  const Rendering kept = v.rendering.z.empty() ? Render(v.det.X_SO.cast<float>(), s.frame->K) : Rendering{};
-  const Rendering* best = v.rendering.z.empty() ? &kept : &v.rendering;
+  const Rendering* best = &v.rendering;
   Eigen::Matrix3f R_best = v.det.X_SO.linear().cast<float>();
   Verified* winner = nullptr;
   double certainty = 1.0;
@@ -2076,8 +2082,7 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
     for (const auto& h : hypotheses) {
       bool merged = false;
       for (auto& c : clusters) {
-        if ((c.X.translation() - h.X_SO.translation()).norm() < t_thr &&
-            RotationAngle(c.X.linear(), h.X_SO.linear()) < r_thr) {
+        if (SamePose(c.X, h.X_SO, t_thr, r_thr)) {
           c.votes += h.votes;
           merged = true;
           break;
@@ -2309,9 +2314,8 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
         // Best first: once one is not Promising, none after it is.
         if (static_cast<int>(chosen.size()) > m.params.place_candidates || !Impl::Promising(look, places.back())) break;
         const Eigen::Isometry3f& Y = all_hypotheses[h].X_SO;
-        const bool seen = std::any_of(chosen.begin(), chosen.end(), [&](const Eigen::Isometry3f& C) {
-          return (C.translation() - Y.translation()).norm() < t_thr && RotationAngle(C.linear(), Y.linear()) < r_thr;
-        });
+        const bool seen = std::any_of(chosen.begin(), chosen.end(),
+                                      [&](const Eigen::Isometry3f& C) { return SamePose(C, Y, t_thr, r_thr); });
         if (seen) continue;
         chosen.push_back(Y);
         starts.push_back({searched.size() - 1, Y});
@@ -2320,7 +2324,7 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
     std::vector<Verified> tried(starts.size());
     OnTwoThreads(starts.size(), stop, [&](std::size_t t) { tried[t] = m.Try(view, starts[t].X, places[starts[t].place]); });
     std::size_t changed = 0;
-    std::vector<Eigen::Isometry3d> losers;  // The poses Contest replaced...
+    std::vector<Eigen::Isometry3f> losers;  // The poses Contest replaced...
     std::vector<std::size_t> replaced;      // ...at these detections.
     if (!stop.ShouldStop()) {
       std::size_t t = 0;
@@ -2329,7 +2333,7 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
         std::vector<Verified> here;
         for (; t < starts.size() && starts[t].place == k; ++t) here.push_back(std::move(tried[t]));
         Verified v{all_detections[i], std::move(all_explained[i]), std::move(all_renderings[i])};
-        const Eigen::Isometry3d lost = all_detections[i].X_SO;
+        const Eigen::Isometry3f lost = all_detections[i].X_SO.cast<float>();
         if (m.Contest(view, v, here)) {
           ++changed;
           losers.push_back(lost);
@@ -2346,10 +2350,9 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
     for (std::size_t j = 0; j < all_detections.size(); ++j) {
       if (std::find(replaced.begin(), replaced.end(), j) != replaced.end()) continue;
       Detection& d = all_detections[j];
-      const bool lost_already = std::any_of(losers.begin(), losers.end(), [&](const Eigen::Isometry3d& L) {
-        return (d.X_SO.translation() - L.translation()).norm() < t_thr &&
-               RotationAngle(d.X_SO.linear().cast<float>(), L.linear().cast<float>()) < r_thr;
-      });
+      const Eigen::Isometry3f X = d.X_SO.cast<float>();
+      const bool lost_already = std::any_of(losers.begin(), losers.end(),
+                                            [&](const Eigen::Isometry3f& L) { return SamePose(X, L, t_thr, r_thr); });
       if (lost_already) d.confidence = 0;
     }
     local_stats.turn_tests = searched.size();
