@@ -89,7 +89,7 @@ void RunOurs(benchmark::State& state, int part, int top) {
   for (auto _ : state) {
     for (const auto& image : d.images) {
       const auto t0 = std::chrono::steady_clock::now();
-      const auto detections = estimator.Detect({image.depth, image.K, {}, Eigen::Isometry3d::Identity()},
+      const auto detections = estimator.Detect({image.depth, image.K, {}, Eigen::Isometry3d::Identity(), image.p_CProjector},
                                                top > 0 ? top : Instances(image));
       ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       std::vector<datasets::PoseEstimate> estimates;

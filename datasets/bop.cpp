@@ -296,6 +296,7 @@ void WriteBopScene(const std::string& dir, const std::string& split, const BopSc
                    {"depth_scale", image.depth_scale_mm},
                    {"width", K.width},
                    {"height", K.height}};
+    if (image.p_CProjector) camera[key]["projector_t"] = Millimetres(*image.p_CProjector);
     Json gts = Json::array(), infos = Json::array();
     for (std::size_t g = 0; g < image.gt.size(); ++g) {
       gts.push_back({{"cam_R_m2c", RowMajor(image.gt[g].X_CO.linear())},
@@ -361,6 +362,10 @@ BopScene ReadBopScene(const std::string& dir, const std::string& split, int scen
       image.X_CW = PoseFrom(Numbers(c["cam_R_w2c"], 9, camera_path, where + ".cam_R_w2c"),
                             Numbers(Field(c, "cam_t_w2c", camera_path, where), 3, camera_path,
                                     where + ".cam_t_w2c"));
+    }
+    if (c.contains("projector_t")) {
+      const auto t = Numbers(c["projector_t"], 3, camera_path, where + ".projector_t");
+      image.p_CProjector = Eigen::Vector3d(t[0], t[1], t[2]) / 1000.0;
     }
     const fs::path depth_path = root / "depth" / (Id6(image.im_id) + ".png");
     const cv::Mat depth = cv::imread(depth_path.string(), cv::IMREAD_UNCHANGED);

@@ -7,7 +7,9 @@
 ///   DIR/camera.json                     fx, fy, cx, cy, width, height, depth_scale
 ///   DIR/models/obj_NNNNNN.ply           model in mm, ASCII, vertex normals
 ///   DIR/models/models_info.json         diameter, min_x.., size_x.. (mm), symmetries
-///   DIR/<split>/SSSSSS/scene_camera.json  cam_K, depth_scale, cam_R_w2c, cam_t_w2c (mm)
+///   DIR/<split>/SSSSSS/scene_camera.json  cam_K, depth_scale, cam_R_w2c, cam_t_w2c (mm);
+///                                       binpick's extension, when the sensor's projector is
+///                                       known: projector_t (mm, in the camera frame)
 ///   DIR/<split>/SSSSSS/scene_gt.json      cam_R_m2c (row-major), cam_t_m2c (mm), obj_id
 ///   DIR/<split>/SSSSSS/scene_gt_info.json bbox_obj, bbox_visib, px_count_*, visib_fract
 ///   DIR/<split>/SSSSSS/depth/IIIIII.png   16-bit, depth in mm = value * depth_scale
@@ -48,6 +50,9 @@ struct BopImage {
   geometry::PinholeIntrinsics K;
   double depth_scale_mm = 0.1;
   Eigen::Isometry3d X_CW = Eigen::Isometry3d::Identity();  ///< World in camera (w2c), m.
+  /// The structured-light projector in the camera frame, m, when known (binpick's extension,
+  /// scene_camera.json's projector_t in mm): what the sensor can measure depends on it.
+  std::optional<Eigen::Vector3d> p_CProjector;
   std::vector<BopGt> gt;
   std::vector<BopGtInfo> gt_info;
   geometry::DepthImage depth;                      ///< m, as stored (quantised to depth_scale).

@@ -179,6 +179,7 @@ SyntheticScene MakeScene(const geometry::TriangleMesh& part, const PartCollision
   // Normals are not part of a BOP dataset: skip them.
   sensor.Render(scene.camera, artefacts, scene.frame, RenderOutputs{false, true});
   scene.image = GroundTruth(sensor, scene.objects, scene.camera, scene.frame, options.obj_id);
+  if (artefacts.projector_shadow) scene.image.p_CProjector = scene.camera.p_SProjector;
   return scene;
 }
 

@@ -104,6 +104,11 @@ struct DepthFrame {
   /// it are ignored (R is the world when the region is a work command's area).
   std::optional<Eigen::AlignedBox3d> roi_R;
   Eigen::Isometry3d X_RS = Eigen::Isometry3d::Identity();
+  /// The sensor's structured-light projector (or ToF illuminator) in the sensor frame, m, when
+  /// known. A surface is measured only where the projector lights it, so with it a pose that
+  /// claims a lit surface where nothing was measured is contradicted there (the twin test's
+  /// and the place search's evidence); without it an unmeasured pixel says nothing.
+  std::optional<Eigen::Vector3d> projector_S;
 };
 
 /// Where the time of one Detect call went (for reports and benchmarks).

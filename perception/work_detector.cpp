@@ -120,6 +120,7 @@ spec::WorkRecognitionResultList ModelBasedWorkDetector::Recognize(const spec::Wo
   DepthFrame input;
   input.depth = frame.depth;
   input.K = frame.K;
+  input.projector_S = frame.projector_S;
   // The area is a box in the world: test each scene point in world coordinates.
   input.roi_R = Eigen::AlignedBox3d(spec::ToVector3(request.area.start), spec::ToVector3(request.area.end));
   input.X_RS = frame.X_WS;

@@ -26,6 +26,8 @@ struct StampedDepthFrame {
   geometry::PinholeIntrinsics K;
   Eigen::Isometry3d X_WS = Eigen::Isometry3d::Identity();  ///< Sensor in the world (cell), m.
   std::chrono::system_clock::time_point stamp;            ///< When it was measured.
+  /// The sensor's projector in the sensor frame, m, when known (DepthFrame::projector_S).
+  std::optional<Eigen::Vector3d> projector_S;
 };
 
 /// Where frames come from: a real sensor's driver, the simulated cell, a file.

@@ -168,7 +168,8 @@ int RunEval(const EvalArgs& args) {
               slot = std::make_unique<perception::ModelBasedWorkDetector>(db, image_source, options);
             }
             perception::ModelBasedWorkDetector& detector = *slot;
-            image_source.set_frame({image.depth, image.K, image.X_CW.inverse(), std::chrono::system_clock::now()});
+            image_source.set_frame({image.depth, image.K, image.X_CW.inverse(), std::chrono::system_clock::now(),
+                                    image.p_CProjector});
             const Eigen::Isometry3d X_WS = image_source.frame().X_WS;
             spec::WorkRecognitionRequest request;
             request.work_command_id = 1;
@@ -204,6 +205,7 @@ int RunEval(const EvalArgs& args) {
             perception::DepthFrame frame;
             frame.depth = image.depth;
             frame.K = image.K;
+            frame.projector_S = image.p_CProjector;
             const auto t0 = std::chrono::steady_clock::now();
             const auto detections = db.Estimator(static_cast<spec::WorkTypeId>(info.obj_id)).Detect(frame, top);
             const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -77,6 +77,7 @@ Input ReadInput(const DetectArgs& args) {
     in.frame.depth = image.depth;
     in.frame.K = image.K;
     in.frame.X_WS = image.X_CW.inverse();
+    in.frame.projector_S = image.p_CProjector;
     in.frame.stamp = std::chrono::system_clock::now();
     in.description = args.bop + " scene " + std::to_string(args.scene) + " image " + std::to_string(args.image);
     if (const auto scenery = datasets::ReadBopScenery(args.bop)) {

@@ -45,6 +45,10 @@ void ExpectSameImage(const BopImage& a, const BopImage& b) {
   EXPECT_EQ(a.K.K(), b.K.K());
   EXPECT_EQ(a.depth_scale_mm, b.depth_scale_mm);
   EXPECT_TRUE(a.X_CW.isApprox(b.X_CW, 1e-15));
+  ASSERT_EQ(a.p_CProjector.has_value(), b.p_CProjector.has_value());
+  if (a.p_CProjector) {
+    EXPECT_LT((*a.p_CProjector - *b.p_CProjector).norm(), 1e-15);
+  }
   EXPECT_EQ(a.depth.depth, b.depth.depth);
   ASSERT_EQ(a.gt.size(), b.gt.size());
   for (std::size_t g = 0; g < a.gt.size(); ++g) {
@@ -74,6 +78,9 @@ TEST(Bop, GeneratedDatasetRoundTripsExactly) {
   const SyntheticScene scene0 = MakeScene(part, MakeCollisionModel(part), options, 0);
   const BopScene read0 = ReadBopScene(dir, "test", 0);
   ASSERT_EQ(read0.images.size(), 1u);
+  // The sensor's projector goes with each image (its shadows are in the depth).
+  ASSERT_TRUE(read0.images[0].p_CProjector.has_value());
+  EXPECT_TRUE(read0.images[0].p_CProjector->isApprox(scene0.camera.p_SProjector, 1e-12));
   ExpectSameImage(scene0.image, read0.images[0]);
   // Written again from what was read, the files are byte for byte the same.
   const std::string again = Dir("b");
@@ -210,6 +217,23 @@ TEST(Bop, BadFilesNameFileAndField) {
         << e.what();
   }
   EXPECT_THROW(ListBopScenes(dir, "train"), geometry::GeometryError);
+  // A projector that is not three numbers is named, not read as none.
+  const std::string good = Dir("projector");
+  GenerateOptions options = SmallOptions(good);
+  options.scenes = 1;
+  GenerateDataset(options);
+  const fs::path camera = fs::path(good) / "test/000000/scene_camera.json";
+  std::string text = Slurp(camera);
+  const std::size_t at = text.find("\"projector_t\"");
+  ASSERT_NE(at, std::string::npos) << text;
+  text.replace(at, text.find(']', at) - at + 1, R"("projector_t": [75.0, 0.0])");
+  std::ofstream(camera) << text;
+  try {
+    ReadBopScene(good, "test", 0);
+    FAIL();
+  } catch (const geometry::GeometryError& e) {
+    EXPECT_NE(std::string(e.what()).find("image 0.projector_t: expected 3 numbers"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -40,7 +40,7 @@ datasets::EvaluationSummary DetectBins(const std::string& part_name, std::uint64
   for (int s = 0; s < bins; ++s) {
     const datasets::SyntheticScene scene = datasets::MakeScene(part, model, options, s);
     const auto detections =
-        estimator.Detect({scene.image.depth, scene.image.K, {}, Eigen::Isometry3d::Identity()},
+        estimator.Detect({scene.image.depth, scene.image.K, {}, Eigen::Isometry3d::Identity(), scene.image.p_CProjector},
                          every_part ? static_cast<int>(scene.image.gt.size()) : 10);
     EXPECT_TRUE(std::is_sorted(detections.begin(), detections.end(),
                                [](const Detection& a, const Detection& b) { return a.confidence > b.confidence; }))

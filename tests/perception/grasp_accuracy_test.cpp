@@ -48,7 +48,7 @@ datasets::GraspSummary GraspBins(const std::string& part_name, std::uint64_t see
   datasets::GraspScorer scorer(mesh);
   for (int s = 0; s < kBinsPerPart; ++s) {
     datasets::SyntheticScene scene = datasets::MakeScene(*mesh, model, options, s);
-    source.set_frame({scene.image.depth, scene.image.K, scene.camera.X_WS, {}});
+    source.set_frame({scene.image.depth, scene.image.K, scene.camera.X_WS, {}, scene.image.p_CProjector});
     const auto results = detector.Recognize(request, {});
     std::vector<datasets::OfferedGrasp> offered;
     for (std::size_t k = 0; k < results.works.size(); ++k) {

@@ -27,7 +27,8 @@ TEST(MilkRealData, MilkCartonFoundWithinFiveMillimetres) {
   const WorkType milk = MakeWorkTypeFromCloud(1, "milk", kDir + "milk.pcd", geometry::LengthUnit::kMetre);
   const PoseEstimator estimator(milk.model_cloud);
   const geometry::DepthView view = geometry::DepthViewOfCloud(geometry::ReadCloud(kDir + "milk_cartoon_all_small_clorox.pcd"));
-  const auto detections = estimator.Detect({view.depth, view.K, {}, Eigen::Isometry3d::Identity()}, 3);
+  // A Kinect's projector is not given with the PCL scene: none.
+  const auto detections = estimator.Detect({view.depth, view.K, {}, Eigen::Isometry3d::Identity(), std::nullopt}, 3);
   ASSERT_FALSE(detections.empty());
   // The largest displacement of any model point from its true place (the identity).
   double worst = 0;
