@@ -135,7 +135,19 @@ struct SceneView {
   const std::vector<OrientedPoint>* fine;  // The ICP cloud...
   const SpatialHash* fine_hash;            // ...and its index.
   float band;                              // Verification inlier band, m.
+  float nearest;                           // Nearest measured depth, m (Nearest).
 };
+
+// The nearest measured depth of the frame, m; 0 without a projector (only Lit, which needs
+// one, asks) or a measurement.
+float Nearest(const DepthFrame& frame) {
+  if (!frame.projector_S) return 0.0f;
+  float nearest = std::numeric_limits<float>::infinity();
+  for (const float d : frame.depth.depth) {
+    if (d > 0 && d < nearest) nearest = d;
+  }
+  return std::isfinite(nearest) ? nearest : 0.0f;
+}
 
 // The model's depth over its image bounding box [u0, u1) x [v0, v1) (Impl::Render).
 struct Rendering {
@@ -420,8 +432,16 @@ struct PoseEstimator::Impl {
     return Verify(s, X, Render(X, s.frame->K), votes);
   }
   // Evidence for poses A and B (their renderings) where they differ: +1 a pixel where the
-  // measured depth agrees with the pose, -1 where it is seen through it.
+  // measured depth agrees with the pose, -1 where it is seen through it, and, when the frame
+  // knows its projector, -1 where nothing was measured though the pose's surface there would
+  // have been (Lit).
   [[nodiscard]] std::pair<int, int> TwinEvidence(const SceneView& s, const Rendering& A, const Rendering& B) const;
+  // Whether the sensor would have measured the surface rendering `r` shows at pixel (u, v) (in
+  // its interior, where it is smooth): seen within kMaxIncidence of its normal, facing the
+  // projector, and with nothing between it and the projector, neither what was measured (each
+  // measured pixel taken as the top of a solid, as over a bin) nor the model itself. False
+  // without a projector, and wherever it cannot tell.
+  [[nodiscard]] bool Lit(const SceneView& s, const Rendering& r, int u, int v) const;
   // Whether pose B (rendering `b`) rather than A (`a`) is the part, by TwinEvidence; `certainty`
   // is how clear the decision is: 1 from a margin of one half down to 0.5 for a tie.
   [[nodiscard]] bool PreferSecond(const SceneView& s, const Rendering& a, const Rendering& b, double& certainty) const;
@@ -1715,6 +1735,66 @@ Verified PoseEstimator::Impl::Verify(const SceneView& s, const Eigen::Isometry3f
   return out;
 }
 
+bool PoseEstimator::Impl::Lit(const SceneView& s, const Rendering& r, int u, int v) const {
+  const DepthFrame& frame = *s.frame;
+  if (!frame.projector_S) return false;
+  const geometry::PinholeIntrinsics& K = frame.K;
+  const int bw = r.u1 - r.u0;
+  const auto z_at = [&](int uu, int vv) {
+    return (uu >= r.u0 && vv >= r.v0 && uu < r.u1 && vv < r.v1)
+               ? r.z[static_cast<std::size_t>(vv - r.v0) * bw + (uu - r.u0)]
+               : std::numeric_limits<float>::infinity();
+  };
+  const float z = z_at(u, v);
+  const float band = s.band;
+  // Planar here, two pixels each way (so not at the outline, a crease, a step or a facet's
+  // edge, where the sensor loses surfaces a pixel's normal cannot tell of), and its normal
+  // from those pixels.
+  constexpr int kHalf = 2;
+  const float zl = z_at(u - kHalf, v), zr = z_at(u + kHalf, v), zu = z_at(u, v - kHalf), zd = z_at(u, v + kHalf);
+  for (const float n : {zl, zr, zu, zd, z_at(u - 1, v), z_at(u + 1, v), z_at(u, v - 1), z_at(u, v + 1)}) {
+    if (!std::isfinite(n) || std::abs(n - z) > band) return false;
+  }
+  constexpr float kFlat = 0.0005f;  // m: second difference over the two pixels each way.
+  if (std::abs(zl + zr - 2 * z) > kFlat || std::abs(zu + zd - 2 * z) > kFlat) return false;
+  const Eigen::Vector3d p = K.Unproject(u, v, z);
+  const Eigen::Vector3d dx = K.Unproject(u + kHalf, v, zr) - K.Unproject(u - kHalf, v, zl);
+  const Eigen::Vector3d dy = K.Unproject(u, v + kHalf, zd) - K.Unproject(u, v - kHalf, zu);
+  Eigen::Vector3d n = dx.cross(dy);
+  if (!(n.norm() > 0)) return false;
+  n.normalize();
+  if (n.dot(p) > 0) n = -n;
+  // Sensors lose surfaces seen at a slant (the synthetic one beyond 75 degrees): well within.
+  constexpr double kMaxIncidence = 60.0 * M_PI / 180.0;
+  if (-n.dot(p.normalized()) < std::cos(kMaxIncidence)) return false;
+  const Eigen::Vector3d L = *frame.projector_S - p;
+  if (n.dot(L.normalized()) < std::cos(kMaxIncidence)) return false;
+  // Along the ray to the projector, two pixels at a time in the image (an occluder narrower than
+  // that is a speck), until it is nearer the camera than anything measured.
+  double t = 0;
+  for (int step = 0; step < 1024; ++step) {
+    const Eigen::Vector3d q = p + t * L;
+    // Advance about two pixels: the image speed of q along the ray.
+    const double du = K.fx * (L.x() * q.z() - q.x() * L.z()) / (q.z() * q.z());
+    const double dv = K.fy * (L.y() * q.z() - q.y() * L.z()) / (q.z() * q.z());
+    const double speed = std::max(std::abs(du), std::abs(dv));
+    if (!(speed > 1e-6)) return false;
+    t += 2.0 / speed;
+    if (t >= 1.0) return true;
+    const Eigen::Vector3d w = p + t * L;
+    if (w.z() < s.nearest - band) return true;
+    const Eigen::Vector2d uv = K.Project(w);
+    const int iu = static_cast<int>(std::lround(uv.x())), iv = static_cast<int>(std::lround(uv.y()));
+    if (iu < 0 || iv < 0 || iu >= K.width || iv >= K.height) return false;  // Cannot tell.
+    const float d = frame.depth.at(iu, iv);
+    const float tol = band;
+    if (d > 0 && std::isfinite(d) && d < w.z() - tol) return false;
+    const float m = z_at(iu, iv);
+    if (std::isfinite(m) && m < w.z() - tol) return false;
+  }
+  return false;
+}
+
 std::pair<int, int> PoseEstimator::Impl::TwinEvidence(const SceneView& s, const Rendering& A, const Rendering& B) const {
   const DepthFrame& frame = *s.frame;
   const float band = s.band;
@@ -1732,7 +1812,12 @@ std::pair<int, int> PoseEstimator::Impl::TwinEvidence(const SceneView& s, const 
       if (!std::isfinite(a) && !std::isfinite(b)) continue;
       if (std::isfinite(a) && std::isfinite(b) && std::abs(a - b) <= band) continue;
       const float d = frame.depth.at(u, v);
-      if (!(d > 0) || !std::isfinite(d)) continue;
+      if (!(d > 0) || !std::isfinite(d)) {
+        // Unmeasured: against a pose whose surface here the sensor would have measured.
+        if (std::isfinite(a) && Lit(s, A, u, v)) --score_a;
+        if (std::isfinite(b) && Lit(s, B, u, v)) --score_b;
+        continue;
+      }
       const auto agrees = [&](float z) { return !std::isfinite(z) ? 0 : std::abs(d - z) <= band ? 1 : d > z + band ? -1 : 0; };
       score_a += agrees(a);
       score_b += agrees(b);
@@ -1867,6 +1952,9 @@ void CheckFrame(const DepthFrame& frame) {
       frame.depth.depth.size() != static_cast<std::size_t>(frame.K.width) * frame.K.height) {
     throw GeometryError("pose estimation: depth image and intrinsics differ in size");
   }
+  if (frame.projector_S && !frame.projector_S->allFinite()) {
+    throw GeometryError("pose estimation: the projector position is not finite");
+  }
 }
 
 }  // namespace
@@ -1877,7 +1965,7 @@ Detection PoseEstimator::Evaluate(const DepthFrame& frame, const Eigen::Isometry
   if (!X_SO.matrix().allFinite()) throw GeometryError("pose estimation: the pose to evaluate is not finite");
   const std::vector<OrientedPoint> fine = VoxelDownsample(m.ScenePoints(frame), m.FineVoxel());
   const SpatialHash fine_hash = m.FineIndex(fine);
-  const SceneView view{&frame, &fine, &fine_hash, m.Band()};
+  const SceneView view{&frame, &fine, &fine_hash, m.Band(), Nearest(frame)};
   const Eigen::Isometry3f X = X_SO.cast<float>();
   if (!refine) return m.Verify(view, X, 0).det;
   Verified v = m.RefineAndVerify(view, X, 0);
@@ -1940,7 +2028,7 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
   const SpatialHash scene_hash(Positions(scene), diameter / 2);
   const SpatialHash boundary_hash(Positions(boundary), diameter / 2);
   fine_ready.get();
-  const SceneView view{&frame, &fine, &*fine_hash, m.Band()};
+  const SceneView view{&frame, &fine, &*fine_hash, m.Band(), Nearest(frame)};
   local_stats.prepare_ms = ms();
   // A feature that more model pairs share than there are model points (two perpendicular faces
   // of a box, seen from anywhere on them) says little about where on the model a reference

@@ -213,7 +213,7 @@ TEST(PoseEstimation, AFaceOnPartIsFoundByItsOutline) {
       {std::make_shared<geometry::TriangleMesh>(box), X_WO, 0}};
   const datasets::Camera camera = datasets::CameraAbove(datasets::CameraPreset("vga"), 0.6);
   const DepthFrame frame{datasets::DepthSensor(scene).Render(camera, datasets::SensorArtefacts::Typical(4)).depth,
-                         camera.K, {}, Eigen::Isometry3d::Identity()};
+                         camera.K, {}, Eigen::Isometry3d::Identity(), camera.p_SProjector};
   const Eigen::Isometry3d X_SO = camera.X_WS.inverse() * X_WO;
   // The box's own symmetries: half turns about its axes.
   std::vector<Eigen::Isometry3d> symmetries{Eigen::Isometry3d::Identity()};
@@ -340,7 +340,7 @@ TEST(PoseEstimation, PartsStandingOnEndAreFoundByTheirFace) {
   options.seed = 6025;
   const geometry::TriangleMesh part = geometry::LoadMesh(kPart, options.unit);
   const datasets::SyntheticScene scene = datasets::MakeScene(part, datasets::MakeCollisionModel(part), options, 6);
-  const DepthFrame frame{scene.image.depth, scene.image.K, {}, Eigen::Isometry3d::Identity()};
+  const DepthFrame frame{scene.image.depth, scene.image.K, {}, Eigen::Isometry3d::Identity(), scene.image.p_CProjector};
   const int asked = static_cast<int>(scene.image.gt.size());
   PoseEstimationParams no_faces;
   no_faces.face_starts_per_result = 0;
@@ -387,6 +387,18 @@ TEST(PoseEstimation, BadOrEmptyInputNeverCrashes) {
   DepthFrame wrong = s.frame;
   wrong.K.width = 320;
   EXPECT_THROW((void)estimator.Detect(wrong, 5), geometry::GeometryError);
+  DepthFrame projector = s.frame;
+  projector.projector_S = Eigen::Vector3d(0.075, std::numeric_limits<double>::quiet_NaN(), 0);
+  try {
+    (void)estimator.Detect(projector, 5);
+    FAIL() << "a NaN projector was taken";
+  } catch (const geometry::GeometryError& e) {
+    EXPECT_NE(std::string(e.what()).find("projector position is not finite"), std::string::npos) << e.what();
+  }
+  // With a projector, a frame of nothing but NaN or nothing at all is still no part.
+  nan.projector_S = empty.projector_S = Eigen::Vector3d(0.075, 0, 0);
+  EXPECT_TRUE(estimator.Detect(nan, 5).empty());
+  EXPECT_TRUE(estimator.Detect(empty, 5).empty());
   EXPECT_TRUE(estimator.Detect(s.frame, 0).empty());
   PoseEstimationParams bad;
   bad.sampling_ratio = 0;
@@ -410,7 +422,7 @@ TEST(PoseEstimation, AModelTheBinDoesNotHoldGetsNoConfidentPose) {
   options.seed = 5151;
   const geometry::TriangleMesh obj04 = geometry::LoadMesh(options.part_path, options.unit);
   const datasets::SyntheticScene scene = datasets::MakeScene(obj04, datasets::MakeCollisionModel(obj04), options, 0);
-  const DepthFrame frame{scene.image.depth, scene.image.K, {}, Eigen::Isometry3d::Identity()};
+  const DepthFrame frame{scene.image.depth, scene.image.K, {}, Eigen::Isometry3d::Identity(), scene.image.p_CProjector};
   const auto right = PoseEstimator(obj04).Detect(frame, 5);
   ASSERT_FALSE(right.empty());
   EXPECT_GT(right.front().confidence, 0.9);
