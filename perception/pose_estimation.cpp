@@ -53,6 +53,7 @@ void PoseEstimationParams::Validate() const {
   if (place_candidates < 0) bad("place_candidates must be >= 0");
   if (face_starts_per_result < 0) bad("face_starts_per_result must be >= 0");
   if (outline_iterations < 0) bad("outline_iterations must be >= 0");
+  if (settle_iterations < 0) bad("settle_iterations must be >= 0");
   if (model_samples < 100) bad("model_samples must be at least 100");
 }
 
@@ -410,6 +411,12 @@ struct PoseEstimator::Impl {
 
   // Point-to-plane ICP from X against the fine scene, `iterations` steps at most.
   [[nodiscard]] Eigen::Isometry3f Icp(const SceneView& s, Eigen::Isometry3f X, int iterations) const;
+  // settle_iterations more ICP steps at the final radius with twice the model points of Icp's second half
+  // (every 4th dense sample), for the poses the twin test and the place search decide between:
+  // Icp leaves a face-on part loose across the line of sight by up to a few millimetres, and
+  // the evidence where two renderings differ then measures the bands along their outlines
+  // rather than what tells them apart.
+  [[nodiscard]] Eigen::Isometry3f Settle(const SceneView& s, Eigen::Isometry3f X) const;
   // One step's point-to-plane terms at X (every stride-th dense sample, correspondences within
   // radius) added to the normal equations A x = b; the pairs found.
   int AddPlaneTerms(const SceneView& s, const Eigen::Isometry3f& X, float radius, std::size_t stride,
@@ -1050,7 +1057,7 @@ std::uint64_t HashParams(std::uint64_t h, const PoseEstimationParams& p) {
   }
   for (int x : {p.reference_stride, p.max_peaks_per_reference, p.clusters_to_refine, p.clusters_per_place, p.clusters_per_result,
                 p.icp_iterations, p.model_samples, p.extra_passes, p.place_candidates, p.outline_iterations,
-                p.face_starts_per_result}) {
+                p.face_starts_per_result, p.settle_iterations}) {
     h = Fnv(h, &x, sizeof x);
   }
   return h;
@@ -1483,6 +1490,16 @@ bool Step(const Eigen::Matrix<double, 6, 6>& A, const Eigen::Matrix<double, 6, 1
 
 }  // namespace
 
+Eigen::Isometry3f PoseEstimator::Impl::Settle(const SceneView& s, Eigen::Isometry3f X) const {
+  constexpr std::size_t kStride = 4;
+  for (int it = 0; it < params.settle_iterations; ++it) {
+    Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
+    if (AddPlaneTerms(s, X, 0.5f * voxel, kStride, A, b) < 12 || !Step(A, b, X)) break;
+  }
+  return X;
+}
+
 Eigen::Isometry3f PoseEstimator::Impl::Icp(const SceneView& s, Eigen::Isometry3f X, int iterations) const {
   for (int it = 0; it < iterations; ++it) {
     const float radius = std::max(0.5f * voxel, 2.0f * voxel * (1.0f - static_cast<float>(it) / iterations));
@@ -1865,8 +1882,10 @@ Verified PoseEstimator::Impl::Try(const SceneView& s, const Eigen::Isometry3f& X
       Look(*s.frame, X, s.band) < kAfter * place.look_band) {
     return {};
   }
-  Rendering r = Render(X, s.frame->K);
-  Verified v = Verify(s, X, r, 0);
+  // Past the screens: settled before the contest judges it.
+  const Eigen::Isometry3f Y = Settle(s, X);
+  Rendering r = Render(Y, s.frame->K);
+  Verified v = Verify(s, Y, r, 0);
   v.rendering = std::move(r);
   return v;
 }
@@ -1914,7 +1933,9 @@ bool PoseEstimator::Impl::Contest(const SceneView& s, Verified& v, std::vector<V
 
 Verified PoseEstimator::Impl::RefineAndVerify(const SceneView& s, const Eigen::Isometry3f& X0, int votes) const {
   const Impl& m = *this;
-  const Eigen::Isometry3f X = Icp(s, X0, m.params.icp_iterations);
+  Eigen::Isometry3f X = Icp(s, X0, m.params.icp_iterations);
+  // A pose the twin test will judge is settled first, as its twin is.
+  if (!m.twins.empty()) X = Settle(s, X);
   // Each pose is rendered once, for its verification and its twin evidence.
   Rendering rendering = Render(X, s.frame->K);
   Verified best = Verify(s, X, rendering, votes);
@@ -1923,7 +1944,7 @@ Verified PoseEstimator::Impl::RefineAndVerify(const SceneView& s, const Eigen::I
   for (const Eigen::Isometry3f& S : m.twins) {
     // A pose this poorly confirmed is not reported whichever twin it is.
     if (best.det.confidence < 0.3) break;
-    const Eigen::Isometry3f X_twin = Icp(s, X_best * S, 4);
+    const Eigen::Isometry3f X_twin = Settle(s, Icp(s, X_best * S, 4));
     Rendering twin = Render(X_twin, s.frame->K);
     double clear = 1.0;
     if (PreferSecond(s, rendering, twin, clear)) {

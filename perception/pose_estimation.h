@@ -74,6 +74,9 @@ struct PoseEstimationParams {
   /// Outline alignment of each reported pose: steps of point-to-plane together with the
   /// rendered outline matched to the measured one (0: none).
   int outline_iterations = 3;
+  /// ICP steps more, at the final radius and with every 4th dense sample, for the poses the
+  /// twin test and the place search decide between (0: none).
+  int settle_iterations = 3;
   int model_samples = 12000;       ///< Surface samples for verification (1 in 16, then 1 in 8, for ICP).
   void Validate() const;
 };

@@ -151,7 +151,7 @@ void ReadDetection(const json& j, const std::string& file, const std::string& pa
   CheckKeys(j, file, path, {"sampling_ratio", "angle_step_deg", "scene_sampling_factor", "reference_stride",
                             "max_peaks_per_reference", "cluster_translation_ratio", "cluster_rotation_deg",
                             "clusters_to_refine", "clusters_per_result", "clusters_per_place", "icp_iterations", "inlier_ratio", "inlier_min_m", "nms_ratio", "max_shared_surface", "extra_passes", "found_confidence",
-                            "boundary_jump_ratio", "common_feature_ratio", "turn_test_confidence", "place_candidates", "face_starts_per_result", "outline_iterations", "model_samples"});
+                            "boundary_jump_ratio", "common_feature_ratio", "turn_test_confidence", "place_candidates", "face_starts_per_result", "outline_iterations", "settle_iterations", "model_samples"});
   const auto real = [&](const char* key, double& field) {
     if (j.contains(key)) field = Number(j[key], file, path + "." + key);
   };
@@ -182,6 +182,7 @@ void ReadDetection(const json& j, const std::string& file, const std::string& pa
   integer("place_candidates", p.place_candidates);
   integer("face_starts_per_result", p.face_starts_per_result);
   integer("outline_iterations", p.outline_iterations);
+  integer("settle_iterations", p.settle_iterations);
   try {
     p.Validate();
   } catch (const geometry::GeometryError& e) {

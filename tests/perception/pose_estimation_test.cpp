@@ -301,12 +301,17 @@ TEST(PoseEstimation, APoseInAWrongTurnOfTheBoxIsTurnedBack) {
 // The outline alignment (outline_iterations) pins what the faces leave loose. From poses moved
 // across the line of sight and turned about it, Evaluate refines with ICP and then aligns the
 // rendered outline to the measured one: it ends nearer the truth than ICP alone, on average
-// and in the worst case, and no less well confirmed.
+// and in the worst case, and no less well confirmed. The settling steps (settle_iterations,
+// denser ICP for the poses the twin test judges) pin it too; each is measured alone here.
 TEST(PoseEstimation, TheOutlineAlignsAPoseAcrossTheLineOfSight) {
   const OnePartScene s = MakeOnePart(true);
-  const PoseEstimator estimator(s.part);
-  const PoseEstimator without = EstimatorWith(s, [](PoseEstimationParams& p) { p.outline_iterations = 0; });
-  double sum_with = 0, sum_without = 0, worst_with = 0, worst_without = 0;
+  const PoseEstimator estimator = EstimatorWith(s, [](PoseEstimationParams& p) { p.settle_iterations = 0; });
+  const PoseEstimator without = EstimatorWith(s, [](PoseEstimationParams& p) {
+    p.outline_iterations = 0;
+    p.settle_iterations = 0;
+  });
+  const PoseEstimator settled = EstimatorWith(s, [](PoseEstimationParams& p) { p.outline_iterations = 0; });
+  double sum_with = 0, sum_without = 0, sum_settled = 0, worst_with = 0, worst_without = 0;
   int n = 0;
   for (int k = 0; k < 8; ++k) {
     const double a = k * M_PI / 4;
@@ -318,14 +323,16 @@ TEST(PoseEstimation, TheOutlineAlignsAPoseAcrossTheLineOfSight) {
     EXPECT_GE(with.surface * with.outline, plain.surface * plain.outline - 1e-9) << "start " << k;
     sum_with += Error(s, with.X_SO);
     sum_without += Error(s, plain.X_SO);
+    sum_settled += Error(s, settled.Evaluate(s.frame, X).X_SO);
     worst_with = std::max(worst_with, Error(s, with.X_SO));
     worst_without = std::max(worst_without, Error(s, plain.X_SO));
     ++n;
   }
-  std::printf("mean error %.3f mm with the outline, %.3f without; worst %.3f, %.3f\n", 1e3 * sum_with / n,
-              1e3 * sum_without / n, 1e3 * worst_with, 1e3 * worst_without);
+  std::printf("mean error %.3f mm with the outline, %.3f without, %.3f settled; worst %.3f, %.3f\n",
+              1e3 * sum_with / n, 1e3 * sum_without / n, 1e3 * sum_settled / n, 1e3 * worst_with, 1e3 * worst_without);
   EXPECT_LT(sum_with, 0.8 * sum_without);
   EXPECT_LT(worst_with, worst_without);
+  EXPECT_LT(sum_settled, 0.8 * sum_without);
 }
 
 // A box-like part standing on end shows the camera one face (obj_25's end: 36 x 29 mm of

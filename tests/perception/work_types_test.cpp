@@ -127,7 +127,7 @@ TEST(WorkTypes, DetectionParametersFromJsonText) {
   base.icp_iterations = 5;
   const PoseEstimationParams p = DetectionParamsFromJsonText(
       R"({"extra_passes": 2, "found_confidence": 0.3, "boundary_jump_ratio": 0, "common_feature_ratio": 2.5,)"
-      R"("turn_test_confidence": 0.8, "place_candidates": 4, "face_starts_per_result": 1, "outline_iterations": 0})",
+      R"("turn_test_confidence": 0.8, "place_candidates": 4, "face_starts_per_result": 1, "outline_iterations": 0, "settle_iterations": 2})",
       "--detection",
       base);
   EXPECT_EQ(p.extra_passes, 2);
@@ -138,6 +138,7 @@ TEST(WorkTypes, DetectionParametersFromJsonText) {
   EXPECT_EQ(p.place_candidates, 4);
   EXPECT_EQ(p.face_starts_per_result, 1);
   EXPECT_EQ(p.outline_iterations, 0);
+  EXPECT_EQ(p.settle_iterations, 2);
   EXPECT_EQ(p.icp_iterations, 5);  // The rest are the base's.
   const auto error = [](const std::string& text) {
     try {
@@ -158,6 +159,7 @@ TEST(WorkTypes, DetectionParametersFromJsonText) {
   EXPECT_NE(error(R"({"place_candidates": 2.5})").find("must be an integer"), std::string::npos);
   EXPECT_NE(error(R"({"face_starts_per_result": -1})").find("face_starts_per_result must be >= 0"), std::string::npos);
   EXPECT_NE(error(R"({"outline_iterations": -1})").find("outline_iterations must be >= 0"), std::string::npos);
+  EXPECT_NE(error(R"({"settle_iterations": -1})").find("settle_iterations must be >= 0"), std::string::npos);
   EXPECT_NE(error("[1, 2]").find("must be an object"), std::string::npos);
 }
 
