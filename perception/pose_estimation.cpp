@@ -1194,6 +1194,7 @@ namespace {
 struct Hypothesis {
   Eigen::Isometry3f X_SO;
   int votes;
+  std::uint32_t order;  // Reference x peaks + peak: the same order whichever thread voted.
 };
 
 // Normals of an organised depth image from central differences `step` pixels apart, facing
@@ -2155,12 +2156,13 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
           }
           std::fill(a, a + n_alpha, 0);
         }
+        std::uint32_t rank = 0;
         for (const auto& [votes, cell] : peaks) {
           if (votes < 3) break;
           const std::size_t mr = cell / n_alpha;
           const float alpha = (static_cast<float>(cell % n_alpha) + 0.5f) * m.angle_step - static_cast<float>(M_PI);
           const Eigen::Isometry3f X = Ts.inverse() * Eigen::AngleAxisf(alpha, Eigen::Vector3f::UnitX()) * m.model_frames[mr];
-          local.push_back({X, votes});
+          local.push_back({X, votes, static_cast<std::uint32_t>(r * max_peaks) + rank++});
         }
       }
       std::lock_guard<std::mutex> lock(mutex);
@@ -2171,6 +2173,11 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
       vote();
       second.join();
     }
+    // The two threads took the references in whatever order they came: put the hypotheses back
+    // in the references' order, so that ties (in the clustering, in the place search's looks)
+    // fall the same way in every run.
+    std::sort(hypotheses.begin(), hypotheses.end(),
+              [](const Hypothesis& a, const Hypothesis& b) { return a.order < b.order; });
     local_stats.references += references.size();
     local_stats.hypotheses += hypotheses.size();
     all_hypotheses.insert(all_hypotheses.end(), hypotheses.begin(), hypotheses.end());
@@ -2179,7 +2186,8 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
     // ---- Pose clustering (greedy, strongest first).
     std::sort(hypotheses.begin(), hypotheses.end(), [](const Hypothesis& a, const Hypothesis& b) {
       if (a.votes != b.votes) return a.votes > b.votes;
-      return a.X_SO.translation().x() < b.X_SO.translation().x();
+      if (a.X_SO.translation().x() != b.X_SO.translation().x()) return a.X_SO.translation().x() < b.X_SO.translation().x();
+      return a.order < b.order;
     });
     struct Cluster {
       Eigen::Isometry3f X;

@@ -373,6 +373,29 @@ TEST(PoseEstimation, PartsStandingOnEndAreFoundByTheirFace) {
   EXPECT_GE(found_with, found_without + 2);
 }
 
+// Voting runs on two threads that take the references as they come; the detections must not
+// depend on which thread took which (a full bin, every part asked: every step runs).
+TEST(PoseEstimation, TheSameFrameGivesTheSameDetectionsEveryRun) {
+  datasets::GenerateOptions options;
+  options.part_path = kPart;
+  options.seed = 6025;
+  const geometry::TriangleMesh part = geometry::LoadMesh(kPart, options.unit);
+  const datasets::SyntheticScene scene = datasets::MakeScene(part, datasets::MakeCollisionModel(part), options, 1);
+  const DepthFrame frame{scene.image.depth, scene.image.K, {}, Eigen::Isometry3d::Identity(), scene.image.p_CProjector};
+  const PoseEstimator estimator(part);
+  const int asked = static_cast<int>(scene.image.gt.size());
+  const std::vector<Detection> first = estimator.Detect(frame, asked);
+  ASSERT_FALSE(first.empty());
+  for (int run = 0; run < 3; ++run) {
+    const std::vector<Detection> again = estimator.Detect(frame, asked);
+    ASSERT_EQ(again.size(), first.size()) << "run " << run;
+    for (std::size_t k = 0; k < first.size(); ++k) {
+      EXPECT_EQ(again[k].X_SO.matrix(), first[k].X_SO.matrix()) << "run " << run << ", detection " << k;
+      EXPECT_EQ(again[k].confidence, first[k].confidence) << "run " << run << ", detection " << k;
+    }
+  }
+}
+
 TEST(PoseEstimation, NoConfidentPoseWhereThereIsNoPart) {
   const OnePartScene s = MakeOnePart(true, /*with_part=*/false);
   const PoseEstimator estimator(s.part);
