@@ -1,5 +1,7 @@
 // `binpick detect`: work detection alone, on a cloud file or one image of a BOP dataset.
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -36,6 +38,7 @@ struct DetectArgs {
   int scene = -1;
   int image = -1;
   std::vector<double> area;
+  std::vector<double> projector;
   int top = 10;
   double min_confidence = 0.15;
   bool json = false;
@@ -152,10 +155,19 @@ int RunDetect(const DetectArgs& args) {
     std::cerr << me << ": --top must be at least 1\n";
     return kExitBadInput;
   }
+  if (!args.projector.empty() &&
+      (args.projector.size() != 3 || !std::all_of(args.projector.begin(), args.projector.end(),
+                                                  [](double x) { return std::isfinite(x); }))) {
+    std::cerr << me << ": --projector takes three finite numbers x,y,z (m, sensor frame)\n";
+    return kExitBadInput;
+  }
   return ReportingErrors(me, [&] {
     const perception::WorkTypeDatabase db = MakeDatabase(args);
     const perception::WorkType& type = db.Get(args.work_type);
-    const Input input = ReadInput(args);
+    Input input = ReadInput(args);
+    if (!args.projector.empty()) {
+      input.frame.projector_S = Eigen::Vector3d(args.projector[0], args.projector[1], args.projector[2]);
+    }
     const auto t_model = std::chrono::steady_clock::now();
     (void)db.Estimator(type.id);
     const auto source_info = db.model_source(type.id);
@@ -276,6 +288,12 @@ void AddDetectCommand(CLI::App& app) {
                   "scenery.json, else everything")
       ->delimiter(',')
       ->expected(6);
+  cmd->add_option("--projector", args->projector,
+                  "the sensor's structured-light projector (or ToF illuminator): x,y,z in m in the sensor "
+                  "frame; with it, pixels the sensor would have measured but did not count against a pose "
+                  "(default: a BOP image's projector_t, else none)")
+      ->delimiter(',')
+      ->expected(3);
   cmd->add_option("--top", args->top, "at most this many parts (default 10)");
   cmd->add_option("--min-confidence", args->min_confidence, "report parts at least this confident (default 0.15)");
   cmd->add_flag("--json", args->json, "print the work recognition result list as JSON (spec 3.2.1.16)");

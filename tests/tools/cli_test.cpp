@@ -167,6 +167,12 @@ TEST(Cli, DetectRejectsBadArguments) {
   EXPECT_NE(no_image.output.find("--bop needs --scene and --image"), std::string::npos);
   const CliRun area = Binpick("detect --model " + kObj19 + " --cloud a.pcd --area 1,2,3");
   EXPECT_NE(area.exit_code, 0);
+  const CliRun short_projector = Binpick("detect --model " + kObj19 + " --cloud a.pcd --projector 0.1,0");
+  EXPECT_NE(short_projector.exit_code, 0);
+  const CliRun nan_projector = Binpick("detect --model " + kObj19 + " --cloud a.pcd --projector nan,0,0");
+  EXPECT_EQ(nan_projector.exit_code, 1);
+  EXPECT_NE(nan_projector.output.find("--projector takes three finite numbers"), std::string::npos)
+      << nan_projector.output;
   const CliRun missing = Binpick("detect --model " + kObj19 + " --no-cache --cloud /nonexistent/scene.pcd");
   EXPECT_EQ(missing.exit_code, 3);
   EXPECT_NE(missing.output.find("/nonexistent/scene.pcd"), std::string::npos) << missing.output;
@@ -278,6 +284,7 @@ TEST(Cli, HelpExplainsEveryCommand) {
   const CliRun detect_help = Binpick("detect --help");
   EXPECT_NE(detect_help.output.find("--overlay"), std::string::npos);
   EXPECT_NE(detect_help.output.find("--area"), std::string::npos);
+  EXPECT_NE(detect_help.output.find("--projector"), std::string::npos);
   const CliRun eval_help = Binpick("dataset eval --help");
   EXPECT_NE(eval_help.output.find("--results"), std::string::npos);
   const CliRun generate_help = Binpick("dataset generate --help");
