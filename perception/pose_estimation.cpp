@@ -154,6 +154,11 @@ float Nearest(const DepthFrame& frame) {
 struct Rendering {
   std::vector<float> z;
   int u0 = 0, v0 = 0, u1 = 0, v1 = 0;
+  // The depth at pixel (u, v); infinity where the model is not, inside the box or out of it.
+  [[nodiscard]] float At(int u, int v) const {
+    return (u >= u0 && v >= v0 && u < u1 && v < v1) ? z[static_cast<std::size_t>(v - v0) * (u1 - u0) + (u - u0)]
+                                                    : std::numeric_limits<float>::infinity();
+  }
 };
 
 // A silhouette pixel (u, v) of a rendering at X matched to the measured outline: the model point
@@ -417,6 +422,9 @@ struct PoseEstimator::Impl {
   // the evidence where two renderings differ then measures the bands along their outlines
   // rather than what tells them apart.
   [[nodiscard]] Eigen::Isometry3f Settle(const SceneView& s, Eigen::Isometry3f X) const;
+  // One Gauss-Newton step of AddPlaneTerms at X (radius, stride). False when ICP should stop:
+  // too few pairs or a step that is not finite (X untouched), or converged (X has taken it).
+  bool IcpStep(const SceneView& s, float radius, std::size_t stride, Eigen::Isometry3f& X) const;
   // One step's point-to-plane terms at X (every stride-th dense sample, correspondences within
   // radius) added to the normal equations A x = b; the pairs found.
   int AddPlaneTerms(const SceneView& s, const Eigen::Isometry3f& X, float radius, std::size_t stride,
@@ -1491,12 +1499,14 @@ bool Step(const Eigen::Matrix<double, 6, 6>& A, const Eigen::Matrix<double, 6, 1
 
 }  // namespace
 
+bool PoseEstimator::Impl::IcpStep(const SceneView& s, float radius, std::size_t stride, Eigen::Isometry3f& X) const {
+  Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
+  return AddPlaneTerms(s, X, radius, stride, A, b) >= 12 && Step(A, b, X);
+}
+
 Eigen::Isometry3f PoseEstimator::Impl::Settle(const SceneView& s, Eigen::Isometry3f X) const {
-  constexpr std::size_t kStride = 4;
-  for (int it = 0; it < params.settle_iterations; ++it) {
-    Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
-    Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
-    if (AddPlaneTerms(s, X, 0.5f * voxel, kStride, A, b) < 12 || !Step(A, b, X)) break;
+  for (int it = 0; it < params.settle_iterations && IcpStep(s, 0.5f * voxel, 4, X); ++it) {
   }
   return X;
 }
@@ -1508,9 +1518,7 @@ Eigen::Isometry3f PoseEstimator::Impl::Icp(const SceneView& s, Eigen::Isometry3f
     // half. 750 random samples leave a box's in-plane pose loose by about a millimetre, enough
     // for obj_25's twin test to side with the wrong twin; 1500 all the way cost twice the ICP.
     const std::size_t stride = 2 * it < iterations ? 16 : 8;
-    Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
-    Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
-    if (AddPlaneTerms(s, X, radius, stride, A, b) < 12 || !Step(A, b, X)) break;
+    if (!IcpStep(s, radius, stride, X)) break;
   }
   return X;
 }
@@ -1523,11 +1531,7 @@ std::vector<OutlineMatch> PoseEstimator::Impl::OutlineMatches(const SceneView& s
   constexpr int kReach = 6;  // Pixels each way: ICP leaves a confirmed pose's outline within ~2 mm.
   std::vector<OutlineMatch> out;
   if (r.z.empty()) return out;
-  const int bw = r.u1 - r.u0;
-  const auto z_at = [&](int u, int v) {
-    return (u >= r.u0 && v >= r.v0 && u < r.u1 && v < r.v1) ? r.z[static_cast<std::size_t>(v - r.v0) * bw + (u - r.u0)]
-                                                            : std::numeric_limits<float>::infinity();
-  };
+  const auto z_at = [&](int u, int v) { return r.At(u, v); };
   const auto covered = [&](int u, int v) { return std::isfinite(z_at(u, v)) ? 1.0f : 0.0f; };
   const auto measured = [&](int u, int v) {  // 0: no measurement.
     if (u < 0 || v < 0 || u >= K.width || v >= K.height) return 0.0f;
@@ -1757,12 +1761,7 @@ bool PoseEstimator::Impl::Lit(const SceneView& s, const Rendering& r, int u, int
   const DepthFrame& frame = *s.frame;
   if (!frame.projector_S) return false;
   const geometry::PinholeIntrinsics& K = frame.K;
-  const int bw = r.u1 - r.u0;
-  const auto z_at = [&](int uu, int vv) {
-    return (uu >= r.u0 && vv >= r.v0 && uu < r.u1 && vv < r.v1)
-               ? r.z[static_cast<std::size_t>(vv - r.v0) * bw + (uu - r.u0)]
-               : std::numeric_limits<float>::infinity();
-  };
+  const auto z_at = [&](int uu, int vv) { return r.At(uu, vv); };
   const float z = z_at(u, v);
   const float band = s.band;
   // Planar here, two pixels each way (so not at the outline, a crease, a step or a facet's
@@ -1805,10 +1804,9 @@ bool PoseEstimator::Impl::Lit(const SceneView& s, const Rendering& r, int u, int
     const int iu = static_cast<int>(std::lround(uv.x())), iv = static_cast<int>(std::lround(uv.y()));
     if (iu < 0 || iv < 0 || iu >= K.width || iv >= K.height) return false;  // Cannot tell.
     const float d = frame.depth.at(iu, iv);
-    const float tol = band;
-    if (d > 0 && std::isfinite(d) && d < w.z() - tol) return false;
+    if (d > 0 && std::isfinite(d) && d < w.z() - band) return false;
     const float m = z_at(iu, iv);
-    if (std::isfinite(m) && m < w.z() - tol) return false;
+    if (std::isfinite(m) && m < w.z() - band) return false;
   }
   return false;
 }
@@ -1816,17 +1814,10 @@ bool PoseEstimator::Impl::Lit(const SceneView& s, const Rendering& r, int u, int
 std::pair<int, int> PoseEstimator::Impl::TwinEvidence(const SceneView& s, const Rendering& A, const Rendering& B) const {
   const DepthFrame& frame = *s.frame;
   const float band = s.band;
-  const std::vector<float>& za = A.z;
-  const std::vector<float>& zb = B.z;
-  const int au0 = A.u0, av0 = A.v0, au1 = A.u1, av1 = A.v1, bu0 = B.u0, bv0 = B.v0, bu1 = B.u1, bv1 = B.v1;
-  const float inf = std::numeric_limits<float>::infinity();
-  const auto at = [&](const std::vector<float>& z, int u0, int v0, int u1, int v1, int u, int v) {
-    return (u >= u0 && v >= v0 && u < u1 && v < v1) ? z[static_cast<std::size_t>(v - v0) * (u1 - u0) + (u - u0)] : inf;
-  };
   int score_a = 0, score_b = 0;
-  for (int v = std::min(av0, bv0); v < std::max(av1, bv1); ++v) {
-    for (int u = std::min(au0, bu0); u < std::max(au1, bu1); ++u) {
-      const float a = at(za, au0, av0, au1, av1, u, v), b = at(zb, bu0, bv0, bu1, bv1, u, v);
+  for (int v = std::min(A.v0, B.v0); v < std::max(A.v1, B.v1); ++v) {
+    for (int u = std::min(A.u0, B.u0); u < std::max(A.u1, B.u1); ++u) {
+      const float a = A.At(u, v), b = B.At(u, v);
       if (!std::isfinite(a) && !std::isfinite(b)) continue;
       if (std::isfinite(a) && std::isfinite(b) && std::abs(a - b) <= band) continue;
       const float d = frame.depth.at(u, v);

@@ -55,6 +55,25 @@ PoseEstimator EstimatorWith(const OnePartScene& s, Change change) {
   return PoseEstimator(s.part, p);
 }
 
+// Scene `index` of a generated bin dataset (30 parts, the default camera, artefacts on) and its
+// frame, the projector included.
+struct BinScene {
+  geometry::TriangleMesh part;
+  datasets::SyntheticScene scene;
+  DepthFrame frame;
+};
+
+BinScene MakeBin(const std::string& part_path, std::uint64_t seed, int index) {
+  datasets::GenerateOptions options;
+  options.part_path = part_path;
+  options.seed = seed;
+  BinScene b;
+  b.part = geometry::LoadMesh(part_path, options.unit);
+  b.scene = datasets::MakeScene(b.part, datasets::MakeCollisionModel(b.part), options, index);
+  b.frame = {b.scene.image.depth, b.scene.image.K, {}, Eigen::Isometry3d::Identity(), b.scene.image.p_CProjector};
+  return b;
+}
+
 double Error(const OnePartScene& s, const Eigen::Isometry3d& X) {
   return datasets::Mssd(X, s.X_SO, s.part.vertices, {Eigen::Isometry3d::Identity()});
 }
@@ -342,12 +361,10 @@ TEST(PoseEstimation, TheOutlineAlignsAPoseAcrossTheLineOfSight) {
 // 25 degrees of the line of sight, at least half visible) that the votes alone miss. (A lone
 // standing part, or one between two lying ones, the votes find too.)
 TEST(PoseEstimation, PartsStandingOnEndAreFoundByTheirFace) {
-  datasets::GenerateOptions options;
-  options.part_path = kPart;
-  options.seed = 6025;
-  const geometry::TriangleMesh part = geometry::LoadMesh(kPart, options.unit);
-  const datasets::SyntheticScene scene = datasets::MakeScene(part, datasets::MakeCollisionModel(part), options, 6);
-  const DepthFrame frame{scene.image.depth, scene.image.K, {}, Eigen::Isometry3d::Identity(), scene.image.p_CProjector};
+  const BinScene bin = MakeBin(kPart, 6025, 6);
+  const geometry::TriangleMesh& part = bin.part;
+  const datasets::SyntheticScene& scene = bin.scene;
+  const DepthFrame& frame = bin.frame;
   const int asked = static_cast<int>(scene.image.gt.size());
   PoseEstimationParams no_faces;
   no_faces.face_starts_per_result = 0;
@@ -376,14 +393,10 @@ TEST(PoseEstimation, PartsStandingOnEndAreFoundByTheirFace) {
 // Voting runs on two threads that take the references as they come; the detections must not
 // depend on which thread took which (a full bin, every part asked: every step runs).
 TEST(PoseEstimation, TheSameFrameGivesTheSameDetectionsEveryRun) {
-  datasets::GenerateOptions options;
-  options.part_path = kPart;
-  options.seed = 6025;
-  const geometry::TriangleMesh part = geometry::LoadMesh(kPart, options.unit);
-  const datasets::SyntheticScene scene = datasets::MakeScene(part, datasets::MakeCollisionModel(part), options, 1);
-  const DepthFrame frame{scene.image.depth, scene.image.K, {}, Eigen::Isometry3d::Identity(), scene.image.p_CProjector};
-  const PoseEstimator estimator(part);
-  const int asked = static_cast<int>(scene.image.gt.size());
+  const BinScene bin = MakeBin(kPart, 6025, 1);
+  const PoseEstimator estimator(bin.part);
+  const int asked = static_cast<int>(bin.scene.image.gt.size());
+  const DepthFrame& frame = bin.frame;
   const std::vector<Detection> first = estimator.Detect(frame, asked);
   ASSERT_FALSE(first.empty());
   for (int run = 0; run < 3; ++run) {
@@ -447,12 +460,9 @@ namespace {
 // A bin of obj_04 (cylinders) searched with other parts' models: no confident pose. The right
 // model finds its parts with high confidence in the same frame.
 TEST(PoseEstimation, AModelTheBinDoesNotHoldGetsNoConfidentPose) {
-  datasets::GenerateOptions options;
-  options.part_path = std::string(BINPICK_SOURCE_DIR) + "/data/parts/tless/obj_04.stl";
-  options.seed = 5151;
-  const geometry::TriangleMesh obj04 = geometry::LoadMesh(options.part_path, options.unit);
-  const datasets::SyntheticScene scene = datasets::MakeScene(obj04, datasets::MakeCollisionModel(obj04), options, 0);
-  const DepthFrame frame{scene.image.depth, scene.image.K, {}, Eigen::Isometry3d::Identity(), scene.image.p_CProjector};
+  const BinScene bin = MakeBin(std::string(BINPICK_SOURCE_DIR) + "/data/parts/tless/obj_04.stl", 5151, 0);
+  const geometry::TriangleMesh& obj04 = bin.part;
+  const DepthFrame& frame = bin.frame;
   const auto right = PoseEstimator(obj04).Detect(frame, 5);
   ASSERT_FALSE(right.empty());
   EXPECT_GT(right.front().confidence, 0.9);
