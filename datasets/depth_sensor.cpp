@@ -321,18 +321,20 @@ void DepthSensor::Render(const Camera& camera, const SensorArtefacts& artefacts,
     for (int k = 0; k < 16; ++k) {
       shadow_valid[k] = 0;
       z[k] = 0.0f;
-      // An inactive lane still holds a finite, empty ray (tnear past tfar): Embree builds
-      // without 16-wide packets (AVX2 machines) trace all sixteen lanes in two halves and
-      // check every ray's values, whatever the valid mask says.
-      shadow.org_x[k] = shadow.org_y[k] = shadow.org_z[k] = 0.0f;
-      shadow.dir_x[k] = shadow.dir_y[k] = 0.0f;
-      shadow.dir_z[k] = 1.0f;
-      shadow.tnear[k] = 1.0f;
-      shadow.tfar[k] = 0.0f;
-      shadow.time[k] = 0.0f;
-      shadow.mask[k] = 0u;
-      shadow.id[k] = static_cast<unsigned>(k);
-      shadow.flags[k] = 0;
+      if (artefacts.projector_shadow) {
+        // An inactive lane still holds a finite, empty ray (tnear past tfar): Embree builds
+        // without 16-wide packets (AVX2 machines) trace all sixteen lanes in two halves and
+        // check every ray's values, whatever the valid mask says.
+        shadow.org_x[k] = shadow.org_y[k] = shadow.org_z[k] = 0.0f;
+        shadow.dir_x[k] = shadow.dir_y[k] = 0.0f;
+        shadow.dir_z[k] = 1.0f;
+        shadow.tnear[k] = 1.0f;
+        shadow.tfar[k] = 0.0f;
+        shadow.time[k] = 0.0f;
+        shadow.mask[k] = 0u;
+        shadow.id[k] = static_cast<unsigned>(k);
+        shadow.flags[k] = 0;
+      }
       if (valid[k] == 0) continue;
       const std::size_t pixel = static_cast<std::size_t>(v + k / kTile) * w + (u + k % kTile);
       depth_out[pixel] = 0.0f;
