@@ -390,13 +390,15 @@ struct PoseEstimator::Impl {
   std::vector<PlanarRegion> faces;
   // The model laid with a face onto a measured planar region (z towards the camera) whose
   // sides are that face's to 15% and 2 mm: the face's rectangle on the region's, in its two
-  // half turns about the normal (four quarter turns for a face square to 10%).
+  // half turns about the normal (four quarter turns for a face whose sides are within 25% of
+  // each other: a region seen partly, or a face that is no rectangle, matches such a face's
+  // sides either way round; obj_25's end faces are 0.8).
   [[nodiscard]] std::vector<Eigen::Isometry3f> FaceStarts(const PlanarRegion& region) const {
     std::vector<Eigen::Isometry3f> out;
     const auto fits = [](float measured, float side) { return std::abs(measured - side) <= 0.15f * side + 0.002f; };
     for (const PlanarRegion& f : faces) {
       if (!fits(region.length, f.length) || !fits(region.width, f.width)) continue;
-      const int turns_about_normal = f.width >= 0.9f * f.length ? 4 : 2;
+      const int turns_about_normal = f.width >= 0.75f * f.length ? 4 : 2;
       for (int k = 0; k < turns_about_normal; ++k) {
         const float angle = static_cast<float>(2 * M_PI * k / turns_about_normal);
         out.push_back(region.F * Eigen::AngleAxisf(angle, Eigen::Vector3f::UnitZ()) * f.F.inverse());
@@ -498,8 +500,9 @@ struct PoseEstimator::Impl {
   // RefineAndVerify returns it) among the poses Try refined at v's place: those it rendered
   // (still at the place, within nms_ratio x diameter) and confirmed at least kContender x as
   // well (the surface term) are taken best first, and each replaces the pose so far when it is
-  // another pose (cluster_rotation_deg apart) and PreferSecond sides with it. The winner's
-  // confidence is scaled by the last decision's certainty. Whether `v` changed.
+  // another pose (cluster_rotation_deg apart) and the twin evidence (TwinEvidence) sides with
+  // it by kLeastEvidence pixels or more. The winner's confidence is scaled by the last
+  // decision's certainty. Whether `v` changed.
   bool Contest(const SceneView& s, Verified& v, std::vector<Verified>& tried) const;
   // ICP from X0, verification, and the twin decision: what Detect does with one cluster.
   [[nodiscard]] Verified RefineAndVerify(const SceneView& s, const Eigen::Isometry3f& X0, int votes) const;
@@ -1316,13 +1319,116 @@ std::vector<OrientedPoint> SceneBoundary(const DepthFrame& frame, int step, floa
   return out;
 }
 
-// The planar regions among `points` (SceneFromDepth's, on the pixel grid of `step`), each a list
-// of indices: grown from each point not yet in one over its four grid neighbours, taking those
+// A planar region of PlanarRegions: its points (indices) and, when it was merged, the grown
+// regions it was merged from (their points; empty when it was grown whole).
+struct CoplanarGroup {
+  std::vector<std::size_t> points;
+  std::vector<std::vector<std::size_t>> parts;
+};
+
+// PlanarRegions' merging (see there): `regions` partition the points on `grid` (gw x gh, point
+// index or -1); the merged regions of at least `least` points.
+std::vector<CoplanarGroup> MergeCoplanar(const std::vector<std::vector<std::size_t>>& regions,
+                                         const std::vector<OrientedPoint>& points,
+                                         const std::vector<std::int32_t>& grid, int gw, int gh, float tol,
+                                         std::size_t least) {
+  // Each region's moments, from which the plane of any union follows.
+  struct Moments {
+    double n = 0;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero(), sum_normals = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
+    void Add(const Moments& o) {
+      n += o.n;
+      sum += o.sum;
+      sum_normals += o.sum_normals;
+      outer += o.outer;
+    }
+    // The normal of the least-squares plane (towards the points' normals); returns the RMS
+    // distance from it.
+    double Fit(Eigen::Vector3d& normal) const {
+      const Eigen::Vector3d c = sum / n;
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(outer / n - c * c.transpose());
+      normal = eig.eigenvectors().col(0);
+      if (normal.dot(sum_normals) < 0) normal = -normal;
+      return std::sqrt(std::max(0.0, eig.eigenvalues()(0)));
+    }
+  };
+  std::vector<int> label(points.size(), -1);
+  std::vector<Moments> moments(regions.size());
+  std::vector<int> parent(regions.size());
+  for (std::size_t r = 0; r < regions.size(); ++r) {
+    parent[r] = static_cast<int>(r);
+    for (std::size_t i : regions[r]) {
+      label[i] = static_cast<int>(r);
+      const Eigen::Vector3d p = points[i].p.cast<double>();
+      moments[r].n += 1;
+      moments[r].sum += p;
+      moments[r].sum_normals += points[i].n.cast<double>();
+      moments[r].outer += p * p.transpose();
+    }
+  }
+  const auto root = [&](int x) {
+    while (parent[static_cast<std::size_t>(x)] != x) {
+      x = parent[static_cast<std::size_t>(x)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
+    }
+    return x;
+  };
+  const double rms_max = 0.3 * tol, cos_max = std::cos(10.0 * M_PI / 180.0);
+  for (bool merged = true; merged;) {
+    merged = false;
+    for (int v = 0; v < gh; ++v) {
+      for (int u = 0; u < gw; ++u) {
+        const std::int32_t i = grid[static_cast<std::size_t>(v) * gw + static_cast<std::size_t>(u)];
+        if (i < 0) continue;
+        for (const auto& [du, dv] : {std::pair{1, 0}, std::pair{0, 1}}) {
+          if (u + du >= gw || v + dv >= gh) continue;
+          const std::int32_t j = grid[static_cast<std::size_t>(v + dv) * gw + static_cast<std::size_t>(u + du)];
+          if (j < 0) continue;
+          const int a = root(label[static_cast<std::size_t>(i)]), b = root(label[static_cast<std::size_t>(j)]);
+          if (a == b) continue;
+          const Moments &ma = moments[static_cast<std::size_t>(a)], &mb = moments[static_cast<std::size_t>(b)];
+          Moments both = ma;
+          both.Add(mb);
+          Eigen::Vector3d n, na, nb;
+          if (both.Fit(n) > rms_max) continue;
+          if (ma.n >= 10 && mb.n >= 10) {
+            ma.Fit(na);
+            mb.Fit(nb);
+            if (na.dot(nb) < cos_max) continue;
+          }
+          parent[static_cast<std::size_t>(b)] = a;
+          moments[static_cast<std::size_t>(a)] = both;
+          merged = true;
+        }
+      }
+    }
+  }
+  std::vector<CoplanarGroup> by_root(regions.size());
+  for (std::size_t r = 0; r < regions.size(); ++r) {
+    CoplanarGroup& to = by_root[static_cast<std::size_t>(root(static_cast<int>(r)))];
+    to.points.insert(to.points.end(), regions[r].begin(), regions[r].end());
+    to.parts.push_back(regions[r]);
+  }
+  std::vector<CoplanarGroup> out;
+  for (CoplanarGroup& g : by_root) {
+    if (g.points.size() < least) continue;
+    if (g.parts.size() == 1) g.parts.clear();
+    out.push_back(std::move(g));
+  }
+  return out;
+}
+
+// The planar regions among `points` (SceneFromDepth's, on the pixel grid of `step`), each with
+// its points' indices (and those of the regions it was merged from): grown from each point not yet in one over its four grid neighbours, taking those
 // whose normal is within 15 degrees of the region's mean normal and that lie within `tol` of
-// the plane through the region's mean. Regions of fewer than `least` points are left out.
-std::vector<std::vector<std::size_t>> PlanarRegions(const std::vector<OrientedPoint>& points,
-                                                    const geometry::PinholeIntrinsics& K, int step, float tol,
-                                                    std::size_t least) {
+// the plane through the region's mean; then neighbouring regions are merged while their union
+// fits a plane to 0.3 x `tol` RMS and, for two of at least 10 points, their own planes lie within
+// 10 degrees. Growing alone splits a face: its first points' noisy normals tilt the plane it
+// grows against. On obj_25's end faces (3725, scene 36 part 16, say) it left bands of half the
+// face whose least-area rectangle lay 46 degrees off the face's; merged, the whole face, and a
+// face start within 1.3 degrees. Regions of fewer than `least` points are left out.
+std::vector<CoplanarGroup> PlanarRegions(const std::vector<OrientedPoint>& points,
+                                         const geometry::PinholeIntrinsics& K, int step, float tol, std::size_t least) {
   const int gw = (K.width + step - 1) / step, gh = (K.height + step - 1) / step;
   std::vector<std::int32_t> grid(static_cast<std::size_t>(gw) * gh, -1);
   for (std::size_t i = 0; i < points.size(); ++i) {
@@ -1362,9 +1468,9 @@ std::vector<std::vector<std::size_t>> PlanarRegions(const std::vector<OrientedPo
         sum_n += q.n;
       }
     }
-    if (members.size() >= least) regions.push_back(members);
+    regions.push_back(members);
   }
-  return regions;
+  return MergeCoplanar(regions, points, grid, gw, gh, tol, least);
 }
 
 // The pixel step at which neighbouring depth pixels lie about `spacing` apart: the footprint
@@ -1835,10 +1941,18 @@ std::pair<int, int> PoseEstimator::Impl::TwinEvidence(const SceneView& s, const 
   return std::pair{score_a, score_b};
 }
 
+namespace {
+// How certain the evidence (keep, flip) of TwinEvidence makes the decision: 1 above a margin of
+// one half of the evidence, 0.5 at none.
+double EvidenceCertainty(int keep, int flip) {
+  const double margin = std::abs(keep - flip) / std::max(1.0, std::abs(keep) + std::abs(static_cast<double>(flip)));
+  return std::min(1.0, 0.5 + margin);
+}
+}  // namespace
+
 bool PoseEstimator::Impl::PreferSecond(const SceneView& s, const Rendering& a, const Rendering& b, double& certainty) const {
   const auto [keep, flip] = TwinEvidence(s, a, b);
-  const double margin = std::abs(keep - flip) / std::max(1.0, std::abs(keep) + std::abs(static_cast<double>(flip)));
-  certainty = std::min(1.0, 0.5 + margin);
+  certainty = EvidenceCertainty(keep, flip);
   return flip > keep;
 }
 
@@ -1889,6 +2003,10 @@ bool PoseEstimator::Impl::Contest(const SceneView& s, Verified& v, std::vector<V
   // is flush there, so its true pose can score half the outline of a wrong one (on the obj_25
   // development bins, a part 84% visible at 0.31 against its wrong turn's 0.68).
   constexpr double kContender = 0.6;
+  // On 3725 scene 8, part 21 (95% visible), the true pose from a face start lost to its twin by
+  // -3 against -1 and was reported turned; that is the kept pose's seat to lose, not the
+  // contender's to take. Development bins 471 -> 473 of 499, seed 3725 746 -> 747 of 830.
+  constexpr int kLeastEvidence = 10;
   const double other = params.cluster_rotation_deg * M_PI / 180.0;
   std::vector<Verified*> contenders;
   for (Verified& t : tried) {
@@ -1907,13 +2025,14 @@ bool PoseEstimator::Impl::Contest(const SceneView& s, Verified& v, std::vector<V
   for (Verified* t : contenders) {
     const Eigen::Matrix3f R = t->det.X_SO.linear().cast<float>();
     if (RotationAngle(R_best, R) < other) continue;  // The same pose, found again.
-    double clear = 1.0;
-    if (PreferSecond(s, *best, t->rendering, clear)) {
-      winner = t;
-      best = &t->rendering;
-      R_best = R;
-      certainty = clear;
-    }
+    // A contender wins by kLeastEvidence pixels at least: evidence of a few pixels is none
+    // (twins that differ only where both are hidden; -1 against -3 would be a clear margin).
+    const auto [keep, flip] = TwinEvidence(s, *best, t->rendering);
+    if (flip - keep < kLeastEvidence) continue;
+    winner = t;
+    best = &t->rendering;
+    R_best = R;
+    certainty = EvidenceCertainty(keep, flip);
   }
   if (winner == nullptr) return false;
   const int votes = v.det.votes;
@@ -2344,7 +2463,8 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
     };
     std::vector<FaceStart> face_starts;
     std::size_t regions = 0;
-    for (const std::vector<std::size_t>& members : PlanarRegions(coarse, K, step, view.band, 10)) {
+    // The starts on one region (none when it fits no face, or when it is mostly sure).
+    const auto lay = [&](const std::vector<std::size_t>& members) {
       std::vector<Eigen::Vector3f> points;
       Eigen::Vector3f n = Eigen::Vector3f::Zero();
       std::size_t on_sure = 0;
@@ -2356,11 +2476,24 @@ std::vector<Detection> PoseEstimator::Detect(const DepthFrame& frame, int top_k,
             static_cast<std::size_t>(std::lround(uv.y())) * K.width + static_cast<std::size_t>(std::lround(uv.x()));
         on_sure += sure[px];
       }
-      if (2 * on_sure > members.size()) continue;
-      for (const Eigen::Isometry3f& X : m.FaceStarts(FitRegion(points, n.normalized()))) {
-        face_starts.push_back({X, regions});
+      if (2 * on_sure > members.size()) return std::vector<Eigen::Isometry3f>{};
+      return m.FaceStarts(FitRegion(points, n.normalized()));
+    };
+    constexpr std::size_t kLeast = 10;
+    for (const CoplanarGroup& group : PlanarRegions(coarse, K, step, view.band, kLeast)) {
+      // Merged and as grown: merging mends a face that growing split, but can also join a face
+      // to a neighbour's coplanar one (d6025 scene 20 part 29: 39.4 x 37.6 mm, which fits
+      // another face of obj_25 instead; as grown, 37.0 x 31.9, the end face it is). Each is
+      // its own region.
+      std::vector<std::vector<Eigen::Isometry3f>> laid{lay(group.points)};
+      for (const std::vector<std::size_t>& part : group.parts) {
+        if (part.size() >= kLeast) laid.push_back(lay(part));
       }
-      ++regions;
+      for (const std::vector<Eigen::Isometry3f>& starts : laid) {
+        if (starts.empty()) continue;
+        for (const Eigen::Isometry3f& X : starts) face_starts.push_back({X, regions});
+        ++regions;
+      }
     }
     OnTwoThreads(face_starts.size(), stop, [&](std::size_t k) {
       face_starts[k].X = m.Icp(view, face_starts[k].X, 4);
