@@ -1328,13 +1328,15 @@ struct CoplanarGroup {
 
 // PlanarRegions' merging (see there): `regions` partition the points on `grid` (gw x gh, point
 // index or -1); the merged regions of at least `least` points.
-std::vector<CoplanarGroup> MergeCoplanar(const std::vector<std::vector<std::size_t>>& regions,
+std::vector<CoplanarGroup> MergeCoplanar(std::vector<std::vector<std::size_t>> regions,
                                          const std::vector<OrientedPoint>& points,
                                          const std::vector<std::int32_t>& grid, int gw, int gh, float tol,
                                          std::size_t least) {
-  // Each region's moments, from which the plane of any union follows.
+  // Each region's moments, from which the plane of any union follows, and its plane's normal
+  // (fitted when the region is made or grows).
   struct Moments {
     double n = 0;
+    Eigen::Vector3d normal = Eigen::Vector3d::Zero();
     Eigen::Vector3d sum = Eigen::Vector3d::Zero(), sum_normals = Eigen::Vector3d::Zero();
     Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
     void Add(const Moments& o) {
@@ -1343,9 +1345,9 @@ std::vector<CoplanarGroup> MergeCoplanar(const std::vector<std::vector<std::size
       sum_normals += o.sum_normals;
       outer += o.outer;
     }
-    // The normal of the least-squares plane (towards the points' normals); returns the RMS
-    // distance from it.
-    double Fit(Eigen::Vector3d& normal) const {
+    // Fits `normal`: the least-squares plane's (towards the points' normals); returns the RMS
+    // distance from that plane.
+    double Fit() {
       const Eigen::Vector3d c = sum / n;
       const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(outer / n - c * c.transpose());
       normal = eig.eigenvectors().col(0);
@@ -1366,6 +1368,7 @@ std::vector<CoplanarGroup> MergeCoplanar(const std::vector<std::vector<std::size
       moments[r].sum_normals += points[i].n.cast<double>();
       moments[r].outer += p * p.transpose();
     }
+    moments[r].Fit();
   }
   const auto root = [&](int x) {
     while (parent[static_cast<std::size_t>(x)] != x) {
@@ -1389,13 +1392,8 @@ std::vector<CoplanarGroup> MergeCoplanar(const std::vector<std::vector<std::size
           const Moments &ma = moments[static_cast<std::size_t>(a)], &mb = moments[static_cast<std::size_t>(b)];
           Moments both = ma;
           both.Add(mb);
-          Eigen::Vector3d n, na, nb;
-          if (both.Fit(n) > rms_max) continue;
-          if (ma.n >= 10 && mb.n >= 10) {
-            ma.Fit(na);
-            mb.Fit(nb);
-            if (na.dot(nb) < cos_max) continue;
-          }
+          if (both.Fit() > rms_max) continue;
+          if (ma.n >= 10 && mb.n >= 10 && ma.normal.dot(mb.normal) < cos_max) continue;
           parent[static_cast<std::size_t>(b)] = a;
           moments[static_cast<std::size_t>(a)] = both;
           merged = true;
@@ -1407,7 +1405,7 @@ std::vector<CoplanarGroup> MergeCoplanar(const std::vector<std::vector<std::size
   for (std::size_t r = 0; r < regions.size(); ++r) {
     CoplanarGroup& to = by_root[static_cast<std::size_t>(root(static_cast<int>(r)))];
     to.points.insert(to.points.end(), regions[r].begin(), regions[r].end());
-    to.parts.push_back(regions[r]);
+    to.parts.push_back(std::move(regions[r]));
   }
   std::vector<CoplanarGroup> out;
   for (CoplanarGroup& g : by_root) {
@@ -1419,8 +1417,8 @@ std::vector<CoplanarGroup> MergeCoplanar(const std::vector<std::vector<std::size
 }
 
 // The planar regions among `points` (SceneFromDepth's, on the pixel grid of `step`), each with
-// its points' indices (and those of the regions it was merged from): grown from each point not yet in one over its four grid neighbours, taking those
-// whose normal is within 15 degrees of the region's mean normal and that lie within `tol` of
+// its points' indices (and those of the regions it was merged from): grown from each point not
+// yet in one over its four grid neighbours, taking those whose normal is within 15 degrees of the region's mean normal and that lie within `tol` of
 // the plane through the region's mean; then neighbouring regions are merged while their union
 // fits a plane to 0.3 x `tol` RMS and, for two of at least 10 points, their own planes lie within
 // 10 degrees. Growing alone splits a face: its first points' noisy normals tilt the plane it
@@ -1470,7 +1468,7 @@ std::vector<CoplanarGroup> PlanarRegions(const std::vector<OrientedPoint>& point
     }
     regions.push_back(members);
   }
-  return MergeCoplanar(regions, points, grid, gw, gh, tol, least);
+  return MergeCoplanar(std::move(regions), points, grid, gw, gh, tol, least);
 }
 
 // The pixel step at which neighbouring depth pixels lie about `spacing` apart: the footprint
