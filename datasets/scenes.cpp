@@ -428,6 +428,35 @@ PileResult SettlePile(const TriangleMesh& part, const PartCollisionModel& model,
   return result;
 }
 
+PileResult SettleParts(const TriangleMesh& part, const PartCollisionModel& model, const std::vector<StaticBox>& boxes,
+                       const std::vector<Eigen::Isometry3d>& X_WO_start, const PileOptions& options) {
+  if (!(options.max_sim_time_s > 0) || !(options.time_step_s > 0) || options.time_step_s > 0.02) {
+    throw GeometryError("settle: need max_sim_time_s > 0 and 0 < time_step_s <= 0.02");
+  }
+  PileResult result;
+  if (X_WO_start.empty()) {
+    result.at_rest = true;
+    return result;
+  }
+  World world;
+  for (const StaticBox& b : boxes) {
+    if (!(b.size.array() > 0).all() || !b.size.allFinite()) throw GeometryError("settle: a fixed box needs a finite, positive size");
+    world.AddBody(world.Box(b.size), 0.0, b.X_WB);
+  }
+  btCompoundShape* shape = world.Part(model);
+  const double d = part.Diameter();
+  std::vector<btRigidBody*> bodies;
+  for (const auto& X : X_WO_start) {
+    if (!X.matrix().allFinite()) throw GeometryError("settle: a part's start pose is not finite");
+    btRigidBody* body = world.AddBody(shape, model.mass_kg, X);
+    body->setCcdMotionThreshold(static_cast<btScalar>(0.1 * d * kScale));
+    body->setCcdSweptSphereRadius(static_cast<btScalar>(0.2 * d * kScale));
+    bodies.push_back(body);
+  }
+  Settle(world, bodies, options.time_step_s, options.max_sim_time_s, options.rest_linear_mps, options.rest_angular_rps, result);
+  return result;
+}
+
 PileResult MakePallet(const TriangleMesh& part, const PartCollisionModel& model,
                       const PalletOptions& options) {
   if (options.rows < 1 || options.cols < 1) throw GeometryError("pallet: rows and cols must be >= 1");

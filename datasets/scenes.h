@@ -75,6 +75,20 @@ struct PileResult {
 PileResult SettlePile(const geometry::TriangleMesh& part, const PartCollisionModel& model,
                       const BinSpec& bin, const PileOptions& options);
 
+/// A fixed box of a physics world: its centre pose and full edge lengths, m.
+struct StaticBox {
+  Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();
+};
+
+/// Parts that start at `X_WO_start` (at rest) settled among fixed boxes: the rest of a pile
+/// after one part was taken out, or a released part falling onto a tray with the parts already
+/// there. Unlike SettlePile's drop, the parts start slow, so thin walls hold them without
+/// thickening. Deterministic on a machine.
+PileResult SettleParts(const geometry::TriangleMesh& part, const PartCollisionModel& model,
+                       const std::vector<StaticBox>& boxes, const std::vector<Eigen::Isometry3d>& X_WO_start,
+                       const PileOptions& options);
+
 struct PalletOptions {
   int rows = 4;
   int cols = 5;
