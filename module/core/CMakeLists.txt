@@ -1,4 +1,5 @@
-# binpick::module: the module's state machine (spec 2.3) and, later, the orchestration of 2.2.
+# binpick::module: the manipulation module (spec 2.2, 2.3): the state machine, the drivers it
+# runs the robot through, and the orchestrator. Subsystems only through module/spec.
 binpick_library(NAME module
-  SOURCES state_machine.cpp
-  PUBLIC_DEPS binpick::spec Threads::Threads)
+  SOURCES state_machine.cpp drivers.cpp manipulation_module.cpp pick_geometry.cpp
+  PUBLIC_DEPS binpick::spec binpick::planning Threads::Threads)

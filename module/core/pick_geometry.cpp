@@ -1,0 +1,179 @@
+#include "module/core/pick_geometry.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <set>
+#include <tuple>
+
+#include "module/spec/crs.h"
+#include "planning/joint_planner.h"
+
+namespace binpick::module {
+
+namespace {
+
+// The box's outside grown by `margin`, and upward by 15 cm more: what stands in it may reach
+// above its rim.
+Eigen::AlignedBox3d OuterBox(const planning::OpenBox& box, double margin) {
+  const Eigen::Vector3d half(box.outer_size_m.x() / 2, box.outer_size_m.y() / 2, 0);
+  Eigen::AlignedBox3d out(box.center - half, box.center + half + Eigen::Vector3d(0, 0, box.outer_size_m.z()));
+  out.min().array() -= margin;
+  out.max().array() += margin;
+  out.max().z() += 0.15;
+  return out;
+}
+
+}  // namespace
+
+std::vector<std::pair<Eigen::Vector3d, double>> ObstacleVoxels(const spec::WsRecognitionResult& result,
+                                                               const ModuleCell& cell, double margin_m, double voxel_m) {
+  const planning::PlanningCell& pc = cell.cell;
+  const Eigen::AlignedBox3d bin = OuterBox(pc.bin, margin_m), tray = OuterBox(pc.tray, margin_m);
+  const double table_top = pc.table.center.z() + pc.table.size.z() / 2;
+  const Eigen::Vector2d table_lo = pc.table.center.head<2>() - pc.table.size.head<2>() / 2;
+  const Eigen::Vector2d table_hi = pc.table.center.head<2>() + pc.table.size.head<2>() / 2;
+  std::set<std::tuple<long, long, long>> seen;
+  std::vector<std::pair<Eigen::Vector3d, double>> out;
+  for (const auto& info : result.obstacles) {
+    const auto* point = std::get_if<spec::PointInfo>(&info);
+    if (point == nullptr) continue;
+    const Eigen::Vector3d p = cell.X_W_ws_sensor * spec::ToVector3(point->position);
+    if (!p.allFinite() || bin.contains(p) || tray.contains(p)) continue;
+    const bool over_table = (p.head<2>().array() >= table_lo.array()).all() && (p.head<2>().array() <= table_hi.array()).all();
+    if (over_table && p.z() < table_top + margin_m) continue;
+    const auto key = std::make_tuple(static_cast<long>(std::floor(p.x() / voxel_m)), static_cast<long>(std::floor(p.y() / voxel_m)),
+                                     static_cast<long>(std::floor(p.z() / voxel_m)));
+    if (!seen.insert(key).second) continue;
+    out.emplace_back((Eigen::Vector3d(std::get<0>(key), std::get<1>(key), std::get<2>(key)) + Eigen::Vector3d::Constant(0.5)) * voxel_m,
+                     voxel_m);
+  }
+  return out;
+}
+
+Eigen::AlignedBox3d CandidateBoxWorld(const spec::DischargeCandidate& candidate, const Eigen::Isometry3d& X_WS) {
+  const Eigen::Vector3d a = spec::ToVector3(candidate.area.start), b = spec::ToVector3(candidate.area.end);
+  Eigen::AlignedBox3d out;
+  for (int i = 0; i < 8; ++i) {
+    out.extend(X_WS * Eigen::Vector3d(i & 1 ? a.x() : b.x(), i & 2 ? a.y() : b.y(), i & 4 ? a.z() : b.z()));
+  }
+  return out;
+}
+
+Eigen::Isometry3d TcpOffset(const grasp::Gripper& gripper) {
+  return gripper.kind == grasp::GripperKind::kParallel ? gripper.parallel.X_FG : gripper.suction.X_FG;
+}
+
+double OpeningFor(const ModuleWorkType& type, const Eigen::Isometry3d& X_OG, const grasp::Gripper& gripper) {
+  if (gripper.kind != grasp::GripperKind::kParallel) return 0;
+  double best = std::numeric_limits<double>::infinity(), opening = gripper.parallel.stroke_m;
+  for (const auto& [X, o] : type.grasp_openings) {
+    const double angle = Eigen::AngleAxisd(X.linear().transpose() * X_OG.linear()).angle();
+    const double d = (X.translation() - X_OG.translation()).norm() + 0.05 * angle;  // 5 cm per rad.
+    if (d < best) {
+      best = d;
+      opening = o > 0 ? o : gripper.parallel.stroke_m;
+    }
+  }
+  return std::clamp(opening, gripper.parallel.min_opening_m, gripper.parallel.stroke_m);
+}
+
+double TcpPeakSpeed(const planning::KinematicChain& chain, const Eigen::Isometry3d& X_WB, const Eigen::Isometry3d& X_FG,
+                    const planning::Trajectory& trajectory) {
+  const double dt = 0.005;
+  double peak = 0;
+  Eigen::Vector3d last = (X_WB * chain.Forward(trajectory.Position(0)) * X_FG).translation();
+  for (double t = dt; t <= trajectory.duration() + dt; t += dt) {
+    const Eigen::Vector3d p = (X_WB * chain.Forward(trajectory.Position(t)) * X_FG).translation();
+    peak = std::max(peak, (p - last).norm() / dt);
+    last = p;
+  }
+  return peak;
+}
+
+PickRequestOutcome PickRequestFor(const planning::PlanningCell& cell, const geometry::TriangleMesh& mesh,
+                                  const Eigen::Isometry3d& X_WO, const Eigen::Isometry3d& X_OG, double opening_m,
+                                  const Eigen::AlignedBox3d& place_box, double drop_m, const Eigen::VectorXd& q_current,
+                                  const planning::InverseKinematics& ik, planning::CollisionWorld& world) {
+  PickRequestOutcome out;
+  const Eigen::Isometry3d X_FG = TcpOffset(cell.gripper);
+  const Eigen::Isometry3d X_WG = X_WO * X_OG;         // TCP at the grasp.
+  const Eigen::Isometry3d X_WT = X_WG * X_FG.inverse();  // Flange at the grasp.
+  const Eigen::Isometry3d X_TO = X_WT.inverse() * X_WO;
+  planning::PickPlaceRequest r;
+  r.q_current = q_current;
+  r.X_WG = X_WT;
+  r.part = std::make_pair(mesh, X_TO);
+  r.tool = planning::GripperTool(cell.gripper, cell.gripper.kind == grasp::GripperKind::kParallel ? opening_m : 0.0);
+  if (world.HasObject("tray_floor")) r.place_support = {"tray_floor"};
+  const double rim = cell.bin.center.z() + cell.bin.outer_size_m.z();
+  const double down = std::max(0.2, -X_WG.linear().col(2).z());
+  r.approach_m = std::clamp((rim + 0.03 - X_WG.translation().z()) / down, 0.05, 0.30);
+  r.min_approach_m = 0.02;
+  r.place_approach_m = 0.05;
+  r.retreat_m = 0.08;
+  double lowest = std::numeric_limits<double>::infinity();
+  for (const auto& v : mesh.vertices) lowest = std::min(lowest, (X_WO * v).z());
+  r.lift_m = std::max(0.05, rim + 0.08 - lowest);
+
+  // The place: tool straight down, the first quarter turn from the grasp's own whose footprint
+  // fits the box and whose place and pre-place have collision-free IK.
+  const Eigen::Vector3d x_axis = X_WT.linear().col(0);
+  const double yaw0 = std::atan2(x_axis.y(), x_axis.x());
+  const Eigen::Isometry3d X_BW = world.X_WB().inverse();
+  std::string why = "no quarter turn of the part fits the free place";
+  for (int turn = 0; turn < 4; ++turn) {
+    const double yaw = yaw0 + turn * M_PI / 2;
+    const Eigen::Matrix3d R = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX())).toRotationMatrix();
+    Eigen::AlignedBox3d part;
+    for (const auto& v : mesh.vertices) part.extend(R * (X_TO * v));
+    if (part.sizes().x() > place_box.sizes().x() + 1e-6 || part.sizes().y() > place_box.sizes().y() + 1e-6) continue;
+    Eigen::Isometry3d X_WP = Eigen::Isometry3d::Identity();
+    X_WP.linear() = R;
+    X_WP.translation() = Eigen::Vector3d(place_box.center().x() - part.center().x(), place_box.center().y() - part.center().y(),
+                                         place_box.min().z() + drop_m - part.min().z());
+    bool ok = true;
+    for (const Eigen::Isometry3d& X : {X_WP, planning::AlongToolZ(X_WP, -r.place_approach_m)}) {
+      const planning::IkResult s = ik.Solve(X_BW * X, &q_current);
+      ok = ok && std::any_of(s.solutions.begin(), s.solutions.end(), [&](const Eigen::VectorXd& q) { return !world.InCollision(q); });
+    }
+    if (!ok) {
+      why = "no collision-free IK at the place";
+      continue;
+    }
+    r.X_WP = X_WP;
+    out.request = r;
+    return out;
+  }
+  out.why = why;
+  return out;
+}
+
+std::optional<planning::Trajectory> Detour(planning::CellWorld& world, const planning::PickPlaceRequest& request,
+                                           const planning::PickPlaceSegment& segment, const Eigen::VectorXd& q_now,
+                                           const planning::JointPlannerOptions& planner,
+                                           const planning::TimingLimits& timing, const spec::StopCondition& stop) {
+  planning::CollisionWorld& w = world.world;
+  const std::vector<planning::ToolBox> tool = w.tool();
+  if (request.tool) w.SetTool(*request.tool);
+  w.SetAttachedPart(segment.holding ? request.part : std::nullopt, segment.part_padding_m);
+  std::vector<std::pair<std::string, std::string>> added;
+  for (const auto& [a, b] : segment.allowed) {
+    if (!w.Allowed(a, b)) {
+      w.Allow(a, b);
+      added.emplace_back(a, b);
+    }
+  }
+  std::optional<planning::Trajectory> out;
+  const planning::JointPlanner jp(w, planner);
+  const planning::JointPath p = jp.Plan(q_now, segment.path.back(), stop);
+  if (p.status == planning::PlanStatus::kSuccess && planning::DenseCheck(w, p.waypoints, 0.001) >= 0) {
+    out = planning::TimeParameterize(world.chain, p.waypoints, timing);
+  }
+  for (const auto& [a, b] : added) w.Forbid(a, b);
+  w.SetAttachedPart(std::nullopt);
+  w.SetTool(tool);
+  return out;
+}
+
+}  // namespace binpick::module

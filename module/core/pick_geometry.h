@@ -1,0 +1,64 @@
+#pragma once
+/// @file
+/// The geometry the manipulation module derives from the subsystems' answers: obstacle boxes
+/// from a WS recognition result, a discharge candidate as a world box, the pick-and-place
+/// request for a recognised part and a free place, the gripper opening for a recognised grasp,
+/// the TCP's peak speed along a trajectory, and a detour around a new obstacle.
+
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "module/core/manipulation_module.h"
+#include "planning/pick_place.h"
+
+namespace binpick::module {
+
+/// The obstacle points of a WS result (in the WS sensor's frame) as world boxes of `voxel_m`,
+/// leaving out those inside the bin and tray (grown by `margin_m`: their contents are the
+/// detections' business) and on the table top.
+std::vector<std::pair<Eigen::Vector3d, double>> ObstacleVoxels(const spec::WsRecognitionResult& result,
+                                                               const ModuleCell& cell, double margin_m, double voxel_m);
+
+/// A discharge candidate's area (in the discharge sensor's frame) as a world box.
+Eigen::AlignedBox3d CandidateBoxWorld(const spec::DischargeCandidate& candidate, const Eigen::Isometry3d& X_WS);
+
+/// The gripper's TCP in the flange frame.
+Eigen::Isometry3d TcpOffset(const grasp::Gripper& gripper);
+
+/// The parallel gripper's opening for a recognised grasp X_OG: the opening of the work type's
+/// registered grasp nearest it (position and rotation), else the stroke. 0 for suction.
+double OpeningFor(const ModuleWorkType& type, const Eigen::Isometry3d& X_OG, const grasp::Gripper& gripper);
+
+/// The largest speed of the TCP (X_FG from the flange) along a trajectory, world, m/s
+/// (finite differences at 5 ms).
+double TcpPeakSpeed(const planning::KinematicChain& chain, const Eigen::Isometry3d& X_WB, const Eigen::Isometry3d& X_FG,
+                    const planning::Trajectory& trajectory);
+
+struct PickRequestOutcome {
+  std::optional<planning::PickPlaceRequest> request;
+  std::string why;  ///< When there is none.
+};
+
+/// The pick-and-place request for the part at X_WO grasped at X_OG (the TCP in the work frame),
+/// set down in `place_box` (a world box whose lower face is the floor): the tool pointing
+/// straight down, turned about the vertical to the first of four quarter turns (starting from
+/// the grasp's own) with collision-free IK at the place and above it; the part's lowest point
+/// `drop_m` above the floor, its footprint centred in the box. The approach from 3 cm above
+/// the bin's rim (5 to 30 cm back), a lift that takes the part 8 cm above the rim.
+PickRequestOutcome PickRequestFor(const planning::PlanningCell& cell, const geometry::TriangleMesh& mesh,
+                                  const Eigen::Isometry3d& X_WO, const Eigen::Isometry3d& X_OG, double opening_m,
+                                  const Eigen::AlignedBox3d& place_box, double drop_m, const Eigen::VectorXd& q_current,
+                                  const planning::InverseKinematics& ik, planning::CollisionWorld& world);
+
+/// A joint motion from `q_now` to the end of `segment`, in the world as that segment has it
+/// (the held part, the tool, its allowed pairs), passing the dense check; nullopt when none.
+std::optional<planning::Trajectory> Detour(planning::CellWorld& world, const planning::PickPlaceRequest& request,
+                                           const planning::PickPlaceSegment& segment, const Eigen::VectorXd& q_now,
+                                           const planning::JointPlannerOptions& planner,
+                                           const planning::TimingLimits& timing, const spec::StopCondition& stop);
+
+}  // namespace binpick::module
