@@ -35,6 +35,7 @@ add_subdirectory(grasp)
 add_subdirectory(perception)
 add_subdirectory(datasets)
 add_subdirectory(planning)
+add_subdirectory(module/sim)
 add_subdirectory(tools)
 
 if(BINPICK_BUILD_TESTS)
