@@ -10,7 +10,8 @@ function(binpick_test)
   target_link_libraries(${ARG_NAME} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${ARG_NAME} PRIVATE
     BINPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    BINPICK_BINARY="$<TARGET_FILE:binpick>")
+    BINPICK_BINARY="$<TARGET_FILE:binpick>"
+    BINPICK_BINARY_DIR="${CMAKE_BINARY_DIR}")
   binpick_warnings(${ARG_NAME})
   gtest_discover_tests(${ARG_NAME} PROPERTIES LABELS ${ARG_LABEL} DISCOVERY_TIMEOUT 60)
 endfunction()
@@ -24,6 +25,11 @@ binpick_test(NAME module_core_test LABEL unit
   SOURCES module/core/state_machine_test.cpp module/core/state_machine_doc_test.cpp
           module/core/concurrent_state_machine_test.cpp
   LIBS binpick::module)
+
+# Each a real simulated run of the module with a scripted event (minutes in all).
+binpick_test(NAME scenario_test LABEL integration
+  SOURCES module/sim/scenario_test.cpp
+  LIBS binpick::sim)
 
 binpick_test(NAME cli_test LABEL integration
   SOURCES tools/cli_test.cpp

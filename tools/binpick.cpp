@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   binpick::tools::AddDetectCommand(app);
   binpick::tools::AddDatasetCommand(app);
   binpick::tools::AddGraspsCommand(app);
+  binpick::tools::AddSimulateCommand(app);
   binpick::tools::AddDocsCommand(app);
   try {
     app.parse(argc, argv);

@@ -22,6 +22,8 @@ void AddDatasetEvalCommand(CLI::App& dataset);
 void AddDetectCommand(CLI::App& app);
 /// `binpick grasps`: registered grasps generated and written into the cell file.
 void AddGraspsCommand(CLI::App& app);
+/// `binpick simulate`: the manipulation module in the simulated cell.
+void AddSimulateCommand(CLI::App& app);
 /// `binpick docs spec-mapping|state-machine`.
 void AddDocsCommand(CLI::App& app);
 

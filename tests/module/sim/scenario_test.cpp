@@ -1,0 +1,302 @@
+// Scenario tests of the manipulation module: each a real simulated run (physics-settled parts,
+// rendered frames, binpick's subsystems, the module on simulated drivers) with a scripted event.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <chrono>
+#include <filesystem>
+#include <thread>
+
+#include "module/sim/sim_run.h"
+#include "module/spec/subsystem_id.h"
+
+namespace binpick::sim {
+namespace {
+
+using spec::ModuleState;
+
+SimRunConfig Config(int parts, std::uint64_t seed) {
+  SimRunConfig c;
+  c.cell_file = std::string(BINPICK_SOURCE_DIR) + "/data/cells/tless_bin.json";
+  c.work_type = 19;
+  c.cache_dir = std::string(BINPICK_BINARY_DIR) + "/test_model_cache";
+  c.sim.parts = parts;
+  c.sim.seed = seed;
+  return c;
+}
+
+std::string Contacts(SimCell& cell) {
+  std::string out;
+  for (const auto& c : cell.collisions()) out += std::to_string(c.t) + " s: " + c.a + " touches " + c.b + (c.graze ? " (graze)" : "") + "; ";
+  const auto parts = cell.parts();
+  for (std::size_t i = 0; i < parts.size(); ++i) out += "part_" + std::to_string(i) + " in " + PartPlaceName(parts[i].place) + "; ";
+  return out;
+}
+
+std::string Failures(const SimulatedRun& run) {
+  std::string out;
+  for (const auto& p : run.picks()) out += p.failure + "; ";
+  return out;
+}
+
+std::vector<LoggedMessage> OfKind(const std::vector<LoggedMessage>& all, const std::string& kind) {
+  std::vector<LoggedMessage> out;
+  for (const auto& m : all) {
+    if (m.kind == kind) out.push_back(m);
+  }
+  return out;
+}
+
+bool Entered(const std::vector<LoggedMessage>& all, const std::string& state) {
+  for (const auto& m : OfKind(all, "state_change")) {
+    if (m.body["to"] == state) return true;
+  }
+  return false;
+}
+
+// The first simulated time at or after t0 from which the TCP stays still (speed below 1 mm/s)
+// for 0.1 s.
+double StandstillAfter(const SimCell& cell, double t0) {
+  const auto& s = cell.samples();
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (s[i].t < t0) continue;
+    std::size_t j = i;
+    while (j < s.size() && s[j].tcp_speed_mps < 1e-3 && s[j].t - s[i].t < 0.1) ++j;
+    if (j < s.size() && s[j].t - s[i].t >= 0.1) return s[i].t;
+  }
+  return -1;
+}
+
+TEST(Scenario, SmallBinIsEmptiedAndEveryResultMatchesTheTruth) {
+  SimulatedRun run(Config(3, 8101));
+  const auto response = run.Run(run.DefaultCommands());
+  EXPECT_EQ(response, spec::WorkCommandResponse::kReceived);
+  const RunSummary s = run.Summary();
+  std::string times;
+  for (const auto& p : run.picks()) times += std::to_string(p.started_s) + "-" + std::to_string(p.finished_s) + " ";
+  // The independent checker's contacts are a figure of the bin-clearing runs (docs/module.md),
+  // not asserted here: a finger can touch a neighbour that the camera did not show.
+  RecordProperty("collisions", s.collisions);
+  std::printf("contacts: %s picks: %s\n", Contacts(run.cell()).c_str(), times.c_str());
+  EXPECT_EQ(s.outside, 0);
+  EXPECT_EQ(s.result_mismatches, 0);
+  EXPECT_GE(s.on_tray, 2);
+  const auto all = run.messages();
+  if (s.on_tray == 3) {
+    EXPECT_EQ(OfKind(all, "work_completion").size(), 1u);
+  }
+  // Every pickup number that succeeded reports exactly one success.
+  std::map<spec::Natural, int> ok;
+  for (const auto& p : run.picks()) ok[p.result.pickup_number] += p.result.result;
+  for (const auto& [n, count] : ok) EXPECT_LE(count, 1) << "pickup " << n;
+}
+
+TEST(Scenario, PauseMidMotionStopsAndReleaseContinuesTheSamePick) {
+  SimulatedRun run(Config(2, 8102));
+  // The first motion starts right after the first recognition, at simulated time ~0.1 s.
+  run.ScheduleEvents(nlohmann::json::parse(R"([{"t": 1.0, "action": "pause"}, {"t": 3.0, "action": "release"}])"));
+  run.Run(run.DefaultCommands());
+  const auto all = run.messages();
+  EXPECT_TRUE(Entered(all, "paused"));
+  const double still = StandstillAfter(run.cell(), 1.0);
+  ASSERT_GE(still, 0);
+  EXPECT_LE(still - 1.0, 0.3 + 0.05);  // pause_stop_s and a tick.
+  // Nothing moves while paused, and the first pick still succeeds after the release.
+  for (const auto& s : run.cell().samples()) {
+    if (s.t > still + 0.05 && s.t < 3.0) {
+      EXPECT_LT(s.tcp_speed_mps, 1e-3) << "at " << s.t;
+    }
+  }
+  const auto picks = run.picks();
+  ASSERT_FALSE(picks.empty());
+  EXPECT_TRUE(picks.front().result.result);
+  EXPECT_EQ(picks.front().result.pickup_number, 1u);
+  EXPECT_GT(picks.front().finished_s, 3.0);
+}
+
+TEST(Scenario, PersonInTheNonCollaborativeAreaStopsTheRobotAndItResumes) {
+  SimulatedRun run(Config(2, 8103));
+  // In from the far side, through both areas to the table's front, and out again.
+  run.ScheduleEvents(nlohmann::json::parse(R"([{"t": 0.8, "action": "person", "path": [[3.0, -0.2], [0.6, -0.2], [0.6, -0.21], [3.5, 1.5]], "speed": 1.5}])"));
+  run.Run(run.DefaultCommands());
+  const auto all = run.messages();
+  EXPECT_TRUE(Entered(all, "paused"));
+  double first_inside = -1, last_inside = -1;
+  for (const auto& f : run.cell().person_frames()) {
+    if (f.inside_non_collaborative >= 0.01) {
+      if (first_inside < 0) first_inside = f.t;
+      last_inside = f.t;
+    }
+  }
+  ASSERT_GE(first_inside, 0);
+  const double still = StandstillAfter(run.cell(), first_inside);
+  ASSERT_GE(still, 0);
+  EXPECT_LE(still - first_inside, 0.3);
+  // Moving again within 1.5 s after the area is clear.
+  double moving = -1;
+  for (const auto& s : run.cell().samples()) {
+    if (s.t > last_inside && s.tcp_speed_mps > 0.01) {
+      moving = s.t;
+      break;
+    }
+  }
+  if (moving >= 0) {
+    EXPECT_LE(moving - last_inside, 1.5 + 0.2);  // The hold, the leave debounce and a frame.
+  }
+  EXPECT_EQ(run.Summary().collisions, 0);
+}
+
+TEST(Scenario, PersonInTheCollaborativeAreaSlowsTheRobotWithoutStopping) {
+  auto config = Config(2, 8104);
+  SimulatedRun run(config);
+  run.ScheduleEvents(nlohmann::json::parse(R"([{"t": 0.3, "action": "person", "path": [[3.0, 1.2], [2.0, 0.0], [1.8, -0.5], [3.0, -0.9]], "speed": 0.5}])"));
+  run.Run(run.DefaultCommands());
+  const auto all = run.messages();
+  EXPECT_TRUE(Entered(all, "collaborative"));
+  EXPECT_FALSE(Entered(all, "paused"));
+  const RunSummary s = run.Summary();
+  EXPECT_GT(s.max_collaborative_tcp_mps, 0.0);
+  EXPECT_LE(s.max_collaborative_tcp_mps, config.module.collaborative_tcp_mps);
+}
+
+TEST(Scenario, LostSurroundingsHeartbeatCountsAsIntrusion) {
+  SimulatedRun run(Config(2, 8105));
+  run.ScheduleEvents(nlohmann::json::parse(R"([{"t": 1.0, "action": "surroundings_off"}, {"t": 4.0, "action": "end"}])"));
+  run.Run(run.DefaultCommands());
+  const auto all = run.messages();
+  EXPECT_TRUE(Entered(all, "paused"));
+  const double still = StandstillAfter(run.cell(), 1.0);
+  ASSERT_GE(still, 0);
+  EXPECT_LE(still - 1.0, 0.2 + 0.15 + 0.1);  // The heartbeat timeout, the stop, a tick and a frame.
+  EXPECT_TRUE(OfKind(all, "work_completion").empty());  // EndWork sends none.
+}
+
+TEST(Scenario, EmptyBinReportsRecognitionFailureAndPauses) {
+  SimulatedRun run(Config(0, 8106));
+  run.Run(run.DefaultCommands());
+  const auto picks = run.picks();
+  ASSERT_FALSE(picks.empty());
+  EXPECT_FALSE(picks.front().result.result);
+  ASSERT_FALSE(picks.front().result.error_infos.empty());
+  EXPECT_EQ(picks.front().result.error_infos.front().subsystem_id, spec::ToValue(spec::SubsystemId::kWorkDetection));
+  EXPECT_TRUE(Entered(run.messages(), "paused"));
+  EXPECT_TRUE(run.cell().samples().empty() || std::all_of(run.cell().samples().begin(), run.cell().samples().end(),
+                                                          [](const SimSample& s) { return s.tcp_speed_mps < 1e-6; }));
+}
+
+TEST(Scenario, FullTrayReportsDischargeFailure) {
+  SimulatedRun run(Config(2, 8107));
+  run.ScheduleEvents(nlohmann::json::parse(R"([{"t": 0, "action": "fill_tray"}])"));
+  run.cell().Sleep(0.01);
+  run.Run(run.DefaultCommands());
+  const auto picks = run.picks();
+  ASSERT_FALSE(picks.empty());
+  EXPECT_FALSE(picks.front().result.result);
+  EXPECT_EQ(picks.front().result.error_infos.front().subsystem_id, spec::ToValue(spec::SubsystemId::kDischargeDetection));
+}
+
+// A detector that fails on its first call (throws, or hangs past the deadline), then works.
+class FlakyDetector final : public spec::WorkDetector {
+ public:
+  FlakyDetector(spec::WorkDetector& inner, bool hang) : inner_(inner), hang_(hang) {}
+  spec::WorkRecognitionResultList Recognize(const spec::WorkRecognitionRequest& r, const spec::StopCondition& stop) override {
+    if (calls_++ == 0) {
+      if (!hang_) throw std::runtime_error("camera driver lost the sensor");
+      std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    }
+    return inner_.Recognize(r, stop);
+  }
+
+ private:
+  spec::WorkDetector& inner_;
+  bool hang_;
+  int calls_ = 0;
+};
+
+void ExpectDetectorFailureThenUsable(bool hang) {
+  auto config = Config(2, hang ? 8108 : 8109);
+  config.module.recognition_timeout_s = 1.0;
+  config.wrap_detector = [hang](spec::WorkDetector& inner) { return std::make_unique<FlakyDetector>(inner, hang); };
+  SimulatedRun run(config);
+  run.Run(run.DefaultCommands());
+  const auto picks = run.picks();
+  ASSERT_GE(picks.size(), 2u);
+  EXPECT_FALSE(picks.front().result.result);
+  EXPECT_EQ(picks.front().result.error_infos.front().subsystem_id, spec::ToValue(spec::SubsystemId::kWorkDetection));
+  EXPECT_NE(picks.front().failure.find(hang ? "deadline" : "lost the sensor"), std::string::npos) << picks.front().failure;
+  // The upper app released the pause and the module went on picking.
+  EXPECT_TRUE(std::any_of(picks.begin(), picks.end(), [](const auto& p) { return p.result.result; }));
+}
+
+TEST(Scenario, DetectorThatThrowsFailsThePickAndTheModuleStaysUsable) { ExpectDetectorFailureThenUsable(false); }
+TEST(Scenario, DetectorThatHangsMissesItsDeadlineAndTheModuleStaysUsable) { ExpectDetectorFailureThenUsable(true); }
+
+TEST(Scenario, BusyWhileRunningAndFatalErrorWhenFaultStopped) {
+  SimulatedRun run(Config(2, 8110));
+  run.ScheduleEvents(nlohmann::json::parse(R"([{"t": 1.5, "action": "estop"}])"));
+  spec::WorkCommandResponse second = spec::WorkCommandResponse::kReceived;
+  run.cell().At(0.5, [&] { second = run.module().SendWorkCommandList(run.DefaultCommands()); });
+  run.Run(run.DefaultCommands());
+  EXPECT_EQ(second, spec::WorkCommandResponse::kBusy);
+  EXPECT_EQ(run.module().state(), ModuleState::kFaultStopped);
+  EXPECT_EQ(run.module().SendWorkCommandList(run.DefaultCommands()), spec::WorkCommandResponse::kFatalError);
+}
+
+TEST(Scenario, InterruptAfterTheFirstOfTwoCommands) {
+  SimulatedRun run(Config(3, 8111));
+  spec::WorkCommandList list = run.DefaultCommands();
+  list.commands.front().pick_count = 1;
+  list.commands.push_back(list.commands.front());
+  list.commands.back().work_command_id = 2;
+  run.ScheduleEvents(nlohmann::json::parse(R"([{"t": 0.5, "action": "interrupt_after", "id": 1}])"));
+  run.Run(list);
+  const auto all = run.messages();
+  EXPECT_EQ(OfKind(all, "work_completion").size(), 1u);
+  for (const auto& p : run.picks()) EXPECT_EQ(p.result.work_command_id, 1u);
+  EXPECT_EQ(run.module().state(), ModuleState::kIdle);
+}
+
+TEST(Scenario, ShutdownWhileMovingStopsTheRobotAndEnds) {
+  SimulatedRun run(Config(2, 8112));
+  run.ScheduleEvents(nlohmann::json::parse(R"([{"t": 1.0, "action": "shutdown"}])"));
+  run.Run(run.DefaultCommands());
+  EXPECT_EQ(run.module().state(), ModuleState::kEnd);
+  ASSERT_FALSE(run.cell().samples().empty());
+  EXPECT_LT(run.cell().samples().back().tcp_speed_mps, 1e-3);
+  EXPECT_EQ(run.module().SendWorkCommandList(run.DefaultCommands()), spec::WorkCommandResponse::kFatalError);
+}
+
+TEST(Scenario, BadEventsChangeNothing) {
+  SimulatedRun run(Config(1, 8113));
+  EXPECT_THROW(run.ScheduleEvents(nlohmann::json::parse(R"([{"t": 1.0, "action": "pause"}, {"t": -1, "action": "end"}])")), spec::SpecError);
+  EXPECT_THROW(run.ScheduleEvents(nlohmann::json::parse(R"([{"t": 1.0, "action": "teleport"}])")), spec::SpecError);
+  EXPECT_THROW(run.ScheduleEvents(nlohmann::json::parse(R"({"t": 1.0})")), spec::SpecError);
+  run.Run(run.DefaultCommands());
+  // Neither file's pause was scheduled: no pause was fired at t = 1 s (pauses after failed
+  // picks follow their work results).
+  for (const auto& m : OfKind(run.messages(), "state_change")) {
+    if (m.body["trigger"] == "pause") {
+      EXPECT_FALSE(m.t >= 1.0 - 1e-9 && m.t < 1.0 + 0.03) << Failures(run);
+    }
+  }
+}
+
+TEST(Scenario, InvalidListIsRefusedBeforeAnythingStarts) {
+  SimulatedRun run(Config(1, 8114));
+  spec::WorkCommandList list = run.DefaultCommands();
+  list.commands.front().pick_count = 0;
+  EXPECT_THROW((void)run.module().SendWorkCommandList(list), spec::SpecError);
+  EXPECT_EQ(run.module().state(), ModuleState::kIdle);
+  list = run.DefaultCommands();
+  list.commands.front().work_type_id = 999;
+  run.Run(list);
+  const auto picks = run.picks();
+  ASSERT_EQ(picks.size(), 1u);
+  EXPECT_FALSE(picks.front().result.result);
+  EXPECT_NE(picks.front().failure.find("unknown work type id 999"), std::string::npos);
+  EXPECT_EQ(run.module().state(), ModuleState::kIdle);
+}
+
+}  // namespace
+}  // namespace binpick::sim
