@@ -16,6 +16,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   # the BOP-format compatibility test runs on Debian's python3
   python3-numpy python3-imageio python3-png
+  # the simulate report's screenshot test opens it in a headless browser
+  chromium
 )
 
 missing=()
