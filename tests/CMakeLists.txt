@@ -31,6 +31,12 @@ binpick_test(NAME scenario_test LABEL integration
   SOURCES module/sim/scenario_test.cpp
   LIBS binpick::sim)
 
+# report.html opened in headless Chromium and its screenshot checked (Debian's python3 + png).
+add_test(NAME SimulateReport.ScreenshotShowsSummaryTimelineAndPicks
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/report_screenshot_test.py
+          $<TARGET_FILE:binpick> ${CMAKE_BINARY_DIR}/test_model_cache ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(SimulateReport.ScreenshotShowsSummaryTimelineAndPicks PROPERTIES LABELS integration)
+
 binpick_test(NAME cli_test LABEL integration
   SOURCES tools/cli_test.cpp
   LIBS binpick::spec)
