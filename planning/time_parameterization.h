@@ -1,11 +1,14 @@
 #pragma once
 /// @file
-/// Timing for a joint path: every segment between two waypoints is a straight joint-space move
-/// with a trapezoidal speed profile (accelerate, cruise, decelerate; or a triangle when short),
-/// all joints in step, starting and ending at rest, within each joint's velocity and
-/// acceleration limits and a limit on the tool centre point's speed (the module lowers it in
-/// collaborative work; default 250 mm/s, ISO 10218-1's reduced speed). Stopping at every
-/// waypoint keeps the executed motion on the checked path exactly; it is not time-optimal.
+/// Timing for a joint path: the path is cut at its corners into runs, and each run is one
+/// trapezoidal speed profile along its length (accelerate, cruise, decelerate; or a triangle
+/// when short), all joints in step, starting and ending at rest, within each joint's velocity
+/// and acceleration limits and a limit on the tool centre point's speed (the module lowers it in
+/// collaborative work; default 250 mm/s, ISO 10218-1's reduced speed). A waypoint where the
+/// joint-space direction turns by more than `pass_corner_deg` is a corner (by default every
+/// waypoint is: each segment starts and ends at rest); below it, the run passes through at
+/// speed (a straight tool line's many nearly collinear waypoints). Either way the executed
+/// motion stays on the checked path exactly; it is not time-optimal.
 
 #include <vector>
 
@@ -23,6 +26,9 @@ struct TimingLimits {
   Eigen::VectorXd max_acceleration;
   double default_acceleration = 2.5;
   double max_tcp_speed_mps = 0.25;  ///< The tool's point (the chain's tip), m/s.
+  /// Waypoints where the path turns by less than this are passed at speed, deg (0: stop at
+  /// every waypoint). The joint velocity's direction changes there by that angle at once.
+  double pass_corner_deg = 0;
   /// Throws spec::SpecError naming the bad field.
   void Validate(int dof) const;
 };
@@ -39,17 +45,25 @@ class Trajectory {
 
  private:
   friend Trajectory TimeParameterize(const KinematicChain&, const std::vector<Eigen::VectorXd>&, const TimingLimits&);
+  // One run between two corners: a profile of s in [0, 1] over waypoints [first, last], the
+  // waypoint k at s = cum[k - first].
   struct Segment {
     double t0 = 0, duration = 0;
-    double accel_time = 0, s_ddot = 0;  // Profile of s in [0, 1].
+    double accel_time = 0, s_ddot = 0;
+    std::size_t first = 0, last = 1;
+    std::vector<double> cum;
   };
-  // s(t) and ds/dt on segment k at local time tau.
+  // s(t) and ds/dt on a run at local time tau.
   [[nodiscard]] std::pair<double, double> Profile(const Segment& seg, double tau) const;
+  // The waypoint segment k (waypoints k, k + 1) at time t.
   [[nodiscard]] std::size_t SegmentAt(double t) const;
+  // Position and velocity on waypoint segment k at time t.
+  [[nodiscard]] std::pair<Eigen::VectorXd, Eigen::VectorXd> State(double t) const;
 
   std::vector<double> times_;
   std::vector<Eigen::VectorXd> waypoints_;
-  std::vector<Segment> segments_;
+  std::vector<Segment> segments_;     // Runs.
+  std::vector<std::size_t> run_of_;   // Waypoint segment -> run.
 };
 
 /// Times `path` (at least one waypoint, each of the chain's size, finite). Throws spec::SpecError

@@ -45,6 +45,40 @@ TEST(TimeParameterize, StaysWithinJointAndToolSpeedLimits) {
   }
 }
 
+TEST(TimeParameterize, PassesShallowCornersAtSpeedAndStopsAtSharpOnes) {
+  const testing::Ur5eArm arm;
+  const Eigen::VectorXd a = testing::Ur5eHome();
+  Eigen::VectorXd step(6);
+  step << 0.2, 0.1, -0.1, 0.05, 0.1, 0.0;
+  Eigen::VectorXd bend = step;
+  bend[5] = 0.01;  // A turn of about 2 degrees.
+  Eigen::VectorXd sharp = step;
+  sharp[0] = -0.2;  // A turn of more than 90 degrees.
+  TimingLimits stop, pass;  // The module's non-collaborative limits, where the stops dominate.
+  for (TimingLimits* l : {&stop, &pass}) {
+    l->max_tcp_speed_mps = 1.0;
+    l->default_acceleration = 5.0;
+  }
+  pass.pass_corner_deg = 5;
+  const std::vector<Eigen::VectorXd> shallow = {a, a + step, a + step + bend, a + step + bend + step};
+  const Trajectory stopping = TimeParameterize(arm.chain, shallow, stop);
+  const Trajectory passing = TimeParameterize(arm.chain, shallow, pass);
+  EXPECT_LT(passing.duration(), 0.8 * stopping.duration());
+  ASSERT_EQ(passing.times().size(), shallow.size());
+  for (std::size_t k = 0; k < shallow.size(); ++k) {
+    EXPECT_LT((passing.Position(passing.times()[k]) - shallow[k]).norm(), 1e-9) << k;
+  }
+  EXPECT_GT(passing.Velocity(passing.times()[1]).norm(), 0.1);  // Not at rest at the waypoint.
+  EXPECT_LT(passing.Velocity(passing.duration()).norm(), 1e-9);
+  // On the path between waypoints, within the joint speed limits.
+  const Eigen::VectorXd v_max = arm.chain.max_velocity();
+  for (double t = 0; t <= passing.duration(); t += 1e-3) {
+    EXPECT_LE((passing.Velocity(t).cwiseAbs().array() / v_max.array()).maxCoeff(), 1.0 + 1e-6);
+  }
+  const Trajectory cornered = TimeParameterize(arm.chain, {a, a + step, a + step + sharp}, pass);
+  EXPECT_LT(cornered.Velocity(cornered.times()[1]).norm(), 1e-9);  // Sharp: at rest there.
+}
+
 TEST(TimeParameterize, BadInputGetsClearErrors) {
   const testing::Ur5eArm arm;
   EXPECT_THROW(TimeParameterize(arm.chain, {}), spec::SpecError);
