@@ -96,6 +96,7 @@ BinReport WriteRunFolder(const std::string& dir_text, const sim::SimulatedRun& r
   fs::create_directories(dir / "picks", ec);
   if (ec) throw geometry::GeometryError(dir_text, "cannot be created: " + ec.message());
   const std::vector<sim::LoggedMessage> messages = run.messages();
+  const std::vector<module::PickReport> picks = run.picks();
   {
     std::ofstream out = Open(dir / "messages.jsonl");
     for (const auto& m : messages) {
@@ -106,7 +107,6 @@ BinReport WriteRunFolder(const std::string& dir_text, const sim::SimulatedRun& r
       out << line.dump() << "\n";
     }
   }
-  const std::vector<module::PickReport> picks = run.picks();
   {
     nlohmann::ordered_json j;
     j["seed"] = config.sim.seed;
@@ -121,6 +121,25 @@ BinReport WriteRunFolder(const std::string& dir_text, const sim::SimulatedRun& r
     j["result_mismatches"] = summary.result_mismatches;
     j["compute_ms"] = summary.compute_ms;
     j["cycle_s"] = summary.cycle_s;
+    nlohmann::ordered_json per_pick = nlohmann::ordered_json::array();
+    for (const auto& p : picks) {
+      nlohmann::ordered_json one;
+      one["pickup_number"] = p.result.pickup_number;
+      one["result"] = p.result.result;
+      one["started_s"] = p.started_s;
+      one["finished_s"] = p.finished_s;
+      one["recognition_ms"] = p.recognition_ms;
+      one["discharge_ms"] = p.discharge_ms;
+      one["planning_ms"] = p.planning_ms;
+      one["candidates"] = p.candidates;
+      one["tried"] = p.tried;
+      nlohmann::ordered_json stages = nlohmann::ordered_json::object();
+      for (const auto& [name, d] : p.stage_s) stages[name] = d;
+      one["stage_s"] = stages;
+      one["failure"] = p.failure;
+      per_pick.push_back(one);
+    }
+    j["picks"] = per_pick;
     j["left_why"] = summary.left_why;
     j["sim_time_s"] = summary.sim_time_s;
     nlohmann::ordered_json contacts = nlohmann::ordered_json::array();

@@ -643,6 +643,7 @@ bool Module::Impl::Attempt(const spec::WorkCommand& command, spec::Natural picku
       abort = true;
       return fail(SubsystemId::kRobotController, "the robot stopped following: " + blocked, false);
     }
+    report.stage_s.emplace_back(planning::StageName(seg.stage), seg.trajectory.duration());
     if (seg.stage == planning::PickPlaceStage::kPlace && !gripper.Holding()) {
       note_failure();
       return fail(SubsystemId::kRobotController, "the part was lost on the way to the place", false);

@@ -94,7 +94,9 @@ struct ModuleOptions {
   double ws_voxel_m = 0.01;          ///< Each obstacle point becomes a box of this edge, m.
   double ws_check_step_m = 0.005;    ///< TCP step of the re-check of the rest of a plan, m.
   planning::JointPlannerOptions planner;
-  planning::TimingLimits timing;     ///< Non-collaborative limits (the TCP limit included).
+  /// Non-collaborative limits: the URDF's joint speeds, 5 rad/s^2, the flange at 1 m/s, straight
+  /// lines' waypoints passed at speed where they turn less than 10 degrees.
+  planning::TimingLimits timing{Eigen::VectorXd(), Eigen::VectorXd(), 5.0, 1.0, 10.0};
   /// Throws spec::SpecError naming the bad field.
   void Validate() const;
 };
@@ -110,6 +112,8 @@ struct PickReport {
   std::optional<Eigen::Isometry3d> X_WO;  ///< The part picked, as recognised.
   std::optional<Eigen::Isometry3d> X_WG;  ///< The flange at the grasp.
   std::vector<planning::Trajectory> trajectories;  ///< As executed, in order.
+  /// Each stage's timed duration as planned ("pre-grasp", "approach", ..., "close", "open"), s.
+  std::vector<std::pair<std::string, double>> stage_s;
 };
 
 class Module final : public spec::ManipulationModule {

@@ -279,9 +279,7 @@ SimulatedRun::SimulatedRun(SimRunConfig config) : impl_(std::make_unique<Impl>()
   mc.X_W_ws_sensor = s.cell->X_W_ws_camera();
   mc.monitoring_areas = s.cell->MonitoringAreas();
   module::ModuleOptions mo = c.module;
-  if (mo.timing.max_tcp_speed_mps == planning::TimingLimits{}.max_tcp_speed_mps) mo.timing.max_tcp_speed_mps = 1.0;
   if (mo.planner.seed == 0) mo.planner.seed = static_cast<unsigned>(c.sim.seed) + 1;  // Repeatable plans.
-  if (mo.timing.default_acceleration == planning::TimingLimits{}.default_acceleration) mo.timing.default_acceleration = 5.0;
   s.module = std::make_unique<module::Module>(std::move(mc), *s.logged_detector, *s.logged_discharge, s.logged_surroundings.get(),
                                               s.logged_ws.get(), s.cell->robot(), s.cell->gripper(), *s.cell, mo);
   s.listening = s.module->AddListener(&s);
