@@ -320,7 +320,10 @@ std::optional<CollisionAudit::Finding> CollisionAudit::Check(const Eigen::Vector
   const Eigen::Isometry3d X_WG = Tcp(q);
   std::vector<grasp::GripperBox> boxes;
   if (gripper_.kind == grasp::GripperKind::kParallel) {
-    boxes = grasp::OpenGripperBoxes(gripper_.parallel, X_WG, std::max(opening_m_, gripper_.parallel.min_opening_m));
+    boxes = grasp::OpenGripperBoxes(gripper_.parallel, X_WG * Eigen::Translation3d(shift_m_, 0, 0),
+                                    std::max(opening_m_, gripper_.parallel.min_opening_m));
+    // The palm does not move with the fingers.
+    boxes[2] = grasp::OpenGripperBoxes(gripper_.parallel, X_WG, gripper_.parallel.stroke_m)[2];
   } else {
     boxes = {grasp::SuctionCupBox(gripper_.suction, X_WG), grasp::SuctionBodyBox(gripper_.suction, X_WG)};
   }

@@ -67,8 +67,12 @@ class CollisionAudit {
   /// The part held (its tree and pose in the flange frame), and the objects it touched when it
   /// was grasped (its contacts with them are counted apart, as grazes); nullptr: nothing held.
   void SetHeld(std::shared_ptr<const MeshTree> part, const Eigen::Isometry3d& X_TO, std::set<std::string> grazed_ok);
-  /// The fingers' opening, m (parallel gripper).
-  void SetOpening(double opening_m) { opening_m_ = opening_m; }
+  /// The fingers' opening, m (parallel gripper), and how far their middle lies off the TCP
+  /// along the closing direction (fingers closed on a part stop where they touch it), m.
+  void SetOpening(double opening_m, double shift_m = 0) {
+    opening_m_ = opening_m;
+    shift_m_ = shift_m;
+  }
 
   struct Finding {
     std::string a, b;  ///< What touched what.
@@ -102,6 +106,7 @@ class CollisionAudit {
   Eigen::Isometry3d X_TO_ = Eigen::Isometry3d::Identity();
   std::set<std::string> grazed_ok_;
   double opening_m_ = 0;
+  double shift_m_ = 0;
 };
 
 }  // namespace binpick::sim

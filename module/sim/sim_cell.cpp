@@ -11,6 +11,7 @@
 
 #include "datasets/grasp_evaluation.h"
 #include "datasets/scenes.h"
+#include "grasp/grasp_generation.h"
 #include "module/sim/collision_audit.h"
 #include "module/spec/crs.h"
 #include "module/spec/error.h"
@@ -332,6 +333,12 @@ void SimCell::Impl::Grasp() {
     holding = true;
     X_TO = Flange(q).inverse() * parts[i].X_WO;
     parts[i].place = PartPlace::kHeld;
+    if (cell.gripper.kind == grasp::GripperKind::kParallel) {
+      // The fingers stop where they touch the part.
+      const auto contacts = grasp::ClosingContacts(*part, cell.gripper.parallel, parts[i].X_WO.inverse() * X_WG, opening);
+      const double t0 = contacts[0].travel_m, t1 = contacts[1].travel_m;
+      audit.SetOpening(std::max(cell.gripper.parallel.min_opening_m, opening - t0 - t1), 0.5 * (t0 - t1));
+    }
     bin_dirty = true;
     audit_dirty = true;
     UpdateAuditWorld();
