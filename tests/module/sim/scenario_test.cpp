@@ -172,6 +172,31 @@ TEST(Scenario, LostSurroundingsHeartbeatCountsAsIntrusion) {
   EXPECT_TRUE(OfKind(all, "work_completion").empty());  // EndWork sends none.
 }
 
+TEST(Scenario, ObstacleDroppedOnThePathIsAvoidedOrReported) {
+  SimulatedRun run(Config(1, 8115));
+  // A pillar on the table between the bin and the tray, standing there from 0.3 s: after the
+  // first plan was made, before the transfer passes.
+  run.ScheduleEvents(nlohmann::json::parse(
+      R"([{"t": 0.3, "action": "obstacle", "center": [-0.15, -0.215, 0.25], "size": [0.3, 0.09, 0.5]}])"));
+  run.Run(run.DefaultCommands());
+  for (const auto& c : run.cell().collisions()) EXPECT_EQ(c.b.rfind("obstacle", 0), std::string::npos) << c.a << " touches " << c.b;
+  const auto picks = run.picks();
+  ASSERT_FALSE(picks.empty());
+  // Either the pick went round it, or it failed naming WS recognition (blocked).
+  const bool ok = picks.front().result.result;
+  if (!ok) {
+    ASSERT_FALSE(picks.front().result.error_infos.empty());
+    EXPECT_EQ(picks.front().result.error_infos.front().subsystem_id, spec::ToValue(spec::SubsystemId::kWsRecognition))
+        << picks.front().failure;
+  }
+  // The WS results after the drop carried the pillar's points.
+  int seen = 0;
+  for (const auto& m : OfKind(run.messages(), "ws_recognition_result")) {
+    if (m.t > 0.3) seen = std::max(seen, m.body["point_infos"].get<int>());
+  }
+  EXPECT_GT(seen, 0);
+}
+
 TEST(Scenario, EmptyBinReportsRecognitionFailureAndPauses) {
   SimulatedRun run(Config(0, 8106));
   run.Run(run.DefaultCommands());
