@@ -81,10 +81,10 @@ int RunSimulate(const SimulateArgs& args) {
                    static_cast<unsigned long long>(config.sim.seed), args.parts);
       sim::SimulatedRun run(config);
       if (!events.is_null()) run.ScheduleEvents(events, args.events);
-      run.OnResult([&](const module::PickReport& r) {
+      run.OnResult([&](const module::PickReport& r, double compute_ms) {
         std::printf("t=%7.2f s  command %llu pick %llu: %s", r.finished_s, static_cast<unsigned long long>(r.result.work_command_id),
                     static_cast<unsigned long long>(r.result.pickup_number), r.result.result ? "ok" : "FAILED");
-        std::printf("  (cycle %.2f s, compute %.0f ms)", r.finished_s - r.started_s, r.recognition_ms + r.discharge_ms + r.planning_ms);
+        std::printf("  (cycle %.2f s, compute %.0f ms)", r.finished_s - r.started_s, compute_ms);
         if (!r.result.result) std::printf("  %s", r.failure.c_str());
         std::printf("\n  %s\n", spec::ToJsonText(r.result).c_str());
         std::fflush(stdout);

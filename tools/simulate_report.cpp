@@ -63,7 +63,7 @@ std::string SummaryTable(const sim::RunSummary& s) {
   add("grazes (held part against a part it lay against)", std::to_string(s.grazes));
   add("work results that disagree with the truth", std::to_string(s.result_mismatches));
   std::snprintf(row, sizeof row, "%.0f ms", Median(s.compute_ms));
-  add("compute per pick, median (recognition + discharge + planning, wall)", row);
+  add("compute per pick, median (recognition + discharge + planning, wall, the simulated sensors' own work left out)", row);
   std::snprintf(row, sizeof row, "%.2f s", Median(s.cycle_s));
   add("simulated cycle time per pick, median", row);
   std::snprintf(row, sizeof row, "%.1f s (simulation %.1f s wall)", s.sim_time_s, s.wall_s);
@@ -97,6 +97,7 @@ BinReport WriteRunFolder(const std::string& dir_text, const sim::SimulatedRun& r
   if (ec) throw geometry::GeometryError(dir_text, "cannot be created: " + ec.message());
   const std::vector<sim::LoggedMessage> messages = run.messages();
   const std::vector<module::PickReport> picks = run.picks();
+  const std::vector<double> compute = run.compute_ms();
   {
     std::ofstream out = Open(dir / "messages.jsonl");
     for (const auto& m : messages) {
@@ -122,7 +123,8 @@ BinReport WriteRunFolder(const std::string& dir_text, const sim::SimulatedRun& r
     j["compute_ms"] = summary.compute_ms;
     j["cycle_s"] = summary.cycle_s;
     nlohmann::ordered_json per_pick = nlohmann::ordered_json::array();
-    for (const auto& p : picks) {
+    for (std::size_t i = 0; i < picks.size(); ++i) {
+      const module::PickReport& p = picks[i];
       nlohmann::ordered_json one;
       one["pickup_number"] = p.result.pickup_number;
       one["result"] = p.result.result;
@@ -131,6 +133,7 @@ BinReport WriteRunFolder(const std::string& dir_text, const sim::SimulatedRun& r
       one["recognition_ms"] = p.recognition_ms;
       one["discharge_ms"] = p.discharge_ms;
       one["planning_ms"] = p.planning_ms;
+      one["compute_ms"] = i < compute.size() ? compute[i] : 0.0;
       one["candidates"] = p.candidates;
       one["tried"] = p.tried;
       nlohmann::ordered_json stages = nlohmann::ordered_json::object();
@@ -206,7 +209,7 @@ BinReport WriteRunFolder(const std::string& dir_text, const sim::SimulatedRun& r
     std::snprintf(caption, sizeof caption, "pick %zu (command %llu, pickup %llu): <b class=\"%s\">%s</b>, cycle %.2f s, compute %.0f ms",
                   i + 1, static_cast<unsigned long long>(p.result.work_command_id), static_cast<unsigned long long>(p.result.pickup_number),
                   p.result.result ? "ok" : "bad", p.result.result ? "ok" : "failed", p.finished_s - p.started_s,
-                  p.recognition_ms + p.discharge_ms + p.planning_ms);
+                  i < compute.size() ? compute[i] : 0.0);
     html << "<div class=\"pick\">" << (images[i].empty() ? "" : "<img src=\"" + images[i] + "\" alt=\"pick " + std::to_string(i + 1) + "\">")
          << "<div>" << caption << "</div>" << (p.failure.empty() ? "" : "<div class=\"bad\">" + Escape(p.failure) + "</div>") << "</div>\n";
   }

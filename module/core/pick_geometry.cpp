@@ -42,11 +42,19 @@ std::vector<std::pair<Eigen::Vector3d, double>> ObstacleVoxels(const spec::WsRec
     if (!p.allFinite() || bin.contains(p) || tray.contains(p)) continue;
     const bool over_table = (p.head<2>().array() >= table_lo.array()).all() && (p.head<2>().array() <= table_hi.array()).all();
     if (over_table && p.z() < table_top + margin_m) continue;
-    const auto key = std::make_tuple(static_cast<long>(std::floor(p.x() / voxel_m)), static_cast<long>(std::floor(p.y() / voxel_m)),
-                                     static_cast<long>(std::floor(p.z() / voxel_m)));
-    if (!seen.insert(key).second) continue;
-    out.emplace_back((Eigen::Vector3d(std::get<0>(key), std::get<1>(key), std::get<2>(key)) + Eigen::Vector3d::Constant(0.5)) * voxel_m,
-                     voxel_m);
+    // What lies behind a measured surface, seen from the sensor, is unknown: it counts as
+    // occupied along the ray, down to the table top (a pillar seen from above is all pillar).
+    const Eigen::Vector3d ray = (p - cell.X_W_ws_sensor.translation()).normalized();
+    for (Eigen::Vector3d x = p;; x += voxel_m * ray) {
+      const auto key = std::make_tuple(static_cast<long>(std::floor(x.x() / voxel_m)), static_cast<long>(std::floor(x.y() / voxel_m)),
+                                       static_cast<long>(std::floor(x.z() / voxel_m)));
+      if (seen.insert(key).second) {
+        out.emplace_back((Eigen::Vector3d(std::get<0>(key), std::get<1>(key), std::get<2>(key)) + Eigen::Vector3d::Constant(0.5)) * voxel_m,
+                         voxel_m);
+      }
+      const bool on_table = (x.head<2>().array() >= table_lo.array()).all() && (x.head<2>().array() <= table_hi.array()).all();
+      if (!over_table || !on_table || ray.z() >= 0 || x.z() < table_top + voxel_m || bin.contains(x) || tray.contains(x)) break;
+    }
   }
   return out;
 }

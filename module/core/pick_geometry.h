@@ -19,7 +19,8 @@ namespace binpick::module {
 
 /// The obstacle points of a WS result (in the WS sensor's frame) as world boxes of `voxel_m`,
 /// leaving out those inside the bin and tray (grown by `margin_m`: their contents are the
-/// detections' business) and on the table top.
+/// detections' business) and on the table top. Over the table, the space behind each point
+/// along the sensor's ray, down to the table top, is unknown and counts as occupied.
 std::vector<std::pair<Eigen::Vector3d, double>> ObstacleVoxels(const spec::WsRecognitionResult& result,
                                                                const ModuleCell& cell, double margin_m, double voxel_m);
 

@@ -105,6 +105,7 @@ struct SimCell::Impl {
   std::size_t static_index = 0;
   double next_area = 0, next_ws = 0, surroundings_off = std::numeric_limits<double>::infinity();
   perception::StampedDepthFrame last_bin;
+  double bin_capture_ms = 0, tray_capture_ms = 0;  // The last captures' simulation (physics, rendering), wall.
 
   // Events.
   std::mutex events_mutex;  // At() may be called from any thread.
@@ -203,6 +204,7 @@ struct SimCell::Impl {
   }
 
   perception::StampedDepthFrame CaptureBin() {
+    const auto w0 = std::chrono::steady_clock::now();
     std::lock_guard<std::mutex> lock(mutex);
     if (bin_dirty) {
       Resettle(PartPlace::kBin);
@@ -211,17 +213,21 @@ struct SimCell::Impl {
     std::vector<SceneObject> scene = CellScene();
     for (auto& o : PartsAt(PartPlace::kBin)) scene.push_back(o);
     last_bin = Render(bin_cam, scene);
+    bin_capture_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - w0).count();
     return last_bin;
   }
 
   perception::StampedDepthFrame CaptureTray() {
+    const auto w0 = std::chrono::steady_clock::now();
     std::lock_guard<std::mutex> lock(mutex);
     SettleReleased();
     std::vector<SceneObject> scene = CellScene();
     for (auto& o : PartsAt(PartPlace::kTray)) scene.push_back(o);
     for (auto& o : PartsAt(PartPlace::kOutside)) scene.push_back(o);
     for (const auto& [c, s] : obstacles) scene.push_back({std::make_shared<geometry::TriangleMesh>(datasets::BoxMesh(s)), Eigen::Isometry3d(Eigen::Translation3d(c)), -5});
-    return Render(tray_cam, scene);
+    perception::StampedDepthFrame frame = Render(tray_cam, scene);
+    tray_capture_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - w0).count();
+    return frame;
   }
 
   std::vector<SceneObject> AreaScene() const {
@@ -667,5 +673,7 @@ perception::StampedDepthFrame SimCell::last_bin_frame() const {
   return impl_->last_bin;
 }
 double SimCell::sim_wall_s() const { return impl_->wall_s; }
+double SimCell::last_bin_capture_ms() const { return impl_->bin_capture_ms; }
+double SimCell::last_tray_capture_ms() const { return impl_->tray_capture_ms; }
 
 }  // namespace binpick::sim

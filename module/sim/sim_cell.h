@@ -144,6 +144,11 @@ class SimCell final : public module::Clock {
   [[nodiscard]] perception::StampedDepthFrame last_bin_frame() const;
   /// Wall seconds spent simulating (stepping, rendering, physics, checking).
   [[nodiscard]] double sim_wall_s() const;
+  /// Wall milliseconds the last bin (tray) camera capture spent simulating: the pile settling
+  /// and the rendering. A real sensor delivers its frame without them; compute figures leave
+  /// them out.
+  [[nodiscard]] double last_bin_capture_ms() const;
+  [[nodiscard]] double last_tray_capture_ms() const;
 
   struct Impl;  ///< The world and its state (sim_cell.cpp); public for the drivers' classes.
 

@@ -46,14 +46,15 @@ class MessageLog {
 class LoggingDetector final : public spec::WorkDetector {
  public:
   LoggingDetector(spec::WorkDetector& inner, MessageLog& log, SimCell& cell, std::vector<perception::StampedDepthFrame>& frames,
-                  std::mutex& mutex)
-      : inner_(inner), log_(log), cell_(cell), frames_(frames), mutex_(mutex) {}
+                  std::mutex& mutex, double& capture_ms)
+      : inner_(inner), log_(log), cell_(cell), frames_(frames), mutex_(mutex), capture_ms_(capture_ms) {}
   spec::WorkRecognitionResultList Recognize(const spec::WorkRecognitionRequest& request, const spec::StopCondition& stop) override {
     log_.Add("work_recognition_request", spec::ToJson(request));
     spec::WorkRecognitionResultList r = inner_.Recognize(request, stop);
     log_.Add("work_recognition_result_list", spec::ToJson(r));
     std::lock_guard<std::mutex> lock(mutex_);
     frames_.push_back(cell_.last_bin_frame());
+    capture_ms_ = cell_.last_bin_capture_ms();
     return r;
   }
 
@@ -63,22 +64,29 @@ class LoggingDetector final : public spec::WorkDetector {
   SimCell& cell_;
   std::vector<perception::StampedDepthFrame>& frames_;
   std::mutex& mutex_;
+  double& capture_ms_;  // Guarded by mutex_.
 };
 
 class LoggingDischarge final : public spec::DischargeDetector {
  public:
-  LoggingDischarge(spec::DischargeDetector& inner, MessageLog& log) : inner_(inner), log_(log) {}
+  LoggingDischarge(spec::DischargeDetector& inner, MessageLog& log, SimCell& cell, std::mutex& mutex, double& capture_ms)
+      : inner_(inner), log_(log), cell_(cell), mutex_(mutex), capture_ms_(capture_ms) {}
   spec::DischargeDetectionResult DetectDischargePosition(const spec::DischargeDetectionRequest& request,
                                                          const spec::StopCondition& stop) override {
     log_.Add("discharge_detection_request", spec::ToJson(request));
     spec::DischargeDetectionResult r = inner_.DetectDischargePosition(request, stop);
     log_.Add("discharge_detection_result", spec::ToJson(r));
+    std::lock_guard<std::mutex> lock(mutex_);
+    capture_ms_ = cell_.last_tray_capture_ms();
     return r;
   }
 
  private:
   spec::DischargeDetector& inner_;
   MessageLog& log_;
+  SimCell& cell_;
+  std::mutex& mutex_;
+  double& capture_ms_;  // Guarded by mutex_.
 };
 
 // Surroundings results are logged when the intrusion flags change (every cycle would be 30 a
@@ -150,7 +158,9 @@ struct SimulatedRun::Impl : spec::ModuleListener {
   spec::Subscription listening;
   std::mutex mutex;
   std::vector<perception::StampedDepthFrame> frames;
-  std::function<void(const module::PickReport&)> on_result;
+  std::function<void(const module::PickReport&, double)> on_result;
+  std::vector<double> compute;         // Per pick, in order.
+  double pending_bin_ms = 0, pending_tray_ms = 0;  // The captures of the attempt under way.
   // The upper app.
   std::atomic<int> failures_in_a_row{0};
   std::atomic<bool> failure_pending{false};
@@ -252,7 +262,7 @@ SimulatedRun::SimulatedRun(SimRunConfig config) : impl_(std::make_unique<Impl>()
     s.wrapped = c.wrap_detector(*s.detector);
     detector = s.wrapped.get();
   }
-  s.logged_detector = std::make_unique<LoggingDetector>(*detector, *s.log, *s.cell, s.frames, s.mutex);
+  s.logged_detector = std::make_unique<LoggingDetector>(*detector, *s.log, *s.cell, s.frames, s.mutex, s.pending_bin_ms);
   // Discharge detection on the tray camera: the part's footprint in any orientation (a square
   // of its diameter), since the module sets it down as it holds it.
   perception::PartFootprint footprint = perception::PartFootprint::OfMesh(type.mesh);
@@ -264,7 +274,7 @@ SimulatedRun::SimulatedRun(SimRunConfig config) : impl_(std::make_unique<Impl>()
   dopt.clearance_m = 0.008;
   if (c.sim.artefacts) dopt.projector_S = datasets::CameraPreset("vga").p_SProjector;
   s.discharge = std::make_unique<perception::HeightMapDischargeDetector>(&s.cell->tray_camera(), footprint, dopt);
-  s.logged_discharge = std::make_unique<LoggingDischarge>(*s.discharge, *s.log);
+  s.logged_discharge = std::make_unique<LoggingDischarge>(*s.discharge, *s.log, *s.cell, s.mutex, s.pending_tray_ms);
   s.logged_surroundings = std::make_unique<LoggingSurroundings>(s.cell->surroundings(), *s.log);
   s.logged_ws = std::make_unique<LoggingWs>(s.cell->ws(), *s.log);
   // The module.
@@ -284,12 +294,16 @@ SimulatedRun::SimulatedRun(SimRunConfig config) : impl_(std::make_unique<Impl>()
                                               s.logged_ws.get(), s.cell->robot(), s.cell->gripper(), *s.cell, mo);
   s.listening = s.module->AddListener(&s);
   s.module->SetPickObserver([this](const module::PickReport& r) {
-    std::function<void(const module::PickReport&)> cb;
+    std::function<void(const module::PickReport&, double)> cb;
+    double ms = 0;
     {
       std::lock_guard<std::mutex> lock(impl_->mutex);
       cb = impl_->on_result;
+      ms = std::max(0.0, r.recognition_ms - impl_->pending_bin_ms) + std::max(0.0, r.discharge_ms - impl_->pending_tray_ms) + r.planning_ms;
+      impl_->pending_bin_ms = impl_->pending_tray_ms = 0;
+      impl_->compute.push_back(ms);
     }
-    if (cb) cb(r);
+    if (cb) cb(r, ms);
   });
   if (!s.module->Initialize()) throw spec::SpecError("robot", "the simulated robot does not follow");
 }
@@ -410,7 +424,12 @@ spec::WorkCommandResponse SimulatedRun::Run(const spec::WorkCommandList& list) {
   return r;
 }
 
-void SimulatedRun::OnResult(std::function<void(const module::PickReport&)> callback) {
+std::vector<double> SimulatedRun::compute_ms() const {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  return impl_->compute;
+}
+
+void SimulatedRun::OnResult(std::function<void(const module::PickReport&, double)> callback) {
   std::lock_guard<std::mutex> lock(impl_->mutex);
   impl_->on_result = std::move(callback);
 }
@@ -435,11 +454,13 @@ RunSummary SimulatedRun::Summary() const {
   }
   const std::vector<module::PickReport> picks = impl_->module->picks();
   std::string last_failure;
-  for (const auto& p : picks) {
+  const std::vector<double> compute = compute_ms();
+  for (std::size_t i = 0; i < picks.size(); ++i) {
+    const module::PickReport& p = picks[i];
     ++s.attempts;
     if (p.result.result) {
       ++s.successes;
-      s.compute_ms.push_back(p.recognition_ms + p.discharge_ms + p.planning_ms);
+      if (i < compute.size()) s.compute_ms.push_back(compute[i]);
       s.cycle_s.push_back(p.finished_s - p.started_s);
     } else {
       last_failure = p.failure;

@@ -55,7 +55,9 @@ struct RunSummary {
   /// Results true whose part did not reach the tray, and false ones whose part did.
   int result_mismatches = 0;
   std::vector<std::string> left_why;  ///< Why the parts left in the bin are there.
-  std::vector<double> compute_ms;     ///< Per successful pick: recognition + discharge + planning.
+  /// Per successful pick: recognition + discharge + planning, wall, less the simulated
+  /// sensors' own work (the pile settling, rendering).
+  std::vector<double> compute_ms;
   std::vector<double> cycle_s;        ///< Per successful pick: simulated time from its start.
   double sim_time_s = 0, wall_s = 0;
   double max_collaborative_tcp_mps = 0;  ///< Executed, while Collaborative (after the ramp).
@@ -88,8 +90,11 @@ class SimulatedRun {
   /// Returns the module's response to the list.
   spec::WorkCommandResponse Run(const spec::WorkCommandList& list);
 
-  /// Called with each work result, as it comes (on the module's thread).
-  void OnResult(std::function<void(const module::PickReport&)> callback);
+  /// Called with each work result, as it comes (on the module's thread), with its compute time
+  /// (ms, as in RunSummary::compute_ms).
+  void OnResult(std::function<void(const module::PickReport&, double compute_ms)> callback);
+  /// Each pick's compute time (ms, as in RunSummary::compute_ms), in the order of picks().
+  [[nodiscard]] std::vector<double> compute_ms() const;
 
   [[nodiscard]] std::vector<LoggedMessage> messages() const;
   [[nodiscard]] std::vector<module::PickReport> picks() const;
