@@ -92,6 +92,7 @@ struct SimCell::Impl {
   // The gripper.
   double opening = 0;
   bool holding = false;
+  double opened_at = 0;  // When the gripper last opened.
 
   // Sensors.
   datasets::Camera bin_cam, tray_cam, ws_cam, area_cam;
@@ -337,6 +338,13 @@ void SimCell::Impl::Grasp() {
     const std::size_t i = index[k];
     held = i;
     holding = true;
+    // A suction cup's lip sits on its part by design: its contacts with the part it now holds,
+    // since the gripper last opened, are counted apart (with the grazes).
+    if (cell.gripper.kind == grasp::GripperKind::kSuction) {
+      for (SimCollision& c : collisions) {
+        if (c.t >= opened_at && c.a == "suction_cup" && c.b == "part_" + std::to_string(i)) c.graze = true;
+      }
+    }
     X_TO = Flange(q).inverse() * parts[i].X_WO;
     parts[i].place = PartPlace::kHeld;
     if (cell.gripper.kind == grasp::GripperKind::kParallel) {
@@ -546,6 +554,7 @@ class SimGripper final : public module::GripperDriver {
   void Open(double opening_m) override {
     std::lock_guard<std::mutex> lock(s_.mutex);
     s_.Release();
+    s_.opened_at = s_.t;
     if (s_.cell.gripper.kind == grasp::GripperKind::kParallel) {
       s_.opening = std::clamp(opening_m, s_.cell.gripper.parallel.min_opening_m, s_.cell.gripper.parallel.stroke_m);
       s_.audit.SetOpening(s_.opening);

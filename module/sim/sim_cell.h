@@ -77,7 +77,9 @@ struct SimSample {
 struct SimCollision {
   double t = 0;
   std::string a, b;
-  bool graze = false;  ///< The held part against a part it lay against when grasped.
+  /// The held part against a part it lay against when grasped, or a suction cup's lip on the
+  /// part it then held.
+  bool graze = false;
 };
 
 /// One surroundings frame's truth: the share of the person inside each monitored area.

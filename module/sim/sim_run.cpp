@@ -207,6 +207,7 @@ SimulatedRun::SimulatedRun(SimRunConfig config) : impl_(std::make_unique<Impl>()
   s.config = std::move(config);
   const SimRunConfig& c = s.config;
   if (c.cell_file.empty()) throw spec::SpecError("cell_file", "a cell file is needed (the robot, gripper, bin and tray)");
+  if (c.detector_results < 1) throw spec::SpecError("detector_results", "must be at least 1");
   planning::PlanningCell pc = planning::PlanningCellFromFile(c.cell_file);
   if (!c.gripper.empty()) {
     bool found = false;
@@ -251,6 +252,7 @@ SimulatedRun::SimulatedRun(SimRunConfig config) : impl_(std::make_unique<Impl>()
   // Work detection on the bin camera: the bin's walls and floor are obstacles for the grasps.
   perception::WorkDetectorOptions wo;
   wo.gripper = pc.gripper;
+  wo.max_results = c.detector_results;
   for (const auto& b : pc.AllBoxes()) {
     if (b.name.rfind("bin", 0) == 0) {
       wo.obstacles.push_back({datasets::BoxMesh(b.size), Eigen::Isometry3d(Eigen::Translation3d(b.center))});

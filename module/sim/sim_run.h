@@ -33,6 +33,9 @@ struct SimRunConfig {
   std::string cache_dir;            ///< Pose model cache (empty: none).
   SimOptions sim;
   module::ModuleOptions module;
+  /// Work detection reports this many parts (its most confident poses), ranked by
+  /// graspability. A longer list holds more graspable parts, at a grasp check each.
+  int detector_results = 10;
   int retries = 2;                  ///< Upper app: pause releases after failures in a row.
   double retry_after_s = 0.5;
   /// Wraps the work detector (tests: one that throws or hangs); identity when empty.
