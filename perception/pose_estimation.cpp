@@ -1,5 +1,6 @@
 #include "perception/pose_estimation.h"
 
+#include <unistd.h>
 #include <algorithm>
 #include <array>
 #include <limits>
@@ -1094,7 +1095,9 @@ std::uint64_t PoseEstimator::CacheKey(const geometry::PointCloud& cloud, const P
 
 void PoseEstimator::Save(const std::string& path, std::uint64_t key) const {
   const Impl& m = *impl_;
-  const std::string tmp = path + ".tmp";
+  // A temporary name of this process's own: processes that build the same model at once (tests
+  // run in parallel on an empty cache) each write their own file, and the last rename wins.
+  const std::string tmp = path + ".tmp." + std::to_string(static_cast<long>(getpid()));
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw GeometryError("cannot write the pose model file '" + tmp + "'");
