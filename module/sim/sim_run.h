@@ -32,7 +32,13 @@ struct SimRunConfig {
   std::string gripper;              ///< One of the cell's grippers (empty: the robot's).
   std::string cache_dir;            ///< Pose model cache (empty: none).
   SimOptions sim;
-  module::ModuleOptions module;
+  /// The module's options; work detection's deadline is 30 s here, as the simulated bin
+  /// camera's capture settles the pile and renders inside the call.
+  module::ModuleOptions module = [] {
+    module::ModuleOptions o;
+    o.recognition_timeout_s = 30;
+    return o;
+  }();
   /// Work detection reports this many parts (its most confident poses), ranked by
   /// graspability. A longer list holds more graspable parts, at a grasp check each.
   int detector_results = 10;

@@ -229,7 +229,7 @@ class FlakyDetector final : public spec::WorkDetector {
   spec::WorkRecognitionResultList Recognize(const spec::WorkRecognitionRequest& r, const spec::StopCondition& stop) override {
     if (calls_++ == 0) {
       if (!hang_) throw std::runtime_error("camera driver lost the sensor");
-      std::this_thread::sleep_for(std::chrono::milliseconds(6000));
+      std::this_thread::sleep_for(std::chrono::milliseconds(15000));
     }
     return inner_.Recognize(r, stop);
   }
@@ -242,7 +242,7 @@ class FlakyDetector final : public spec::WorkDetector {
 
 void ExpectDetectorFailureThenUsable(bool hang) {
   auto config = Config(2, hang ? 8108 : 8109);
-  config.module.recognition_timeout_s = 3.0;  // Real recognitions take about 1 s here, more under load.
+  config.module.recognition_timeout_s = 8.0;  // Real recognitions take about 1 s here, more under load.
   config.wrap_detector = [hang](spec::WorkDetector& inner) { return std::make_unique<FlakyDetector>(inner, hang); };
   SimulatedRun run(config);
   run.Run(run.DefaultCommands());
