@@ -275,6 +275,15 @@ CollisionAudit::CollisionAudit(const planning::RobotModel& model, const planning
       links_.push_back({names[i], tree, i, X_LG});
     }
   }
+  // The gripper's boxes move with the opening but keep their sizes: one tree each.
+  std::vector<grasp::GripperBox> boxes;
+  if (gripper_.kind == grasp::GripperKind::kParallel) {
+    boxes = grasp::OpenGripperBoxes(gripper_.parallel, Eigen::Isometry3d::Identity(), gripper_.parallel.stroke_m);
+  } else {
+    boxes = {grasp::SuctionCupBox(gripper_.suction, Eigen::Isometry3d::Identity()),
+             grasp::SuctionBodyBox(gripper_.suction, Eigen::Isometry3d::Identity())};
+  }
+  for (const auto& b : boxes) gripper_trees_.push_back(std::make_shared<MeshTree>(datasets::BoxMesh(b.size)));
 }
 
 void CollisionAudit::SetWorld(std::vector<AuditObject> objects) {
@@ -314,7 +323,6 @@ std::optional<CollisionAudit::Finding> CollisionAudit::Check(const Eigen::Vector
     bool held;
   };
   std::vector<Moving> moving;
-  std::vector<std::shared_ptr<const MeshTree>> keep;  // Gripper boxes made for this state.
   const std::vector<Eigen::Isometry3d> poses = chain_.LinkPoses(q);
   for (const Body& b : links_) moving.push_back({b.name, b.tree.get(), X_WB_ * poses[b.link] * b.X_LG, false});
   const Eigen::Isometry3d X_WG = Tcp(q);
@@ -329,9 +337,8 @@ std::optional<CollisionAudit::Finding> CollisionAudit::Check(const Eigen::Vector
   }
   static const char* kNames[] = {"finger_left", "finger_right", "gripper_palm"};
   for (std::size_t i = 0; i < boxes.size(); ++i) {
-    keep.push_back(std::make_shared<MeshTree>(datasets::BoxMesh(boxes[i].size)));
     moving.push_back({gripper_.kind == grasp::GripperKind::kParallel ? kNames[std::min<std::size_t>(i, 2)] : (i == 0 ? "suction_cup" : "suction_body"),
-                      keep.back().get(), boxes[i].X_AB, false});
+                      gripper_trees_[i].get(), boxes[i].X_AB, false});
   }
   if (held_) moving.push_back({"held_part", held_.get(), Flange(q) * X_TO_, true});
   std::optional<Finding> graze;  // Reported only when nothing else touches.

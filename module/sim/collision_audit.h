@@ -98,7 +98,7 @@ class CollisionAudit {
   Eigen::Isometry3d X_WB_;
   grasp::Gripper gripper_;
   std::vector<Body> links_;
-  std::shared_ptr<const MeshTree> unit_box_;
+  std::vector<std::shared_ptr<const MeshTree>> gripper_trees_;  // Per gripper box (sizes fixed).
   std::vector<AuditObject> objects_;
   std::vector<Eigen::AlignedBox3d> object_boxes_;
   std::vector<datasets::Capsule> person_;
