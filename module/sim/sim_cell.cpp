@@ -642,6 +642,11 @@ void SimCell::At(double t, std::function<void()> action) {
   impl_->events.emplace(t, std::move(action));
 }
 
+std::size_t SimCell::scheduled() const {
+  std::lock_guard<std::mutex> lock(impl_->events_mutex);
+  return impl_->events.size() + impl_->people.size();
+}
+
 void SimCell::AddPerson(datasets::WalkingPerson person, double start_s) { impl_->people.push_back({std::move(person), start_s}); }
 
 void SimCell::AddObstacle(double t, const Eigen::Vector3d& center, const Eigen::Vector3d& size) {

@@ -123,6 +123,8 @@ class SimCell final : public module::Clock {
   // Scripted events (simulated time).
   /// Runs `action` on the module's thread once simulated time reaches `t`.
   void At(double t, std::function<void()> action);
+  /// Scripted actions not yet run plus people added (what a schedule has changed).
+  [[nodiscard]] std::size_t scheduled() const;
   /// A person walking from simulated time `start_s`.
   void AddPerson(datasets::WalkingPerson person, double start_s);
   /// A box dropped into the cell at `t` (centre and edge lengths, world, m).

@@ -296,17 +296,16 @@ TEST(Scenario, ShutdownWhileMovingStopsTheRobotAndEnds) {
 
 TEST(Scenario, BadEventsChangeNothing) {
   SimulatedRun run(Config(1, 8113));
+  const std::size_t before = run.cell().scheduled();
   EXPECT_THROW(run.ScheduleEvents(nlohmann::json::parse(R"([{"t": 1.0, "action": "pause"}, {"t": -1, "action": "end"}])")), spec::SpecError);
   EXPECT_THROW(run.ScheduleEvents(nlohmann::json::parse(R"([{"t": 1.0, "action": "teleport"}])")), spec::SpecError);
+  EXPECT_THROW(run.ScheduleEvents(nlohmann::json::parse(R"([{"t": 2, "action": "estop"}, {"t": 1.0, "action": "person", "path": [[0, 0]]}])")), spec::SpecError);
   EXPECT_THROW(run.ScheduleEvents(nlohmann::json::parse(R"({"t": 1.0})")), spec::SpecError);
-  run.Run(run.DefaultCommands());
-  // Neither file's pause was scheduled: no pause was fired at t = 1 s (pauses after failed
-  // picks follow their work results).
-  for (const auto& m : OfKind(run.messages(), "state_change")) {
-    if (m.body["trigger"] == "pause") {
-      EXPECT_FALSE(m.t >= 1.0 - 1e-9 && m.t < 1.0 + 0.03) << Failures(run);
-    }
-  }
+  // Neither file's valid first event was scheduled.
+  EXPECT_EQ(run.cell().scheduled(), before);
+  // A good file schedules all of its events.
+  run.ScheduleEvents(nlohmann::json::parse(R"([{"t": 1.0, "action": "pause"}, {"t": 2.0, "action": "release"}])"));
+  EXPECT_EQ(run.cell().scheduled(), before + 2);
 }
 
 TEST(Scenario, InvalidListIsRefusedBeforeAnythingStarts) {
