@@ -58,6 +58,18 @@ bool NearKept(const std::vector<RegisteredGrasp>& kept, const Eigen::Isometry3d&
   });
 }
 
+// n directions spread evenly over the unit sphere (a Fibonacci lattice).
+std::vector<Eigen::Vector3d> SphereDirections(int n) {
+  std::vector<Eigen::Vector3d> out;
+  const double golden = M_PI * (3 - std::sqrt(5.0));
+  for (int i = 0; i < n; ++i) {
+    const double z = 1 - (2 * i + 1) / static_cast<double>(n);
+    const double r = std::sqrt(std::max(0.0, 1 - z * z));
+    out.emplace_back(r * std::cos(golden * i), r * std::sin(golden * i), z);
+  }
+  return out;
+}
+
 }  // namespace
 
 // Moller-Trumbore over every triangle: parts have thousands, and a grasp asks for 18 rays.
@@ -128,6 +140,7 @@ void GraspGenerationParams::Validate() const {
   if (!(friction > 0 && std::isfinite(friction))) bad("friction", "must be positive");
   if (approaches < 1 || approaches > 360) bad("approaches", "must be in [1, 360]");
   if (max_grasps < 0) bad("max_grasps", "must be >= 0");
+  if (directions < 1 || directions > 10000) bad("directions", "must be in [1, 10000]");
   if (!(min_spacing_m >= 0 && std::isfinite(min_spacing_m))) bad("min_spacing_m", "must be >= 0");
 }
 
@@ -170,30 +183,79 @@ std::vector<RegisteredGrasp> GenerateGrasps(const geometry::TriangleMesh& part, 
     if (best >= 0) pairs.push_back({i, best_j, (best - cos_cone) / (1 - cos_cone)});
   }
   std::stable_sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) { return a.quality > b.quality; });
-  const PartCollider collider(part);
-  std::vector<RegisteredGrasp> out;
+  // Every closing line with `approaches` directions about it is a candidate; each goes to the
+  // cell of its approach direction (part frame), and cells give grasps in turns, best quality
+  // first. A part lies in the bin in any pose, and only grasps approaching from above are
+  // usable there, so the set must cover every approach rather than hold the best closing line
+  // from eight sides.
+  struct Candidate {
+    Eigen::Isometry3d X_OG;
+    double fit, quality;
+    double depth;  // How far the TCP lies past the part's top, seen along the approach.
+  };
+  const std::vector<Eigen::Vector3d> cells = SphereDirections(p.directions);
+  std::vector<std::vector<Candidate>> by_cell(cells.size());
   for (const Pair& pair : pairs) {
-    if (static_cast<int>(out.size()) >= p.max_grasps) break;
     const Eigen::Vector3d a = s.points[pair.i].cast<double>(), b = s.points[pair.j].cast<double>();
     const Eigen::Vector3d x = (b - a).normalized();
-    const Eigen::Vector3d centre = 0.5 * (a + b);
-    const double fit = std::max((b - a).norm() + 2 * g.clearance_m, g.min_opening_m);
     const Eigen::Vector3d y0 = AnyNormal(x);
-    for (int k = 0; k < p.approaches && static_cast<int>(out.size()) < p.max_grasps; ++k) {
+    for (int k = 0; k < p.approaches; ++k) {
       const double angle = 2 * M_PI * k / p.approaches;
       const Eigen::Vector3d z = std::cos(angle) * y0 + std::sin(angle) * x.cross(y0);
-      Eigen::Isometry3d X_OG = Eigen::Isometry3d::Identity();
-      X_OG.linear() = Frame(x, z);
-      X_OG.translation() = centre;
-      if (NearKept(out, X_OG, p.min_spacing_m)) continue;
-      // Opened just enough, else as wide as it goes.
-      for (const double opening : {fit, g.stroke_m}) {
-        if (!OpenTouches(collider, g, X_OG, opening)) {
-          if (ContactsHold(ClosingContacts(part, g, X_OG, opening), X_OG, p.friction)) {
-            out.push_back({X_OG, opening, pair.quality});
+      Candidate c{Eigen::Isometry3d::Identity(), std::max((b - a).norm() + 2 * g.clearance_m, g.min_opening_m), pair.quality, 0};
+      c.X_OG.linear() = Frame(x, z);
+      c.X_OG.translation() = 0.5 * (a + b);
+      double top = std::numeric_limits<double>::infinity();
+      for (const auto& q : s.points) top = std::min(top, z.dot(q.cast<double>()));
+      c.depth = z.dot(c.X_OG.translation()) - top;
+      std::size_t best = 0;
+      for (std::size_t d = 1; d < cells.size(); ++d) {
+        if (cells[d].dot(z) > cells[best].dot(z)) best = d;
+      }
+      by_cell[best].push_back(c);
+    }
+  }
+  // In each cell, the best closing lines first (quality in tenths), and among equals the
+  // shallowest: fingers that reach least far past the part's top meet least of what lies
+  // beside and beneath it in a bin.
+  for (auto& cell : by_cell) {
+    std::stable_sort(cell.begin(), cell.end(), [](const Candidate& a, const Candidate& b) {
+      const int qa = static_cast<int>(std::floor(a.quality * 10 + 1e-9)), qb = static_cast<int>(std::floor(b.quality * 10 + 1e-9));
+      return qa != qb ? qa > qb : a.depth < b.depth;
+    });
+  }
+  const PartCollider collider(part);
+  std::vector<RegisteredGrasp> out;
+  std::vector<std::size_t> next(cells.size(), 0);
+  std::vector<int> misses(cells.size(), 0);
+  // A cell whose candidates keep failing (the open gripper inside the part from that side) is
+  // closed after this many in a row, so that generation time stays bounded.
+  constexpr int kMissesToClose = 24;
+  bool any = true;
+  while (any && static_cast<int>(out.size()) < p.max_grasps) {
+    any = false;
+    for (std::size_t d = 0; d < cells.size() && static_cast<int>(out.size()) < p.max_grasps; ++d) {
+      // The cell's next candidate that passes.
+      while (next[d] < by_cell[d].size() && misses[d] < kMissesToClose) {
+        const Candidate& c = by_cell[d][next[d]++];
+        any = true;
+        if (NearKept(out, c.X_OG, p.min_spacing_m)) continue;
+        bool kept = false;
+        // Opened just enough, else as wide as it goes.
+        for (const double opening : {c.fit, g.stroke_m}) {
+          if (!OpenTouches(collider, g, c.X_OG, opening)) {
+            if (ContactsHold(ClosingContacts(part, g, c.X_OG, opening), c.X_OG, p.friction)) {
+              out.push_back({c.X_OG, opening, c.quality});
+              kept = true;
+            }
+            break;
           }
+        }
+        if (kept) {
+          misses[d] = 0;
           break;
         }
+        ++misses[d];
       }
     }
   }

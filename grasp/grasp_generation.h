@@ -7,7 +7,8 @@
 /// Parallel: surface samples p, q whose connecting line lies inside both friction cones
 /// (Coulomb, mu; the line within atan(mu) of each inward normal) and fits the stroke less the
 /// clearance on both sides. Around each such closing line, approach directions at even angles;
-/// a grasp is kept when the open gripper (finger boxes at the opening, the palm box) does not
+/// the candidates are taken in turns from cells of approach direction (best first in each), and
+/// one is kept when the open gripper (finger boxes at the opening, the palm box) does not
 /// touch the part (FCL, the part's mesh as a BVH) and the pads, closing, first touch the part
 /// inside the friction cones (rays over the pads: a feature nearer than p or q would take the
 /// contact). Suction: samples whose neighbourhood within the patch radius is flat (every neighbour
@@ -38,7 +39,11 @@ struct GraspGenerationParams {
   int samples = 2000;           ///< Surface samples.
   double friction = 0.5;        ///< Coulomb coefficient mu of the cones.
   int approaches = 8;           ///< Approach directions tried around each closing line.
-  int max_grasps = 200;         ///< At most this many, best first.
+  int max_grasps = 600;         ///< At most this many, best first.
+  /// Parallel: approach directions are binned into this many cells spread over the sphere
+  /// (part frame), and the cells give grasps in turns, each its best first, so that every side
+  /// a part may show the camera has grasps.
+  int directions = 48;
   double min_spacing_m = 0.004; ///< Between two grasps' TCPs of the same direction.
   std::uint64_t seed = 1;
   /// Throws spec::SpecError naming the bad field.

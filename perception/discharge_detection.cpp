@@ -45,6 +45,9 @@ std::string Mm(double m) {
 
 // The request's areas as world boxes; throws SpecError naming a bad one.
 std::vector<Eigen::AlignedBox3d> AreaBoxes(const spec::DischargeDetectionRequest& request, double cell_m) {
+  spec::DischargeDetectionRequest extent_only;
+  extent_only.part_extent_m = request.part_extent_m;
+  spec::ValidateOrThrow(extent_only);
   std::vector<Eigen::AlignedBox3d> boxes;
   for (std::size_t i = 0; i < request.areas.size(); ++i) {
     const std::string path = "areas[" + std::to_string(i) + "]";
@@ -125,6 +128,13 @@ spec::DischargeDetectionResult HeightMapDischargeDetector::Detect(const spec::Di
     throw spec::SpecError("frame", "depth image and intrinsics disagree in size");
   }
   const Eigen::Isometry3d X_SW = frame.X_WS.inverse();
+  // The held part as the request gives it, else the detector's own footprint.
+  PartFootprint part = part_;
+  if (request.part_extent_m.size() == 3) {
+    part.size_m = Eigen::Vector2d(request.part_extent_m[0], request.part_extent_m[1]);
+    part.height_m = request.part_extent_m[2];
+    part.origin_offset_m = Eigen::Vector3d::Zero();
+  }
   const double c = options_.cell_m;
 
   spec::DischargeDetectionResult result;
@@ -239,8 +249,8 @@ spec::DischargeDetectionResult HeightMapDischargeDetector::Detect(const spec::Di
     report.occupied_share = static_cast<double>(occupied_cells) / static_cast<double>(height.size());
 
     // Footprints in fill order; each found place is blocked for the next.
-    const double grown_x = part_.size_m.x() + 2 * options_.clearance_m;
-    const double grown_y = part_.size_m.y() + 2 * options_.clearance_m;
+    const double grown_x = part.size_m.x() + 2 * options_.clearance_m;
+    const double grown_y = part.size_m.y() + 2 * options_.clearance_m;
     const std::array<std::pair<int, int>, 2> shapes = {
         std::make_pair(static_cast<int>(std::ceil(grown_x / c - 1e-9)), static_cast<int>(std::ceil(grown_y / c - 1e-9))),
         std::make_pair(static_cast<int>(std::ceil(grown_y / c - 1e-9)), static_cast<int>(std::ceil(grown_x / c - 1e-9)))};
@@ -261,11 +271,11 @@ spec::DischargeDetectionResult HeightMapDischargeDetector::Detect(const spec::Di
                    integral.Count(i - extra - 1, j - extra - 1, i + kx + extra + 1, j + ky + extra + 1) == 0) {
               ++extra;
             }
-            const Eigen::Vector2d footprint = o == 0 ? part_.size_m : Eigen::Vector2d(part_.size_m.y(), part_.size_m.x());
+            const Eigen::Vector2d footprint = o == 0 ? part.size_m : Eigen::Vector2d(part.size_m.y(), part.size_m.x());
             const Eigen::Vector2d centre(box.min().x() + (i + 0.5 * kx) * c, box.min().y() + (j + 0.5 * ky) * c);
             const Eigen::AlignedBox3d place_W(
                 Eigen::Vector3d(centre.x() - footprint.x() / 2, centre.y() - footprint.y() / 2, floor_z),
-                Eigen::Vector3d(centre.x() + footprint.x() / 2, centre.y() + footprint.y() / 2, floor_z + part_.height_m));
+                Eigen::Vector3d(centre.x() + footprint.x() / 2, centre.y() + footprint.y() / 2, floor_z + part.height_m));
             Eigen::AlignedBox3d place_S;
             for (int k = 0; k < 8; ++k) {
               place_S.extend(X_SW * place_W.corner(static_cast<Eigen::AlignedBox3d::CornerType>(k)));
@@ -293,7 +303,7 @@ spec::DischargeDetectionResult HeightMapDischargeDetector::Detect(const spec::Di
       } else {
         char text[200];
         std::snprintf(text, sizeof text, "no free place for a %s x %s mm footprint with %s mm clearance (%.0f%% of the floor occupied or unseen)",
-                      Mm(part_.size_m.x()).c_str(), Mm(part_.size_m.y()).c_str(), Mm(options_.clearance_m).c_str(),
+                      Mm(part.size_m.x()).c_str(), Mm(part.size_m.y()).c_str(), Mm(options_.clearance_m).c_str(),
                       100 * report.occupied_share);
         report.reason = text;
       }

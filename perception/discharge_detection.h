@@ -7,8 +7,9 @@
 /// over its floor (`cell_m` cells, each the highest measured point above it inside the area);
 /// a cell is occupied when that height is more than `floor_tolerance_m` above the floor, or
 /// when nothing was measured there (a place the camera cannot vouch for is not free). The
-/// part's footprint (its work-frame bounding box, placed upright as in the work frame) grown by
-/// `clearance_m` on every side must cover only free cells, either way round (0 or 90 deg about
+/// part's footprint (the request's `part_extent_m` when it has one, else the detector's own:
+/// the work-frame bounding box, placed upright as in the work frame) grown by `clearance_m` on
+/// every side must cover only free cells, either way round (0 or 90 deg about
 /// z). Fill order: areas in the order given; inside an area, row by row from the area's start
 /// corner (the first row along x at the lowest y, then the next row), as one fills a tray.
 /// Returned candidates do not overlap each other.

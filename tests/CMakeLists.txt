@@ -23,7 +23,7 @@ binpick_test(NAME spec_test LABEL unit
 
 binpick_test(NAME module_core_test LABEL unit
   SOURCES module/core/state_machine_test.cpp module/core/state_machine_doc_test.cpp
-          module/core/concurrent_state_machine_test.cpp
+          module/core/concurrent_state_machine_test.cpp module/core/pick_geometry_test.cpp
   LIBS binpick::module)
 
 # Each a real simulated run of the module with a scripted event (minutes in all).

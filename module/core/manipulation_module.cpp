@@ -520,35 +520,53 @@ bool Module::Impl::Attempt(const spec::WorkCommand& command, spec::Natural picku
     return fail(SubsystemId::kWorkDetection, m.str(), true);
   }
 
-  // Discharge.
-  const auto t_dis = std::chrono::steady_clock::now();
-  spec::DischargeDetectionRequest dreq{command.work_command_id, command.discharge_candidates.areas};
-  const auto places = CallWithDeadline<spec::DischargeDetectionResult>(
-      [this, dreq] { return discharge.DetectDischargePosition(dreq, {}); }, options.discharge_timeout_s,
-      "discharge detection", abandoned);
-  report.discharge_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_dis).count();
-  if (!places.value) return fail(SubsystemId::kDischargeDetection, places.error, true);
-  if (places.value->candidates.empty()) return fail(SubsystemId::kDischargeDetection, "discharge detection found no free place in the candidate areas", true);
-  const Eigen::AlignedBox3d place_box = CandidateBoxWorld(places.value->candidates.front(), cell.X_W_discharge_sensor);
-
-  // Plan: the first candidate with IK and a plan that passes the dense check.
-  const auto t_plan = std::chrono::steady_clock::now();
+  // Per candidate, best first: where its part goes (discharge detection, told the part's extent
+  // as it will be set down; a place found for an earlier candidate serves a later one it fits),
+  // then IK and a plan that passes the dense check. The first with both is taken.
   planning::PickPlacePlanner planner(world.world, *ik, options.planner, options.timing);
   std::optional<planning::PickPlacePlan> plan;
   planning::PickPlaceRequest preq;
   double opening = 0;
-  std::string why_not;
+  std::string why_not, discharge_error;
+  std::optional<Eigen::AlignedBox3d> place_box;
+  int placed_nowhere = 0;
+  const Eigen::Matrix3d R_SW = cell.X_W_discharge_sensor.linear().transpose();
   for (std::size_t c = 0; c < candidates.size() && static_cast<int>(c) < options.max_candidates && !plan; ++c) {
     ++report.tried;
     const auto& [X_WO, X_OG] = candidates[c];
     opening = OpeningFor(type, X_OG, pc.gripper);
-    const auto request_for = PickRequestFor(pc, type.mesh, X_WO, X_OG, opening, place_box, options.place_drop_m,
+    const PlacedPart placed = SmallestFootprint(type.mesh, X_WO, X_OG, pc.gripper, opening);
+    const auto fits = [&](const Eigen::AlignedBox3d& box) {
+      const Eigen::Vector3d e = placed.extent, b = box.sizes();
+      return e.z() <= b.z() + 1e-6 && ((e.x() <= b.x() + 1e-6 && e.y() <= b.y() + 1e-6) || (e.y() <= b.x() + 1e-6 && e.x() <= b.y() + 1e-6));
+    };
+    if (!place_box || !fits(*place_box)) {
+      const auto t_dis = std::chrono::steady_clock::now();
+      spec::DischargeDetectionRequest dreq{command.work_command_id, command.discharge_candidates.areas, {}};
+      const Eigen::Vector3d e_S = R_SW.cwiseAbs() * placed.extent;
+      dreq.part_extent_m = {e_S.x(), e_S.y(), e_S.z()};
+      const auto places = CallWithDeadline<spec::DischargeDetectionResult>(
+          [this, dreq] { return discharge.DetectDischargePosition(dreq, {}); }, options.discharge_timeout_s,
+          "discharge detection", abandoned);
+      report.discharge_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_dis).count();
+      if (!places.value) return fail(SubsystemId::kDischargeDetection, places.error, true);
+      if (places.value->candidates.empty()) {
+        ++placed_nowhere;
+        why_not += (why_not.empty() ? "" : "; ") + ("part " + std::to_string(c + 1) + ": no free place for it");
+        continue;
+      }
+      place_box = CandidateBoxWorld(places.value->candidates.front(), cell.X_W_discharge_sensor);
+    }
+    const auto t_plan = std::chrono::steady_clock::now();
+    const auto request_for = PickRequestFor(pc, type.mesh, X_WO, X_OG, opening, *place_box, placed.yaw, options.place_drop_m,
                                             robot.JointPositions(), *ik, world.world);
     if (!request_for.request) {
       why_not += (why_not.empty() ? "" : "; ") + ("part " + std::to_string(c + 1) + ": " + request_for.why);
+      report.planning_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_plan).count();
       continue;
     }
     const planning::PickPlacePlan p = planner.Plan(*request_for.request, spec::StopCondition::OnFlag(&cancel));
+    report.planning_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_plan).count();
     if (p.ok) {
       plan = p;
       preq = *request_for.request;
@@ -558,7 +576,9 @@ bool Module::Impl::Attempt(const spec::WorkCommand& command, spec::Natural picku
       why_not += (why_not.empty() ? "" : "; ") + ("part " + std::to_string(c + 1) + ": " + planning::StageName(p.failed_stage) + ": " + p.cause);
     }
   }
-  report.planning_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_plan).count();
+  if (!plan && placed_nowhere == report.tried) {
+    return fail(SubsystemId::kDischargeDetection, "discharge detection found no free place in the candidate areas", true);
+  }
   if (!plan) {
     for (std::size_t c = 0; c < candidates.size() && static_cast<int>(c) < options.max_candidates; ++c) {
       // Unreachable places count as failures of the place, so that they are skipped in time.

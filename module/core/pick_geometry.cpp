@@ -1,6 +1,7 @@
 #include "module/core/pick_geometry.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <set>
@@ -99,9 +100,74 @@ double TcpPeakSpeed(const planning::KinematicChain& chain, const Eigen::Isometry
   return peak;
 }
 
+namespace {
+
+// The flange pointing straight down, its x axis at `yaw` (world).
+Eigen::Matrix3d ToolDown(double yaw) {
+  return (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX())).toRotationMatrix();
+}
+
+}  // namespace
+
+namespace {
+
+// The held part's vertices and, for a parallel gripper, the corners of the fingers opened to
+// `opening_m`, in the flange frame T at the grasp.
+struct HeldShape {
+  std::vector<Eigen::Vector3d> part_T, fingers_T;
+  // At the flange orientation R (world): the part's box, and the box of everything.
+  std::pair<Eigen::AlignedBox3d, Eigen::AlignedBox3d> Boxes(const Eigen::Matrix3d& R) const {
+    Eigen::AlignedBox3d part;
+    for (const auto& v : part_T) part.extend(R * v);
+    Eigen::AlignedBox3d all = part;
+    for (const auto& v : fingers_T) all.extend(R * v);
+    return {part, all};
+  }
+};
+
+HeldShape HeldShapeOf(const geometry::TriangleMesh& mesh, const Eigen::Isometry3d& X_TO, const grasp::Gripper& gripper,
+                      double opening_m) {
+  HeldShape h;
+  h.part_T.reserve(mesh.vertices.size());
+  for (const auto& v : mesh.vertices) h.part_T.push_back(X_TO * v);
+  if (gripper.kind == grasp::GripperKind::kParallel) {
+    const std::vector<grasp::GripperBox> boxes = grasp::OpenGripperBoxes(gripper.parallel, TcpOffset(gripper), opening_m);
+    for (int f = 0; f < 2; ++f) {
+      for (int i = 0; i < 8; ++i) {
+        const Eigen::Vector3d corner = 0.5 * Eigen::Vector3d(i & 1 ? 1 : -1, i & 2 ? 1 : -1, i & 4 ? 1 : -1).cwiseProduct(boxes[f].size);
+        h.fingers_T.push_back(boxes[f].X_AB * corner);
+      }
+    }
+  }
+  return h;
+}
+
+}  // namespace
+
+PlacedPart SmallestFootprint(const geometry::TriangleMesh& mesh, const Eigen::Isometry3d& X_WO,
+                             const Eigen::Isometry3d& X_OG, const grasp::Gripper& gripper, double opening_m) {
+  const Eigen::Isometry3d X_WT = X_WO * X_OG * TcpOffset(gripper).inverse();
+  const HeldShape held = HeldShapeOf(mesh, X_WT.inverse() * X_WO, gripper, opening_m);
+  PlacedPart best;
+  double best_area = std::numeric_limits<double>::infinity();
+  constexpr int kSteps = 45;  // 2 degree steps over a quarter turn.
+  for (int k = 0; k < kSteps; ++k) {
+    const double yaw = 0.5 * M_PI * k / kSteps;
+    const auto [part, all] = held.Boxes(ToolDown(yaw));
+    const double area = all.sizes().x() * all.sizes().y();
+    if (area < best_area - 1e-12) {
+      best_area = area;
+      best.yaw = yaw;
+      best.extent = Eigen::Vector3d(all.sizes().x(), all.sizes().y(), part.sizes().z());
+    }
+  }
+  return best;
+}
+
 PickRequestOutcome PickRequestFor(const planning::PlanningCell& cell, const geometry::TriangleMesh& mesh,
                                   const Eigen::Isometry3d& X_WO, const Eigen::Isometry3d& X_OG, double opening_m,
-                                  const Eigen::AlignedBox3d& place_box, double drop_m, const Eigen::VectorXd& q_current,
+                                  const Eigen::AlignedBox3d& place_box, double place_yaw, double drop_m,
+                                  const Eigen::VectorXd& q_current,
                                   const planning::InverseKinematics& ik, planning::CollisionWorld& world) {
   PickRequestOutcome out;
   const Eigen::Isometry3d X_FG = TcpOffset(cell.gripper);
@@ -124,21 +190,25 @@ PickRequestOutcome PickRequestFor(const planning::PlanningCell& cell, const geom
   for (const auto& v : mesh.vertices) lowest = std::min(lowest, (X_WO * v).z());
   r.lift_m = std::max(0.05, rim + 0.08 - lowest);
 
-  // The place: tool straight down, the first quarter turn from the grasp's own whose footprint
-  // fits the box and whose place and pre-place have collision-free IK.
+  // The place: tool straight down at `place_yaw` or a quarter turn from it, the turns nearest
+  // the grasp's own yaw first (the least wrist motion); the first whose footprint fits the box
+  // and whose place and pre-place have collision-free IK.
   const Eigen::Vector3d x_axis = X_WT.linear().col(0);
   const double yaw0 = std::atan2(x_axis.y(), x_axis.x());
   const Eigen::Isometry3d X_BW = world.X_WB().inverse();
+  std::array<double, 4> yaws{};
+  for (int turn = 0; turn < 4; ++turn) yaws[turn] = place_yaw + turn * M_PI / 2;
+  const auto off = [yaw0](double yaw) { return std::abs(std::remainder(yaw - yaw0, 2 * M_PI)); };
+  std::sort(yaws.begin(), yaws.end(), [&](double a, double b) { return off(a) < off(b); });
+  const HeldShape held = HeldShapeOf(mesh, X_TO, cell.gripper, opening_m);
   std::string why = "no quarter turn of the part fits the free place";
-  for (int turn = 0; turn < 4; ++turn) {
-    const double yaw = yaw0 + turn * M_PI / 2;
-    const Eigen::Matrix3d R = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX())).toRotationMatrix();
-    Eigen::AlignedBox3d part;
-    for (const auto& v : mesh.vertices) part.extend(R * (X_TO * v));
-    if (part.sizes().x() > place_box.sizes().x() + 1e-6 || part.sizes().y() > place_box.sizes().y() + 1e-6) continue;
+  for (const double yaw : yaws) {
+    const Eigen::Matrix3d R = ToolDown(yaw);
+    const auto [part, all] = held.Boxes(R);
+    if (all.sizes().x() > place_box.sizes().x() + 1e-6 || all.sizes().y() > place_box.sizes().y() + 1e-6) continue;
     Eigen::Isometry3d X_WP = Eigen::Isometry3d::Identity();
     X_WP.linear() = R;
-    X_WP.translation() = Eigen::Vector3d(place_box.center().x() - part.center().x(), place_box.center().y() - part.center().y(),
+    X_WP.translation() = Eigen::Vector3d(place_box.center().x() - all.center().x(), place_box.center().y() - all.center().y(),
                                          place_box.min().z() + drop_m - part.min().z());
     bool ok = true;
     for (const Eigen::Isometry3d& X : {X_WP, planning::AlongToolZ(X_WP, -r.place_approach_m)}) {

@@ -44,6 +44,19 @@ struct PickRequestOutcome {
   std::string why;  ///< When there is none.
 };
 
+/// How the held part is set down: the tool straight down, turned about the vertical to `yaw`
+/// (world, rad, of the flange's x axis), the one in [0, 90) deg whose footprint is smallest.
+/// The footprint is what the place must leave free: the part and, for a parallel gripper, the
+/// fingers opened to `opening_m` to let it go. `extent` is its world-axis extent then, x and y
+/// (a quarter turn swaps them), and the part's height, z.
+struct PlacedPart {
+  double yaw = 0;
+  Eigen::Vector3d extent = Eigen::Vector3d::Zero();
+};
+/// For the part at X_WO grasped at X_OG (TCP in the work frame).
+PlacedPart SmallestFootprint(const geometry::TriangleMesh& mesh, const Eigen::Isometry3d& X_WO,
+                             const Eigen::Isometry3d& X_OG, const grasp::Gripper& gripper, double opening_m);
+
 /// The pick-and-place request for the part at X_WO grasped at X_OG (the TCP in the work frame),
 /// set down in `place_box` (a world box whose lower face is the floor): the tool pointing
 /// straight down, turned about the vertical to the first of four quarter turns (starting from
@@ -52,7 +65,8 @@ struct PickRequestOutcome {
 /// the bin's rim (5 to 30 cm back), a lift that takes the part 8 cm above the rim.
 PickRequestOutcome PickRequestFor(const planning::PlanningCell& cell, const geometry::TriangleMesh& mesh,
                                   const Eigen::Isometry3d& X_WO, const Eigen::Isometry3d& X_OG, double opening_m,
-                                  const Eigen::AlignedBox3d& place_box, double drop_m, const Eigen::VectorXd& q_current,
+                                  const Eigen::AlignedBox3d& place_box, double place_yaw, double drop_m,
+                                  const Eigen::VectorXd& q_current,
                                   const planning::InverseKinematics& ik, planning::CollisionWorld& world);
 
 /// A joint motion from `q_now` to the end of `segment`, in the world as that segment has it

@@ -265,8 +265,9 @@ SimulatedRun::SimulatedRun(SimRunConfig config) : impl_(std::make_unique<Impl>()
     detector = s.wrapped.get();
   }
   s.logged_detector = std::make_unique<LoggingDetector>(*detector, *s.log, *s.cell, s.frames, s.mutex, s.pending_bin_ms);
-  // Discharge detection on the tray camera: the part's footprint in any orientation (a square
-  // of its diameter), since the module sets it down as it holds it.
+  // Discharge detection on the tray camera. The module says how big the held part is as it will
+  // set it down; a request without that gets the part's footprint in any orientation (a square
+  // of its diameter).
   perception::PartFootprint footprint = perception::PartFootprint::OfMesh(type.mesh);
   const double d = type.mesh.Diameter();
   footprint.size_m = Eigen::Vector2d(d, d);

@@ -286,13 +286,18 @@ struct WorkRecognitionRequest {
   std::vector<Property> properties;
 };
 
-/// The in-parameters of 3.2.3.8 排出位置を検出する (detect discharge position). binpick extension:
-/// the work command id travels with the request so that the result can carry it (3.2.1.18).
+/// The in-parameters of 3.2.3.8 排出位置を検出する (detect discharge position). binpick extensions:
+/// the work command id travels with the request so that the result can carry it (3.2.1.18), and
+/// the manipulation module may say how big the held part is as it will be set down.
 struct DischargeDetectionRequest {
   /// 作業指令 ID (extension; echoed in the result).
   WorkCommandId work_command_id = 0;
   /// 排出位置候補エリアリスト (0..N Ord).
   std::vector<Area3D> areas;
+  /// 保持ワーク外形 (extension, 0 or 3 numbers): the held part's extent along the candidate
+  /// areas' x, y and z as it will be set down, m. A place must fit it one way round or turned a
+  /// quarter about z. Empty: the detector's own footprint for the part.
+  std::vector<double> part_extent_m;
 };
 
 }  // namespace binpick::spec

@@ -59,6 +59,18 @@ void CheckRules(const Property& property, const std::string& path, Issues& issue
 }
 
 template <>
+void CheckRules(const DischargeDetectionRequest& request, const std::string& path, Issues& issues) {
+  const auto& e = request.part_extent_m;
+  if (!e.empty() && e.size() != 3) {
+    issues.push_back({Join(path, "part_extent_m"), "needs 3 numbers (x, y, z, m) or none, got " + std::to_string(e.size())});
+    return;
+  }
+  for (std::size_t i = 0; i < e.size(); ++i) {
+    if (!(std::isfinite(e[i]) && e[i] > 0)) issues.push_back({Index(Join(path, "part_extent_m"), i), "must be a positive length (m), got " + Num(e[i])});
+  }
+}
+
+template <>
 void CheckRules(const WorkCommand& command, const std::string& path, Issues& issues) {
   if (command.pick_count == 0) {
     issues.push_back({Join(path, "pick_count"), "must be at least 1, got 0"});

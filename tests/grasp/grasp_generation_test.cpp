@@ -1,6 +1,8 @@
 #include "grasp/grasp_generation.h"
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -52,7 +54,46 @@ TEST(GraspGeneration, ACylinderIsGraspedAcrossItsDiameterNotAlongItsAxis) {
   // 40 mm across, 100 mm long: along the axis it exceeds the 85 mm stroke.
   const auto grasps = GenerateGrasps(Prism(48, 0.02, 0.1), ParallelGripper{});
   ASSERT_FALSE(grasps.empty());
-  for (const auto& grasp : grasps) EXPECT_LT(std::abs(grasp.X_OG.linear().col(0).z()), 0.1);
+  // Each closing line runs across the curved side, inside the friction cone (mu 0.5) of its
+  // normals, which are square to the axis.
+  const double sin_cone = std::sin(std::atan(0.5));
+  for (const auto& grasp : grasps) EXPECT_LT(std::abs(grasp.X_OG.linear().col(0).z()), sin_cone + 1e-6);
+}
+
+TEST(GraspGeneration, EveryFaceOfABoxHasGraspsFromAbove) {
+  // A box may lie in a bin on any of its six faces; the camera and the gripper come from above.
+  // The registered grasps must offer, for each, some whose approach is within 30 degrees of
+  // straight down onto the face the box shows.
+  const geometry::TriangleMesh box = Box({0.06, 0.03, 0.02});
+  const auto grasps = GenerateGrasps(box, ParallelGripper{});
+  const double cos30 = std::cos(30 * M_PI / 180);
+  for (int axis = 0; axis < 3; ++axis) {
+    for (const double sign : {-1.0, 1.0}) {
+      // The face whose outward normal is n lies up: the gripper approaches along -n.
+      const Eigen::Vector3d n = sign * Eigen::Vector3d::Unit(axis);
+      int from_above = 0;
+      for (const auto& g : grasps) from_above += g.X_OG.linear().col(2).dot(-n) >= cos30;
+      EXPECT_GE(from_above, 5) << "face " << (sign > 0 ? "+" : "-") << "xyz"[axis];
+    }
+  }
+}
+
+TEST(GraspGeneration, GraspsFromAboveTakeTheUpperPartOfTheSides) {
+  // A box 60 mm tall, lying on its floor: the fingers of a grasp from straight above should
+  // reach little past its top, to stay off the floor and out of what lies beside it. Among the
+  // grasps from straight above, the median TCP lies in the upper half.
+  const double height = 0.06;
+  const geometry::TriangleMesh box = Box({0.03, 0.04, height});
+  const auto grasps = GenerateGrasps(box, ParallelGripper{});
+  std::vector<double> below_top;
+  for (const auto& g : grasps) {
+    if (g.X_OG.linear().col(2).dot(-Eigen::Vector3d::UnitZ()) >= std::cos(20 * M_PI / 180)) {
+      below_top.push_back(height / 2 - g.X_OG.translation().z());
+    }
+  }
+  ASSERT_GE(below_top.size(), 5u);
+  std::nth_element(below_top.begin(), below_top.begin() + below_top.size() / 2, below_top.end());
+  EXPECT_LT(below_top[below_top.size() / 2], height / 2);
 }
 
 TEST(GraspGeneration, APartWiderThanTheStrokeEverywhereGetsNoParallelGrasp) {
@@ -86,6 +127,9 @@ TEST(GraspGeneration, SuctionTakesFlatFacesAndNotNarrowOrCurvedOnes) {
 
 TEST(GraspGeneration, BadParametersNameTheField) {
   GraspGenerationParams p;
+  GraspGenerationParams q;
+  q.directions = 0;
+  EXPECT_THROW((void)GenerateGrasps(Box({0.05, 0.03, 0.02}), ParallelGripper{}, q), spec::SpecError);
   p.friction = 0;
   try {
     (void)GenerateGrasps(Box({0.05, 0.03, 0.02}), ParallelGripper{}, p);

@@ -1,5 +1,8 @@
 #include "perception/discharge_detection.h"
 
+#include <cmath>
+#include <vector>
+
 #include <gtest/gtest.h>
 
 #include "module/spec/error.h"
@@ -51,6 +54,36 @@ TEST(DischargeDetector, EmptyTrayGivesPlacesInFillOrderThatDoNotOverlap) {
   // Against the walls: only the clearance, not the confident margin.
   EXPECT_LT(*result.candidates[0].confidence, 1.0);
   EXPECT_TRUE(detector.last_report()[0].reason.empty());
+}
+
+TEST(DischargeDetector, TheRequestsPartExtentSizesThePlaces) {
+  // The module says how big the held part is as it will set it down (the part and the opened
+  // fingers): the places have that size, one way round or the other, and a bad extent is refused
+  // with the field named, before anything is captured.
+  const Tray tray;
+  FixedDepthSource source(tray.Render(Part(), 1));
+  HeightMapDischargeDetector detector(&source, PartFootprint::OfMesh(Part()));
+  spec::DischargeDetectionRequest request = Request(tray);
+  request.part_extent_m = {0.05, 0.12, 0.03};
+  const auto result = detector.DetectDischargePosition(request, {});
+  ASSERT_FALSE(result.candidates.empty());
+  for (const auto& c : result.candidates) {
+    const Eigen::Vector3d size = CandidateBoxInWorld(c, source.frame().X_WS).sizes();
+    const bool as_given = std::abs(size.x() - 0.05) < 1e-6 && std::abs(size.y() - 0.12) < 1e-6;
+    const bool turned = std::abs(size.x() - 0.12) < 1e-6 && std::abs(size.y() - 0.05) < 1e-6;
+    EXPECT_TRUE(as_given || turned) << size.transpose();
+    EXPECT_NEAR(size.z(), 0.03, 1e-6);
+  }
+  for (const std::vector<double>& bad : {std::vector<double>{0.05, 0.12}, std::vector<double>{0.05, -0.1, 0.03},
+                                         std::vector<double>{0.05, std::nan(""), 0.03}}) {
+    request.part_extent_m = bad;
+    try {
+      (void)detector.DetectDischargePosition(request, {});
+      ADD_FAILURE() << "a bad extent was accepted";
+    } catch (const spec::SpecError& e) {
+      EXPECT_NE(std::string(e.what()).find("part_extent_m"), std::string::npos) << e.what();
+    }
+  }
 }
 
 TEST(DischargeDetector, FullTrayGivesNoCandidateAndSaysWhy) {

@@ -348,6 +348,9 @@ struct Reflect<DischargeDetectionRequest> {
       s.work_command_id);
     v(FieldInfo{"areas", "排出位置候補エリアリスト", "Discharge candidate areas", kO, "0..N Ord"},
       s.areas);
+    v(FieldInfo{"part_extent_m", "保持ワーク外形 (拡張)", "Held part's extent, m (binpick extension)", kO,
+                "0..3 Ord"},
+      s.part_extent_m);
   }
 };
 

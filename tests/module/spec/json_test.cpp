@@ -114,7 +114,7 @@ template <> SurroundingRecognitionResult Sample() {
   return {{Sample<IntrusionInfo>(), {AreaCategory::kNonCollaborative, false}}};
 }
 template <> WorkRecognitionRequest Sample() { return {7, 4, Box(0.3, 0.9), {{"mode", "fast"}}}; }
-template <> DischargeDetectionRequest Sample() { return {7, {Box(-0.5, -0.2)}}; }
+template <> DischargeDetectionRequest Sample() { return {7, {Box(-0.5, -0.2)}, {0.05, 0.12, 0.03}}; }
 
 // Structural equality through the field table, so that no field is skipped.
 template <class T>
