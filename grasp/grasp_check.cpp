@@ -125,6 +125,9 @@ struct GraspChecker::Shape {
   // Whether the grasp (part frame) still holds on the part placed at a twin pose; unset: not
   // tested.
   std::function<bool(const Eigen::Isometry3d& X_OG, double opening)> holds_on_twin;
+  // Set for grippers whose grasps may be turned about the closing line: whether the grasp so
+  // turned leaves the part clear and holds it (part frame).
+  std::function<bool(const Eigen::Isometry3d& X_OG, double opening, const PartCollision& part)> holds_turned;
 };
 
 struct GraspChecker::Impl {
@@ -310,11 +313,20 @@ void GraspCheckParams::Validate() const {
   if (!(seen_tolerance_m >= 0 && std::isfinite(seen_tolerance_m))) bad("seen_tolerance_m", "must be >= 0");
 }
 
+struct PartCollision {
+  std::unique_ptr<fcl::CollisionObjectd> object;  // The mesh in the part frame.
+};
+
 PartSurface::PartSurface(const geometry::TriangleMesh& part, double own_surface) : own_surface_m(own_surface) {
   // Dense enough that the part's own points are within own_surface of a sample.
   const double spacing = std::max(0.5 * own_surface, 1e-4);
   const auto count = static_cast<std::size_t>(std::clamp(part.SurfaceArea() / (spacing * spacing), 500.0, 60000.0));
   points_O = geometry::SampleSurface(part, count, 7).points;
+  if (!part.triangles.empty()) {
+    auto c = std::make_shared<PartCollision>();
+    c->object = internal::MeshObject(part, Eigen::Isometry3d::Identity());
+    collision = std::move(c);
+  }
 }
 
 std::vector<RegisteredGrasp> WithSymmetries(const std::vector<RegisteredGrasp>& grasps,
@@ -444,6 +456,12 @@ GraspChecker::Shape ParallelShape(const ParallelGripper& gripper, const geometry
     return ContactsHold(ClosingContacts(part, gripper, X_OG, opening), X_OG, friction);
   };
   shape.holds_on_twin = shape.holds_after_back;  // The pads' first contacts, inside the cones.
+  shape.holds_turned = [&gripper, &part, friction](const Eigen::Isometry3d& X_OG, double opening, const PartCollision& c) {
+    for (const GripperBox& box : OpenGripperBoxes(gripper, X_OG, opening)) {
+      if (internal::BoxTouches(*c.object, box.size, box.X_AB)) return false;
+    }
+    return ContactsHold(ClosingContacts(part, gripper, X_OG, opening), X_OG, friction);
+  };
   return shape;
 }
 
@@ -514,6 +532,42 @@ std::vector<CheckedGrasp> GraspChecker::Run(const geometry::TriangleMesh& part, 
     return found;
   };
   const double cos_cone = std::cos(p.approach_cone_deg * M_PI / 180.0);
+  // The grasps to test: each registered one, and for a parallel gripper the same closing line
+  // turned so that the approach comes straight through the opening (once per closing line;
+  // not when the registered approach is within kMinTurn of it already).
+  struct Entry {
+    RegisteredGrasp r;
+    bool turned = false;
+  };
+  std::vector<Entry> entries;
+  entries.reserve(2 * grasps.size());
+  const bool turn = shape.holds_turned && samples.collision != nullptr;
+  constexpr double kMinTurn = 5 * M_PI / 180;
+  std::vector<std::size_t> turned_at;
+  for (const RegisteredGrasp& g : grasps) {
+    entries.push_back({g, false});
+    if (!turn) continue;
+    const Eigen::Matrix3d R_SG = X_SO.linear() * g.X_OG.linear();
+    const Eigen::Vector3d x = R_SG.col(0), o = impl_->opening_S;
+    Eigen::Vector3d z = o - o.dot(x) * x;
+    if (z.norm() < 1e-6) continue;
+    z.normalize();
+    if (z.dot(o) < cos_cone || R_SG.col(2).dot(z) > std::cos(kMinTurn)) continue;
+    Eigen::Matrix3d R;
+    R.col(0) = x;
+    R.col(2) = z;
+    R.col(1) = z.cross(x);
+    RegisteredGrasp t = g;
+    t.X_OG.linear() = X_SO.linear().transpose() * R;
+    const bool seen_before = std::any_of(turned_at.begin(), turned_at.end(), [&](std::size_t k) {
+      const RegisteredGrasp& e = entries[k].r;
+      return (e.X_OG.translation() - t.X_OG.translation()).norm() < 1e-3 && e.X_OG.linear().col(0).dot(t.X_OG.linear().col(0)) > 0.9995 &&
+             std::abs(e.opening_m - t.opening_m) < 1e-4;
+    });
+    if (seen_before) continue;
+    turned_at.push_back(entries.size());
+    entries.push_back({t, true});
+  }
   const float margin = static_cast<float>(p.margin_m);
   const float look = static_cast<float>(p.clearance_full_m);
   // Each grasp on its own (both cores share them); the result of grasp i goes to slot i, so the
@@ -522,11 +576,11 @@ std::vector<CheckedGrasp> GraspChecker::Run(const geometry::TriangleMesh& part, 
   // mutates, and its dispatch table is a function-local static, initialised once; FCL #224, #253).
   // Per registered grasp, the first of its variants that passes (slot 2 gi + v; v = 0: at the
   // TCP, 1: stopped short).
-  std::vector<std::optional<CheckedGrasp>> slots(2 * grasps.size());
+  std::vector<std::optional<CheckedGrasp>> slots(2 * entries.size());
   std::atomic<std::size_t> next{0};
   const auto work = [&] {
-    for (std::size_t gi = next++; gi < grasps.size(); gi = next++) {
-      const RegisteredGrasp& r = grasps[gi];
+    for (std::size_t gi = next++; gi < entries.size(); gi = next++) {
+      const RegisteredGrasp& r = entries[gi].r;
       const Eigen::Isometry3d X_registered = X_SO * r.X_OG;
       const Eigen::Vector3d approach = X_registered.linear().col(2);
       if (approach.dot(impl_->opening_S) < cos_cone) continue;  // Not through the bin's opening.
@@ -596,7 +650,9 @@ std::vector<CheckedGrasp> GraspChecker::Run(const geometry::TriangleMesh& part, 
   std::stable_sort(order.begin(), order.end(),
                    [&](std::size_t a, std::size_t b) { return slots[a]->graspability > slots[b]->graspability; });
   const float tolerance = static_cast<float>(p.seen_tolerance_m);
-  const auto seen = [&](const CheckedGrasp& c) {
+  const auto seen = [&](std::size_t slot) {
+    const CheckedGrasp& c = *slots[slot];
+    if (entries[slot / 2].turned && !shape.holds_turned(c.X_OG, c.opening_m, *samples.collision)) return false;
     // A twin of the detected pose (the part may be it) must be held by the same gripper pose:
     // in the twin's frame the grasp is T^-1 X_OG.
     if (shape.holds_on_twin) {
@@ -614,13 +670,13 @@ std::vector<CheckedGrasp> GraspChecker::Run(const geometry::TriangleMesh& part, 
     }
     return true;
   };
-  std::vector<char> taken(grasps.size(), 0);
+  std::vector<char> taken(entries.size(), 0);
   if (p.max_grasps == 0) {
     // All of them: the tests on both cores, then the same selection.
     std::vector<char> ok(slots.size(), 0);
     std::atomic<std::size_t> next_test{0};
     const auto test = [&] {
-      for (std::size_t i = next_test++; i < order.size(); i = next_test++) ok[order[i]] = seen(*slots[order[i]]) ? 1 : 0;
+      for (std::size_t i = next_test++; i < order.size(); i = next_test++) ok[order[i]] = seen(order[i]) ? 1 : 0;
     };
     std::thread helper(test);
     test();
@@ -632,7 +688,7 @@ std::vector<CheckedGrasp> GraspChecker::Run(const geometry::TriangleMesh& part, 
     }
   } else {
     for (std::size_t i : order) {
-      if (taken[i / 2] || !seen(*slots[i])) continue;
+      if (taken[i / 2] || !seen(i)) continue;
       taken[i / 2] = 1;
       out.push_back(*slots[i]);
       if (static_cast<int>(out.size()) >= p.max_grasps) break;

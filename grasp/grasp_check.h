@@ -6,6 +6,11 @@
 /// above it, when nothing but the target lies where the closing fingers sweep, and when the
 /// approach comes from the bin's opening. Each kept grasp carries its clearance and a graspability in [0, 1].
 ///
+/// A parallel grasp is also tried turned about its closing line so that it comes straight
+/// through the opening (the registered approaches are a few per closing line, and a tilted one
+/// dips a finger's corner toward what the part lies on); turned, the open gripper must clear the
+/// part's mesh and the pads' first contacts must hold.
+///
 /// The scene is the measured cloud in the sensor frame. The target's own points (within
 /// `own_surface_m` of its model surface at the detected pose) are not obstacles: the pads touch
 /// them by design. Every other point inside a finger or palm box (grown by `margin_m`) is a
@@ -73,6 +78,8 @@ struct CheckedGrasp {
 std::vector<RegisteredGrasp> WithSymmetries(const std::vector<RegisteredGrasp>& grasps,
                                             const std::vector<Eigen::Isometry3d>& symmetries);
 
+struct PartCollision;  // The part's mesh as collision geometry (grasp_check.cpp).
+
 /// A part's surface samples (its frame), dense enough to tell its own measured points from
 /// others' at `own_surface_m` (GraspCheckParams). Drawn once per part and handed to every check
 /// of it; without them, each check draws its own.
@@ -85,6 +92,8 @@ struct PartSurface {
   /// for each: the pads' first contacts on the part at X_SO * T inside the friction cones too,
   /// so that the wrong one of a pair of twins is still held.
   std::vector<Eigen::Isometry3d> twins;
+  /// The part's mesh, for parallel grasps turned about their closing line (shared by copies).
+  std::shared_ptr<const PartCollision> collision;
 };
 
 /// Checks one detected part's grasps against a scene. Built once per frame (the scene's

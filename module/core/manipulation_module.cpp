@@ -527,8 +527,8 @@ bool Module::Impl::Attempt(const spec::WorkCommand& command, spec::Natural picku
   std::optional<planning::PickPlacePlan> plan;
   planning::PickPlaceRequest preq;
   double opening = 0;
-  std::string why_not, discharge_error;
-  std::optional<Eigen::AlignedBox3d> place_box;
+  std::string why_not;
+  std::vector<Eigen::AlignedBox3d> place_boxes;  // The last discharge result's places, in its order.
   int placed_nowhere = 0;
   const Eigen::Matrix3d R_SW = cell.X_W_discharge_sensor.linear().transpose();
   for (std::size_t c = 0; c < candidates.size() && static_cast<int>(c) < options.max_candidates && !plan; ++c) {
@@ -540,7 +540,7 @@ bool Module::Impl::Attempt(const spec::WorkCommand& command, spec::Natural picku
       const Eigen::Vector3d e = placed.extent, b = box.sizes();
       return e.z() <= b.z() + 1e-6 && ((e.x() <= b.x() + 1e-6 && e.y() <= b.y() + 1e-6) || (e.y() <= b.x() + 1e-6 && e.x() <= b.y() + 1e-6));
     };
-    if (!place_box || !fits(*place_box)) {
+    if (std::none_of(place_boxes.begin(), place_boxes.end(), fits)) {
       const auto t_dis = std::chrono::steady_clock::now();
       spec::DischargeDetectionRequest dreq{command.work_command_id, command.discharge_candidates.areas, {}};
       const Eigen::Vector3d e_S = R_SW.cwiseAbs() * placed.extent;
@@ -555,11 +555,18 @@ bool Module::Impl::Attempt(const spec::WorkCommand& command, spec::Natural picku
         why_not += (why_not.empty() ? "" : "; ") + ("part " + std::to_string(c + 1) + ": no free place for it");
         continue;
       }
-      place_box = CandidateBoxWorld(places.value->candidates.front(), cell.X_W_discharge_sensor);
+      place_boxes.clear();
+      for (const auto& pl : places.value->candidates) place_boxes.push_back(CandidateBoxWorld(pl, cell.X_W_discharge_sensor));
     }
+    // The first place, in discharge detection's order, that fits and has IK.
     const auto t_plan = std::chrono::steady_clock::now();
-    const auto request_for = PickRequestFor(pc, type.mesh, X_WO, X_OG, opening, *place_box, placed.yaw, options.place_drop_m,
-                                            robot.JointPositions(), *ik, world.world);
+    PickRequestOutcome request_for;
+    for (const Eigen::AlignedBox3d& box : place_boxes) {
+      if (!fits(box)) continue;
+      request_for = PickRequestFor(pc, type.mesh, X_WO, X_OG, opening, box, placed.yaw, options.place_drop_m,
+                                   robot.JointPositions(), *ik, world.world);
+      if (request_for.request) break;
+    }
     if (!request_for.request) {
       why_not += (why_not.empty() ? "" : "; ") + ("part " + std::to_string(c + 1) + ": " + request_for.why);
       report.planning_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_plan).count();

@@ -77,8 +77,10 @@ double OpeningFor(const ModuleWorkType& type, const Eigen::Isometry3d& X_OG, con
   if (gripper.kind != grasp::GripperKind::kParallel) return 0;
   double best = std::numeric_limits<double>::infinity(), opening = gripper.parallel.stroke_m;
   for (const auto& [X, o] : type.grasp_openings) {
-    const double angle = Eigen::AngleAxisd(X.linear().transpose() * X_OG.linear()).angle();
-    const double d = (X.translation() - X_OG.translation()).norm() + 0.05 * angle;  // 5 cm per rad.
+    // The closing line decides the opening, not the roll about it (work detection may turn a
+    // grasp about its closing line to come straight through the bin's opening).
+    const double along = std::min(1.0, std::abs(X.linear().col(0).dot(X_OG.linear().col(0))));
+    const double d = (X.translation() - X_OG.translation()).norm() + 0.05 * std::acos(along);  // 5 cm per rad.
     if (d < best) {
       best = d;
       opening = o > 0 ? o : gripper.parallel.stroke_m;
@@ -201,6 +203,14 @@ PickRequestOutcome PickRequestFor(const planning::PlanningCell& cell, const geom
   const auto off = [yaw0](double yaw) { return std::abs(std::remainder(yaw - yaw0, 2 * M_PI)); };
   std::sort(yaws.begin(), yaws.end(), [&](double a, double b) { return off(a) < off(b); });
   const HeldShape held = HeldShapeOf(mesh, X_TO, cell.gripper, opening_m);
+  // The IK states are checked with the gripper open as it will be when it lets go.
+  const std::vector<planning::ToolBox> tool = world.tool();
+  if (r.tool) world.SetTool(*r.tool);
+  struct RestoreTool {
+    planning::CollisionWorld& world;
+    const std::vector<planning::ToolBox>& tool;
+    ~RestoreTool() { world.SetTool(tool); }
+  } restore{world, tool};
   std::string why = "no quarter turn of the part fits the free place";
   for (const double yaw : yaws) {
     const Eigen::Matrix3d R = ToolDown(yaw);

@@ -31,7 +31,8 @@ Eigen::AlignedBox3d CandidateBoxWorld(const spec::DischargeCandidate& candidate,
 Eigen::Isometry3d TcpOffset(const grasp::Gripper& gripper);
 
 /// The parallel gripper's opening for a recognised grasp X_OG: the opening of the work type's
-/// registered grasp nearest it (position and rotation), else the stroke. 0 for suction.
+/// registered grasp nearest it (the TCP's position and the closing line's direction; the roll
+/// about the closing line does not count), else the stroke. 0 for suction.
 double OpeningFor(const ModuleWorkType& type, const Eigen::Isometry3d& X_OG, const grasp::Gripper& gripper);
 
 /// The largest speed of the TCP (X_FG from the flange) along a trajectory, world, m/s
