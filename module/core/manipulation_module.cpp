@@ -37,6 +37,7 @@ void ModuleOptions::Validate() const {
   positive(speed_ramp_s, "speed_ramp_s");
   positive(recognition_timeout_s, "recognition_timeout_s");
   positive(discharge_timeout_s, "discharge_timeout_s");
+  positive(implausible_depth_m, "implausible_depth_m");
   positive(preparation_timeout_s, "preparation_timeout_s");
   positive(same_place_m, "same_place_m");
   positive(ws_voxel_m, "ws_voxel_m");
@@ -496,13 +497,31 @@ bool Module::Impl::Attempt(const spec::WorkCommand& command, spec::Natural picku
 
   // Candidates, best first: graspable, not at a place that failed too often.
   std::vector<std::pair<Eigen::Isometry3d, Eigen::Isometry3d>> candidates;  // X_WO, X_OG.
-  int ungraspable = 0, skipped = 0;
+  int ungraspable = 0, skipped = 0, impossible = 0;
+  // A pose that puts the part through the bin's floor or walls (beyond what pose error
+  // explains) is not a part lying there.
+  const Eigen::AlignedBox3d inside = pc.bin.Inner();
+  const auto through_the_bin = [&](const Eigen::Isometry3d& X_WO) {
+    const double tol = options.implausible_depth_m;
+    for (const auto& v : type.mesh.vertices) {
+      const Eigen::Vector3d p = X_WO * v;
+      if (p.z() < inside.min().z() - tol || p.x() < inside.min().x() - tol || p.x() > inside.max().x() + tol ||
+          p.y() < inside.min().y() - tol || p.y() > inside.max().y() + tol) {
+        return true;
+      }
+    }
+    return false;
+  };
   for (const auto& w : recognised.value->works) {
     if (!w.grasp_pose || (w.graspability && *w.graspability <= 0)) {
       ++ungraspable;
       continue;
     }
     const Eigen::Isometry3d X_WO = cell.X_W_work_sensor * spec::ToIsometry(w.pose);
+    if (through_the_bin(X_WO)) {
+      ++impossible;
+      continue;
+    }
     bool skip = false;
     for (const auto& [p, n] : failures) skip = skip || ((p - X_WO.translation()).norm() < options.same_place_m && n >= options.max_failures_per_place);
     if (skip) {
@@ -515,8 +534,9 @@ bool Module::Impl::Attempt(const spec::WorkCommand& command, spec::Natural picku
   if (candidates.empty()) {
     std::ostringstream m;
     if (recognised.value->works.empty()) m << "recognition found no part of work type " << command.work_type_id << " in the work area";
+    else if (impossible == static_cast<int>(recognised.value->works.size())) m << "recognition found no part of work type " << command.work_type_id << " in the work area (" << impossible << " poses through the bin's floor or walls)";
     else m << "nothing graspable: " << recognised.value->works.size() << " parts found, " << ungraspable
-           << " without a collision-free grasp, " << skipped << " skipped after failing twice";
+           << " without a collision-free grasp, " << impossible << " through the bin's floor or walls, " << skipped << " skipped after failing twice";
     return fail(SubsystemId::kWorkDetection, m.str(), true);
   }
 

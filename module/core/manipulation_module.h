@@ -86,6 +86,9 @@ struct ModuleOptions {
   int max_candidates = 6;            ///< Recognised parts tried per pick.
   int max_failures_per_place = 2;    ///< Then a place is skipped for the command.
   double same_place_m = 0.015;       ///< Parts this near count as the same place, m.
+  /// A recognised pose with the part more than this through the bin's floor or walls is not a
+  /// part (recognition's pose error is a few millimetres), m.
+  double implausible_depth_m = 0.01;
   double gripper_close_s = 0.4, gripper_open_s = 0.3;  ///< Actuation, s.
   double place_drop_m = 0.005;       ///< The part's lowest point above the place's floor, m.
   /// Obstacle points inside these world boxes grown by this are left out (the bin and tray:
