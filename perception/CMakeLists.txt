@@ -2,7 +2,11 @@
 # surroundings recognition and discharge detection.
 find_package(octomap REQUIRED)
 binpick_library(NAME perception
-  SOURCES pose_estimation.cpp symmetry.cpp work_types.cpp work_detector.cpp normals.cpp
+  SOURCES pose_estimation.cpp pose_estimation/oriented_points.cpp pose_estimation/model.cpp
+          pose_estimation/model_cache.cpp pose_estimation/box_turns.cpp pose_estimation/planar_regions.cpp
+          pose_estimation/rendering.cpp pose_estimation/scene_sampling.cpp pose_estimation/refinement.cpp
+          pose_estimation/verification.cpp pose_estimation/ambiguity_resolution.cpp
+          symmetry.cpp work_types.cpp work_detector.cpp normals.cpp
           occupancy_map.cpp ws_recognition.cpp surroundings_recognition.cpp discharge_detection.cpp
   PUBLIC_DEPS binpick::geometry binpick::grasp Threads::Threads
   PRIVATE_DEPS ${OCTOMAP_LIBRARIES})
