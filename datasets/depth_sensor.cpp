@@ -3,11 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <thread>
 
 #include "datasets/internal/embree.h"
 
 #include "perception/geometry/errors.h"
+#include "perception/geometry/parallel.h"
 
 namespace binpick::datasets {
 
@@ -119,22 +119,14 @@ struct Region {
 template <class TileFn>
 void ForEachTile(const Region& region, TileFn&& tile) {
   const int tiles_v = (region.v1 - region.v0 + kTile - 1) / kTile;
-  const int threads = std::max(1, std::min<int>(static_cast<int>(std::thread::hardware_concurrency()),
-                                                tiles_v));
+  const int threads = WorkersFor(static_cast<std::size_t>(std::max(tiles_v, 0)));
   const auto work = [&](int t) {
     for (int tv = t; tv < tiles_v; tv += threads) {
       const int v = region.v0 + tv * kTile;
       for (int u = region.u0; u < region.u1; u += kTile) tile(u, v);
     }
   };
-  if (threads == 1) {
-    work(0);
-    return;
-  }
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work, t);
-  work(0);
-  for (auto& th : pool) th.join();
+  RunWorkers(threads, work);
 }
 
 // Calls on_tile(u, v, rayhit, valid) for every 4x4 tile of `region` after tracing its camera

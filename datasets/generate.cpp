@@ -5,13 +5,13 @@
 #include <chrono>
 #include <exception>
 #include <mutex>
-#include <thread>
 #include <cstdio>
 #include <filesystem>
 
 #include "datasets/visualize.h"
 
 #include "perception/geometry/errors.h"
+#include "perception/geometry/parallel.h"
 
 namespace binpick::datasets {
 
@@ -198,7 +198,7 @@ GenerateSummary GenerateDataset(const GenerateOptions& options) {
   GenerateSummary summary;
   if (options.scenario == Scenario::kBin) summary.bin = BinSpec::ForParts(part, options.parts_per_scene).Name();
   double visib_sum = 0;
-  // Scenes are independent: two at a time keep both cores busy through the physics, which is
+  // Scenes are independent: one per thread keeps every core busy through the physics, which is
   // single-threaded (the renderer is not).
   std::mutex mutex;
   std::atomic<int> next{0};
@@ -236,11 +236,7 @@ GenerateSummary GenerateDataset(const GenerateOptions& options) {
       }
     }
   };
-  std::vector<std::thread> threads;
-  const int workers = std::min(options.scenes, 2);
-  for (int t = 1; t < workers; ++t) threads.emplace_back(worker);
-  worker();
-  for (auto& t : threads) t.join();
+  RunWorkers(WorkersFor(static_cast<std::size_t>(std::max(options.scenes, 0))), [&](int) { worker(); });
   if (failure) std::rethrow_exception(failure);
   summary.mean_visib_fract = summary.parts > 0 ? visib_sum / summary.parts : 0.0;
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -6,13 +6,12 @@
 #include <cstdint>
 #include <functional>
 #include <optional>
-#include <thread>
 #include <unordered_map>
-
 
 #include "grasp/internal/fcl_mesh.h"
 #include "module/spec/error.h"
 #include "perception/geometry/errors.h"
+#include "perception/geometry/parallel.h"
 
 namespace binpick::grasp {
 namespace {
@@ -570,7 +569,7 @@ std::vector<CheckedGrasp> GraspChecker::Run(const geometry::TriangleMesh& part, 
   }
   const float margin = static_cast<float>(p.margin_m);
   const float look = static_cast<float>(p.clearance_full_m);
-  // Each grasp on its own (both cores share them); the result of grasp i goes to slot i, so the
+  // Each grasp on its own (the threads share them); the result of grasp i goes to slot i, so the
   // outcome does not depend on the threads' interleaving. Shared state is only read: the scene
   // and own-surface grids, the part mesh, and FCL's obstacles (FCL's collide copies what it
   // mutates, and its dispatch table is a function-local static, initialised once; FCL #224, #253).
@@ -637,9 +636,7 @@ std::vector<CheckedGrasp> GraspChecker::Run(const geometry::TriangleMesh& part, 
       }
     }
   };
-  std::thread second(work);
-  work();
-  second.join();
+  RunWorkers(WorkersFor(entries.size()), [&](int) { work(); });
   // What the camera cannot see may hold a part (one lying half under the target, say): the
   // fingers (the cup) must come down through seen space. Tested best first until max_grasps
   // pass.
@@ -672,15 +669,13 @@ std::vector<CheckedGrasp> GraspChecker::Run(const geometry::TriangleMesh& part, 
   };
   std::vector<char> taken(entries.size(), 0);
   if (p.max_grasps == 0) {
-    // All of them: the tests on both cores, then the same selection.
+    // All of them: the tests in parallel, then the same selection.
     std::vector<char> ok(slots.size(), 0);
     std::atomic<std::size_t> next_test{0};
     const auto test = [&] {
       for (std::size_t i = next_test++; i < order.size(); i = next_test++) ok[order[i]] = seen(order[i]) ? 1 : 0;
     };
-    std::thread helper(test);
-    test();
-    helper.join();
+    RunWorkers(WorkersFor(order.size()), [&](int) { test(); });
     for (std::size_t i : order) {
       if (!ok[i] || taken[i / 2]) continue;
       taken[i / 2] = 1;

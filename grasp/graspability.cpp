@@ -4,11 +4,11 @@
 #include <atomic>
 #include <cmath>
 #include <functional>
-#include <thread>
 
 #include <opencv2/imgproc.hpp>
 
 #include "module/spec/error.h"
+#include "perception/geometry/parallel.h"
 
 namespace binpick::grasp {
 namespace {
@@ -370,9 +370,7 @@ GraspabilityMap ParallelMap(const geometry::DepthImage& depth, const geometry::P
                   levels[static_cast<std::size_t>(k)]);
     }
   };
-  std::thread second(work);
-  work();
-  second.join();
+  RunWorkers(WorkersFor(static_cast<std::size_t>(p.orientations)), [&](int) { work(); });
   cv::Mat best8(prep.half.size(), CV_8U, cv::Scalar(0));
   cv::Mat best_k(prep.half.size(), CV_8U, cv::Scalar(0));
   for (int k = 0; k < p.orientations; ++k) {

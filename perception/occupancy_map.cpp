@@ -9,11 +9,12 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
+#include <numeric>
 #include <sstream>
-#include <thread>
 
 #include "module/spec/error.h"
 #include "perception/geometry/errors.h"
+#include "perception/geometry/parallel.h"
 #include "perception/internal/octree.h"
 
 namespace binpick::perception {
@@ -176,16 +177,11 @@ constexpr int kPyramid = 4;            // Uniformity is summarised up to 16-voxe
 
 enum State : std::uint8_t { kNone = 0, kMiss = 1, kHit = 2, kMixed = 3 };
 
-// Runs fn(thread, begin, end) on [0, n) split in two halves, the second on another thread.
+// Runs fn(worker, begin, end) on [0, n) cut into one range per worker, each of 512 items at
+// least.
 template <class Fn>
-void ParallelHalves(std::size_t n, Fn&& fn) {
-  if (n < 1024) {
-    fn(0, std::size_t{0}, n);
-    return;
-  }
-  std::thread other([&] { fn(1, n / 2, n); });
-  fn(0, std::size_t{0}, n / 2);
-  other.join();
+void ParallelBlocks(std::size_t n, Fn&& fn) {
+  ParallelRanges(n, 512, std::forward<Fn>(fn));
 }
 
 // The updates of one frame, voxel by voxel over the frame's extent in key space, with a
@@ -217,9 +213,9 @@ class UpdateGrid {
   // returns (hit voxels, miss voxels). Level 0 replaces the cells.
   std::pair<std::size_t, std::size_t> Summarise(const std::vector<std::vector<std::uint64_t>>& free_bits) {
     const std::size_t words = (cells_.size() + 63) / 64;
-    std::array<std::size_t, 2> hits{}, misses{};
-    ParallelHalves(words, [&](int t, std::size_t w0, std::size_t w1) {
-      std::size_t h = 0, m = 0;  // Local: the two threads' counters share a cache line.
+    std::vector<std::size_t> hits(static_cast<std::size_t>(ThreadCount()), 0), misses(hits.size(), 0);
+    ParallelBlocks(words, [&](int t, std::size_t w0, std::size_t w1) {
+      std::size_t h = 0, m = 0;  // Local: the workers' counters share a cache line.
       for (std::size_t w = w0; w < w1; ++w) {
         std::uint64_t passed = 0;
         for (const auto& bits : free_bits) passed |= bits[w];
@@ -251,7 +247,7 @@ class UpdateGrid {
       const std::vector<std::uint8_t>& below = l == 1 ? cells_ : levels_[l - 1];
       auto& here = levels_[l];
       here.assign(static_cast<std::size_t>(nx) * ny * nz, kNone);
-      ParallelHalves(static_cast<std::size_t>(nz), [&](int, std::size_t z0, std::size_t z1) {
+      ParallelBlocks(static_cast<std::size_t>(nz), [&](int, std::size_t z0, std::size_t z1) {
         for (int z = static_cast<int>(z0); z < static_cast<int>(z1); ++z) {
           for (int y = 0; y < ny; ++y) {
             for (int x = 0; x < nx; ++x) {
@@ -270,7 +266,7 @@ class UpdateGrid {
         }
       });
     }
-    return {hits[0] + hits[1], misses[0] + misses[1]};
+    return {std::accumulate(hits.begin(), hits.end(), std::size_t{0}), std::accumulate(misses.begin(), misses.end(), std::size_t{0})};
   }
 
   // The update of the cube of 2^level voxels whose lowest key is `base`.
@@ -518,7 +514,7 @@ InsertStats InsertPoints(OccupancyMap& map, const std::vector<Eigen::Vector3f>& 
       grid.cell(grid.Index(ends[i])) &= static_cast<std::uint8_t>(~kEndpoint);
     }
   }
-  const int threads = ends.size() > 2000 ? 2 : 1;
+  const int threads = WorkersFor(ends.size() / 1000);
   free_bits.resize(static_cast<std::size_t>(threads));
   for (auto& bits : free_bits) bits.assign((grid.cell_count() + 63) / 64, 0);
   auto cast = [&](int t) {
@@ -526,13 +522,7 @@ InsertStats InsertPoints(OccupancyMap& map, const std::vector<Eigen::Vector3f>& 
       CastRay(tree, grid, origin, ray_ends[i], free_bits[static_cast<std::size_t>(t)]);
     }
   };
-  if (threads == 2) {
-    std::thread other(cast, 1);
-    cast(0);
-    other.join();
-  } else {
-    cast(0);
-  }
+  RunWorkers(threads, cast);
   const auto [hits, misses] = grid.Summarise(free_bits);
   stats.occupied_updates = hits;
   stats.free_updates = misses;

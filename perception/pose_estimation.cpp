@@ -15,7 +15,6 @@
 #include <mutex>
 #include <numeric>
 #include <optional>
-#include <thread>
 #include <unordered_map>
 
 #include <Eigen/Cholesky>

@@ -44,7 +44,7 @@ add_dependencies(cli_test binpick)
 
 find_package(assimp REQUIRED)
 binpick_test(NAME geometry_test LABEL unit
-  SOURCES perception/geometry/geometry_test.cpp
+  SOURCES perception/geometry/geometry_test.cpp perception/geometry/parallel_test.cpp
   LIBS binpick::geometry assimp::assimp binpick_pcl::io binpick_pcl::common)
 
 binpick_test(NAME datasets_test LABEL unit

@@ -1,6 +1,7 @@
 // binpick: the command-line front of the binpick bin-picking system.
 #include <iostream>
 
+#include "perception/geometry/parallel.h"
 #include "tools/commands.h"
 
 int main(int argc, char** argv) {
@@ -10,6 +11,13 @@ int main(int argc, char** argv) {
       "Run `binpick <command> --help` for the options of each command."};
   app.require_subcommand(1);
   app.set_version_flag("--version", "binpick 0.1.0");
+  app.add_option_function<int>(
+         "--threads", [](int n) { binpick::SetThreadCount(n); },
+         "threads for the parallel stages (pose estimation, grasp checks, maps, rendering), before the command; "
+         "default the BINPICK_THREADS environment variable, else the machine's hardware threads. Results are the "
+         "same for any count.")
+      ->check(CLI::Range(1, 4096))
+      ->trigger_on_parse();
   binpick::tools::AddValidateCommand(app);
   binpick::tools::AddDetectCommand(app);
   binpick::tools::AddDatasetCommand(app);

@@ -7,6 +7,7 @@
 #include "datasets/generate.h"
 #include "datasets/scenes.h"
 #include "perception/geometry/errors.h"
+#include "perception/geometry/parallel.h"
 
 namespace binpick::datasets {
 namespace {
@@ -79,6 +80,14 @@ TEST(DepthSensor, ArtefactsAreDeterministicAndBehaveAsConfigured) {
   EXPECT_NEAR(sum / n, 0.0, 0.03e-3);
   // Labels ignore artefacts.
   EXPECT_EQ(a.labels, ideal.labels);
+  // The tiles are traced in parallel: the same frame for any thread count.
+  for (const int threads : {1, 8}) {
+    SetThreadCount(threads);
+    const SensorFrame again = sensor.Render(camera, SensorArtefacts::Typical(5));
+    EXPECT_EQ(again.depth.depth, a.depth.depth) << threads << " threads";
+    EXPECT_EQ(again.labels, a.labels) << threads << " threads";
+  }
+  SetThreadCount(0);
 }
 
 TEST(DepthSensor, ProjectorShadowFallsBesideAnObject) {

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "module/spec/error.h"
+#include "perception/geometry/parallel.h"
 #include "tests/grasp/test_meshes.h"
 
 namespace binpick::grasp {
@@ -127,6 +128,25 @@ TEST(GraspCheck, TheIndexedCheckEqualsTestingEveryPoint) {
     EXPECT_TRUE(fast[i].X_SG.isApprox(slow[i].X_SG));
     EXPECT_EQ(fast[i].clearance_m, slow[i].clearance_m);
   }
+}
+
+TEST(GraspCheck, TheSameGraspsForAnyThreadCount) {
+  Scene s;
+  s.AddPlane(-0.15, 0.15, 0.021, 0.021, 0.785, 0.80);
+  const GraspChecker checker(s.cloud, kDown);  // max_grasps 0: both parallel stages run.
+  SetThreadCount(1);
+  const auto one = checker.Check(s.part, s.X_SO, 0.9, Grasps(s), ParallelGripper{});
+  ASSERT_FALSE(one.empty());
+  for (const int threads : {2, 8}) {
+    SetThreadCount(threads);
+    const auto many = checker.Check(s.part, s.X_SO, 0.9, Grasps(s), ParallelGripper{});
+    ASSERT_EQ(many.size(), one.size()) << threads << " threads";
+    for (std::size_t i = 0; i < one.size(); ++i) {
+      EXPECT_EQ(many[i].X_SG.matrix(), one[i].X_SG.matrix()) << threads << " threads, grasp " << i;
+      EXPECT_EQ(many[i].graspability, one[i].graspability) << threads << " threads, grasp " << i;
+    }
+  }
+  SetThreadCount(0);
 }
 
 TEST(GraspCheck, ADepthImageGivesWhatItsCloudGives) {

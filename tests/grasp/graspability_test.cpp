@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "module/spec/error.h"
+#include "perception/geometry/parallel.h"
 #include "tests/grasp/test_meshes.h"
 
 namespace binpick::grasp {
@@ -129,6 +130,28 @@ TEST(Graspability, TheFastMapEqualsDomaesPerLayerConvolution) {
     EXPECT_EQ(fast.candidates[i].u, slow.candidates[i].u);
     EXPECT_EQ(fast.candidates[i].angle_rad, slow.candidates[i].angle_rad);
   }
+}
+
+TEST(Graspability, TheSameMapForAnyThreadCount) {
+  const auto K = Vga();
+  auto depth = Floor(K);
+  AddBox(depth, K, -0.12, -0.08, -0.06, -0.05, 0.03);
+  AddBox(depth, K, 0.03, 0.0, 0.09, 0.02, 0.02);
+  SetThreadCount(1);
+  const GraspabilityMap one = EvaluateGraspability(depth, K, ParallelGripper{});
+  ASSERT_FALSE(one.candidates.empty());
+  for (const int threads : {2, 8}) {
+    SetThreadCount(threads);
+    const GraspabilityMap many = EvaluateGraspability(depth, K, ParallelGripper{});
+    EXPECT_EQ(many.score, one.score) << threads << " threads";
+    ASSERT_EQ(many.candidates.size(), one.candidates.size()) << threads << " threads";
+    for (std::size_t i = 0; i < one.candidates.size(); ++i) {
+      EXPECT_EQ(many.candidates[i].u, one.candidates[i].u);
+      EXPECT_EQ(many.candidates[i].v, one.candidates[i].v);
+      EXPECT_EQ(many.candidates[i].angle_rad, one.candidates[i].angle_rad);
+    }
+  }
+  SetThreadCount(0);
 }
 
 TEST(Graspability, TheRegionOfInterestSetsTheTopAndKeepsTheWallsAsObstacles) {

@@ -12,6 +12,7 @@
 #include "datasets/metrics.h"
 #include "datasets/scenes.h"
 #include "perception/geometry/errors.h"
+#include "perception/geometry/parallel.h"
 
 namespace binpick::perception {
 namespace {
@@ -390,23 +391,27 @@ TEST(PoseEstimation, PartsStandingOnEndAreFoundByTheirFace) {
   EXPECT_GE(found_with, found_without + 2);
 }
 
-// Voting runs on two threads that take the references as they come; the detections must not
-// depend on which thread took which (a full bin, every part asked: every step runs).
-TEST(PoseEstimation, TheSameFrameGivesTheSameDetectionsEveryRun) {
+// The parallel stages hand out their items as the threads come for them; the detections must
+// not depend on which thread took which, nor on how many there are (a full bin, every part
+// asked: every step runs).
+TEST(PoseEstimation, TheSameFrameGivesTheSameDetectionsForAnyThreadCount) {
   const BinScene bin = MakeBin(kPart, 6025, 1);
   const PoseEstimator estimator(bin.part);
   const int asked = static_cast<int>(bin.scene.image.gt.size());
   const DepthFrame& frame = bin.frame;
+  SetThreadCount(2);
   const std::vector<Detection> first = estimator.Detect(frame, asked);
-  ASSERT_FALSE(first.empty());
-  for (int run = 0; run < 3; ++run) {
+  ASSERT_GE(first.size(), 10u);
+  for (const int threads : {2, 1, 8, 3}) {
+    SetThreadCount(threads);
     const std::vector<Detection> again = estimator.Detect(frame, asked);
-    ASSERT_EQ(again.size(), first.size()) << "run " << run;
+    ASSERT_EQ(again.size(), first.size()) << threads << " threads";
     for (std::size_t k = 0; k < first.size(); ++k) {
-      EXPECT_EQ(again[k].X_SO.matrix(), first[k].X_SO.matrix()) << "run " << run << ", detection " << k;
-      EXPECT_EQ(again[k].confidence, first[k].confidence) << "run " << run << ", detection " << k;
+      EXPECT_EQ(again[k].X_SO.matrix(), first[k].X_SO.matrix()) << threads << " threads, detection " << k;
+      EXPECT_EQ(again[k].confidence, first[k].confidence) << threads << " threads, detection " << k;
     }
   }
+  SetThreadCount(0);
 }
 
 TEST(PoseEstimation, NoConfidentPoseWhereThereIsNoPart) {

@@ -9,6 +9,7 @@
 #include "datasets/scenes.h"
 #include "module/spec/error.h"
 #include "perception/geometry/errors.h"
+#include "perception/geometry/parallel.h"
 #include "perception/internal/octree.h"
 #include "tests/support/scratch_dir.h"
 
@@ -91,6 +92,25 @@ TEST(OccupancyMap, BuildsTheTreeOctoMapsInsertPointCloudBuilds) {
   EXPECT_EQ(g.occupied_same, g.occupied);
   EXPECT_EQ(g.free_same, g.free);
   EXPECT_EQ(map.size(), stock.size());
+}
+
+TEST(OccupancyMap, TheSameTreeForAnyThreadCount) {
+  const Scene s = MakeScene();
+  const auto points = PointsW(Render(s), s.camera);
+  SetThreadCount(1);
+  OccupancyMap one;
+  (void)InsertPoints(one, points, Vector3d(0, 0, 0.8));
+  for (const int threads : {2, 8}) {
+    SetThreadCount(threads);
+    OccupancyMap many;
+    (void)InsertPoints(many, points, Vector3d(0, 0, 0.8));
+    const internal::TreeAgreement g = internal::CompareTrees(many.impl().tree, one.impl().tree);
+    ASSERT_GT(g.occupied, 1000u);
+    EXPECT_EQ(g.occupied_same, g.occupied) << threads << " threads";
+    EXPECT_EQ(g.free_same, g.free) << threads << " threads";
+    EXPECT_EQ(many.size(), one.size()) << threads << " threads";
+  }
+  SetThreadCount(0);
 }
 
 TEST(OccupancyMap, MarksHitsOccupiedAndTheRaysFree) {
