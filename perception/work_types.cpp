@@ -294,7 +294,7 @@ WorkTypeDatabase WorkTypeDatabase::FromCellFile(const std::string& file, std::st
   for (std::size_t i = 0; i < list.size(); ++i) {
     const std::string path = "work_types[" + std::to_string(i) + "]";
     const json& j = list[i];
-    CheckKeys(j, file, path, {"id", "name", "mesh", "unit", "symmetries", "grasps", "detection"});
+    CheckKeys(j, file, path, {"id", "name", "mesh", "unit", "symmetries", "grasps", "detection", "gripper"});
     for (const char* key : {"id", "mesh", "unit"}) {
       if (!j.contains(key)) Fail(file, path + "." + key, "missing");
     }
@@ -304,6 +304,23 @@ WorkTypeDatabase WorkTypeDatabase::FromCellFile(const std::string& file, std::st
     if (!j["mesh"].is_string()) Fail(file, path + ".mesh", "must be a string");
     if (!j["unit"].is_string()) Fail(file, path + ".unit", "must be a string");
     if (j.contains("name") && !j["name"].is_string()) Fail(file, path + ".name", "must be a string");
+    std::string gripper;
+    if (j.contains("gripper")) {
+      if (!j["gripper"].is_string() || j["gripper"].get<std::string>().empty()) {
+        Fail(file, path + ".gripper", "must be the name of one of the cell's grippers, is " + j["gripper"].dump());
+      }
+      gripper = j["gripper"].get<std::string>();
+      std::string known;
+      bool found = false;
+      if (root.contains("grippers") && root["grippers"].is_array()) {
+        for (const json& g : root["grippers"]) {
+          if (!g.is_object() || !g.contains("name") || !g["name"].is_string()) continue;
+          known += (known.empty() ? "" : ", ") + g["name"].get<std::string>();
+          found = found || g["name"].get<std::string>() == gripper;
+        }
+      }
+      if (!found) Fail(file, path + ".gripper", "no gripper \"" + gripper + "\" in the cell's grippers (" + (known.empty() ? "none" : known) + ")");
+    }
     geometry::LengthUnit unit{};
     try {
       unit = geometry::ParseLengthUnit(j["unit"].get<std::string>());
@@ -322,6 +339,7 @@ WorkTypeDatabase WorkTypeDatabase::FromCellFile(const std::string& file, std::st
     type.unit = unit;
     type.mesh = geometry::LoadMesh(type.mesh_path, unit);
     type.detection = detection;
+    type.gripper = gripper;
     if (j.contains("symmetries")) {
       const json& s = j["symmetries"];
       const std::string sp = path + ".symmetries";

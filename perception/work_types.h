@@ -60,6 +60,9 @@ struct WorkType {
   /// gripper's stroke; quality defaults to 1.
   std::map<std::string, std::vector<grasp::RegisteredGrasp>> grasps;
   PoseEstimationParams detection;
+  /// The gripper to pick this type with, by name, one of the cell file's; empty: the robot's
+  /// (cell file key "gripper"). `binpick simulate` fits it unless --gripper says otherwise.
+  std::string gripper;
 };
 
 /// Loads the mesh and detects the symmetries (about a second; `find_symmetries` false skips it

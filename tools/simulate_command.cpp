@@ -80,6 +80,8 @@ int RunSimulate(const SimulateArgs& args) {
       std::fprintf(stderr, "bin %d/%d (seed %llu): settling %d parts, loading the pose model...\n", b + 1, args.bins,
                    static_cast<unsigned long long>(config.sim.seed), args.parts);
       sim::SimulatedRun run(config);
+      std::fprintf(stderr, "bin %d/%d: work type %llu, gripper %s\n", b + 1, args.bins, static_cast<unsigned long long>(run.work_type()),
+                   run.gripper().c_str());
       if (!events.is_null()) run.ScheduleEvents(events, args.events);
       run.OnResult([&](const module::PickReport& r, double compute_ms) {
         std::printf("t=%7.2f s  command %llu pick %llu: %s", r.finished_s, static_cast<unsigned long long>(r.result.work_command_id),
@@ -160,7 +162,7 @@ void AddSimulateCommand(CLI::App& app) {
                   "scripted events (JSON array of {\"t\": s, \"action\": ...}: pause, release, interrupt_after, end, "
                   "collaboration_start, collaboration_end, shutdown, person, obstacle, surroundings_off, estop, fill_tray; "
                   "docs/module.md)");
-  cmd->add_option("--gripper", args->gripper, "one of the cell's grippers (default the robot's)");
+  cmd->add_option("--gripper", args->gripper, "one of the cell's grippers (default the work type's \"gripper\" in the cell file, else the robot's)");
   cmd->add_option("--out", args->out, "run folder: messages.jsonl (every spec message with its simulated time), pick overlays, report.html");
   cmd->add_flag("--realtime", args->realtime, "pace simulated time to the wall clock (default: as fast as it computes)");
   cmd->add_flag("--ideal", args->ideal, "an ideal depth sensor (no noise, no missing data)");

@@ -111,6 +111,8 @@ BinReport WriteRunFolder(const std::string& dir_text, const sim::SimulatedRun& r
   {
     nlohmann::ordered_json j;
     j["seed"] = config.sim.seed;
+    j["work_type"] = run.work_type();
+    j["gripper"] = run.gripper();
     j["parts"] = summary.parts;
     j["on_tray"] = summary.on_tray;
     j["in_bin"] = summary.in_bin;

@@ -93,6 +93,9 @@ struct SimCell::Impl {
   double opening = 0;
   bool holding = false;
   double opened_at = 0;  // When the gripper last opened.
+  // A suction cup's lip lies on the part it has just let go until the robot lifts it off: that
+  // contact, up to the first audited step with no contact at all, is counted with the grazes.
+  std::optional<std::string> released_under_cup;
 
   // Sensors.
   datasets::Camera bin_cam, tray_cam, ws_cam, area_cam;
@@ -377,6 +380,7 @@ void SimCell::Impl::Release() {
   held.reset();
   holding = false;
   audit.SetHeld(nullptr, Eigen::Isometry3d::Identity(), {});
+  if (cell.gripper.kind == grasp::GripperKind::kSuction) released_under_cup = "part_" + std::to_string(i);
   parts[i].X_WO = Flange(q) * X_TO;
   parts[i].place = PartPlace::kTray;
   // It falls once the fingers are out of its way: settled before the tray camera's next frame.
@@ -439,10 +443,12 @@ void SimCell::Impl::Step(double dt) {
       const auto found = audit.Check(qk);
       if (found) {
         const auto pair = std::make_pair(found->a, found->b);
-        if (touching != pair) collisions.push_back({t, found->a, found->b, found->graze});
+        const bool lip = found->a == "suction_cup" && released_under_cup == found->b;
+        if (touching != pair) collisions.push_back({t, found->a, found->b, found->graze || lip});
         touching = pair;
       } else {
         touching.reset();
+        released_under_cup.reset();
       }
     }
   } else if (!body.empty()) {

@@ -209,18 +209,6 @@ SimulatedRun::SimulatedRun(SimRunConfig config) : impl_(std::make_unique<Impl>()
   if (c.cell_file.empty()) throw spec::SpecError("cell_file", "a cell file is needed (the robot, gripper, bin and tray)");
   if (c.detector_results < 1) throw spec::SpecError("detector_results", "must be at least 1");
   planning::PlanningCell pc = planning::PlanningCellFromFile(c.cell_file);
-  if (!c.gripper.empty()) {
-    bool found = false;
-    std::string names;
-    for (const auto& g : grasp::GrippersFromCellFile(c.cell_file)) {
-      names += (names.empty() ? "" : ", ") + g.name;
-      if (g.name == c.gripper) {
-        pc.gripper = g;
-        found = true;
-      }
-    }
-    if (!found) throw spec::SpecError("--gripper", "no gripper \"" + c.gripper + "\" in " + c.cell_file + " (known: " + names + ")");
-  }
   // The work type: the cell's, or any mesh.
   if (c.part_mesh.empty()) {
     s.db = perception::WorkTypeDatabase::FromCellFile(c.cell_file, c.cache_dir);
@@ -232,6 +220,20 @@ SimulatedRun::SimulatedRun(SimRunConfig config) : impl_(std::make_unique<Impl>()
     s.db.Add(perception::MakeWorkType(s.type_id, c.part_mesh, c.part_mesh, c.unit));
   }
   perception::WorkType type = s.db.Get(s.type_id);
+  // The gripper: --gripper, else the work type's, else the robot's.
+  const std::string gripper = !c.gripper.empty() ? c.gripper : type.gripper;
+  if (!gripper.empty()) {
+    bool found = false;
+    std::string names;
+    for (const auto& g : grasp::GrippersFromCellFile(c.cell_file)) {
+      names += (names.empty() ? "" : ", ") + g.name;
+      if (g.name == gripper) {
+        pc.gripper = g;
+        found = true;
+      }
+    }
+    if (!found) throw spec::SpecError("--gripper", "no gripper \"" + gripper + "\" in " + c.cell_file + " (known: " + names + ")");
+  }
   // The registered grasps for this gripper (generated from the mesh when the cell has none):
   // work detection offers them, the module opens the gripper as they say.
   std::vector<grasp::RegisteredGrasp> grasps;
@@ -319,6 +321,7 @@ SimulatedRun::~SimulatedRun() {
 SimCell& SimulatedRun::cell() { return *impl_->cell; }
 module::Module& SimulatedRun::module() { return *impl_->module; }
 spec::WorkTypeId SimulatedRun::work_type() const { return impl_->type_id; }
+const std::string& SimulatedRun::gripper() const { return impl_->cell->cell().gripper.name; }
 const geometry::TriangleMesh& SimulatedRun::part() const { return impl_->cell->part(); }
 
 spec::WorkCommandList SimulatedRun::DefaultCommands() const {

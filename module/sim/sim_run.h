@@ -29,7 +29,7 @@ struct SimRunConfig {
   std::string part_mesh;            ///< Instead of the cell's work type: any mesh.
   geometry::LengthUnit unit = geometry::LengthUnit::kMillimetre;
   spec::WorkTypeId work_type = 0;   ///< The cell's work type (0: its first); the id with part_mesh.
-  std::string gripper;              ///< One of the cell's grippers (empty: the robot's).
+  std::string gripper;              ///< One of the cell's grippers (empty: the work type's, else the robot's).
   std::string cache_dir;            ///< Pose model cache (empty: none).
   SimOptions sim;
   /// The module's options; work detection's deadline is 30 s here, as the simulated bin
@@ -82,6 +82,8 @@ class SimulatedRun {
   [[nodiscard]] SimCell& cell();
   [[nodiscard]] module::Module& module();
   [[nodiscard]] spec::WorkTypeId work_type() const;
+  /// The name of the gripper the robot carries in this run.
+  [[nodiscard]] const std::string& gripper() const;
 
   /// One command that empties the bin: pick as many parts as lie in it, from the bin's inside
   /// to the tray.

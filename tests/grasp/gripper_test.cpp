@@ -30,11 +30,14 @@ TEST(Gripper, DefaultsAreValidAndOfThe2F85Class) {
   EXPECT_NO_THROW(SuctionGripper{}.Validate());
 }
 
-TEST(Gripper, TheShippedCellFileHasAParallelGripperAndASuctionCup) {
+TEST(Gripper, TheShippedCellFileHasAParallelGripperAndTwoSuctionCups) {
   const auto grippers = GrippersFromCellFile(std::string(BINPICK_SOURCE_DIR) + "/data/cells/tless_bin.json");
-  ASSERT_EQ(grippers.size(), 2u);
+  ASSERT_EQ(grippers.size(), 3u);
   EXPECT_EQ(grippers[0].kind, GripperKind::kParallel);
   EXPECT_EQ(grippers[1].kind, GripperKind::kSuction);
+  EXPECT_EQ(grippers[2].kind, GripperKind::kSuction);
+  EXPECT_EQ(grippers[2].name, "suction_10mm");
+  EXPECT_DOUBLE_EQ(grippers[2].suction.cup_diameter_m, 0.010);
 }
 
 TEST(Gripper, CellFileFieldsAreRead) {

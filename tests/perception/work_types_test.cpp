@@ -71,6 +71,25 @@ TEST(WorkTypes, GivenSymmetriesGraspsAndParametersAreTaken) {
   EXPECT_DOUBLE_EQ(t.detection.sampling_ratio, 0.04);
 }
 
+TEST(WorkTypes, AWorkTypeNamesTheGripperToPickItWith) {
+  const binpick::testing::ScratchDir scratch("binpick_wt");
+  const fs::path path = scratch.path() / "cell.json";
+  const auto cell = [&](const std::string& gripper_key) {
+    std::ofstream(path) << R"({"grippers": [{"name": "cup", "type": "suction"}, {"name": "fingers", "type": "parallel"}],
+                              "work_types": [)" << Entry(1, gripper_key) << "," << Entry(2) << "]}";
+    return path;
+  };
+  const auto db = WorkTypeDatabase::FromCellFile(cell(R"(, "gripper": "cup")").string(), "");
+  EXPECT_EQ(db.Get(1).gripper, "cup");
+  EXPECT_EQ(db.Get(2).gripper, "");  // The robot's.
+  EXPECT_NE(ErrorOf(cell(R"(, "gripper": "hand")")).find("work_types[0].gripper: no gripper \"hand\" in the cell's grippers (cup, fingers)"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(cell(R"(, "gripper": 3)")).find("work_types[0].gripper: must be the name"), std::string::npos);
+  EXPECT_NE(ErrorOf(cell(R"(, "gripper": "")")).find("work_types[0].gripper: must be the name"), std::string::npos);
+  // Without grippers in the file, no name is known.
+  EXPECT_NE(ErrorOf(WriteCell(scratch.path(), Entry(1, R"(, "gripper": "cup")"))).find("(none)"), std::string::npos);
+}
+
 TEST(WorkTypes, BadCellFilesNameTheField) {
   const binpick::testing::ScratchDir scratch("binpick_wt");
   const fs::path dir = scratch.path();
