@@ -6,6 +6,8 @@ binpick_library(NAME perception
           pose_estimation/model_cache.cpp pose_estimation/box_turns.cpp pose_estimation/planar_regions.cpp
           pose_estimation/rendering.cpp pose_estimation/scene_sampling.cpp pose_estimation/refinement.cpp
           pose_estimation/verification.cpp pose_estimation/ambiguity_resolution.cpp
+          pose_estimation/detection_run.cpp pose_estimation/voting.cpp pose_estimation/face_starts.cpp
+          pose_estimation/place_search.cpp
           symmetry.cpp work_types.cpp work_detector.cpp normals.cpp
           occupancy_map.cpp ws_recognition.cpp surroundings_recognition.cpp discharge_detection.cpp
   PUBLIC_DEPS binpick::geometry binpick::grasp Threads::Threads

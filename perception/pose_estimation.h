@@ -61,9 +61,8 @@ struct PoseEstimationParams {
   /// refined, in every turn of the model's principal box (half turns about its axes; quarter
   /// turns where two extents are equal) and from the place_candidates best-looking pose
   /// hypotheses at its place; it takes the pose that the pixels where the poses differ side
-  /// with. 0: no place search. (0.97 until unmeasured pixels counted against the surface term;
-  /// true poses whose grazing faces the sensor drops then score a little lower, and at 0.97 the
-  /// search ran for nearly all of obj_04's ten best, for nothing.)
+  /// with. 0: no place search. Not much above 0.95: true poses whose grazing faces the sensor
+  /// drops score a few hundredths below 1, and the search would run for nearly every part.
   double turn_test_confidence = 0.95;
   int place_candidates = 16;       ///< Hypotheses tried per searched place, one per pose cluster (0: turns only).
   /// Face starts, while fewer parts than asked were found: the model laid by each face onto
@@ -184,9 +183,13 @@ class PoseEstimator {
   /// the turned model best overlays the model; the model's exact symmetries left out.
   [[nodiscard]] std::vector<Eigen::Isometry3d> turns() const;
 
+  /// The model, opaque here; its stages (and their tests) see it through
+  /// perception/internal/pose_estimator.h.
+  struct Impl;
+  [[nodiscard]] const Impl& impl() const { return *impl_; }
+
  private:
   PoseEstimator();
-  struct Impl;
   std::unique_ptr<Impl> impl_;
 };
 

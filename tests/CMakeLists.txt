@@ -64,7 +64,7 @@ set_tests_properties(BopToolkitCompat.GeneratedDatasetLoads PROPERTIES LABELS in
 binpick_test(NAME perception_test LABEL unit
   SOURCES perception/pose_estimation_test.cpp perception/symmetry_test.cpp
           perception/work_types_test.cpp perception/work_detector_test.cpp perception/normals_test.cpp
-          perception/spatial_hash_test.cpp
+          perception/spatial_hash_test.cpp perception/pose_estimation_stages_test.cpp
   LIBS binpick::perception binpick::datasets)
 find_package(octomap REQUIRED)
 binpick_test(NAME ws_recognition_test LABEL unit

@@ -96,8 +96,7 @@ PlanarRegion FitRegion(const std::vector<Eigen::Vector3f>& points, const Eigen::
 // samples first: greedily, the plane through a sample that gathers most of the samples not yet
 // in a face, those within 5 degrees of its normal and 0.005 x `diameter` of it. Seeds are every 64th sample
 // and counted over every 4th (a face of 2% holds several seeds; every seed on a plane gathers
-// the same samples): at every 16th over all of them, obj_25's faces took 0.4 s, there at every
-// build and every load from the cache.
+// the same samples), since the faces are derived at every build and every load from the cache.
 std::vector<PlanarRegion> ModelFaces(const std::vector<OrientedPoint>& dense, double diameter);
 
 // A verified pose and the pixels (v * width + u) its rendering explains: measured within the
@@ -359,9 +358,8 @@ struct PoseEstimator::Impl {
   [[nodiscard]] Place PlaceOf(const SceneView& s, const Eigen::Isometry3f& X) const;
   // Whether a start whose quick look at PlaceTolerance is `look` is worth refining at `place`:
   // one that looks far worse than the kept pose could not contend (Contest's kContender).
-  // Before ICP; Try screens again after it. On the 30 development bins of obj_25, every part
-  // asked, the two screens kept the parts found (443 against 444) and cut what the search adds
-  // to a frame from about 370 to 60 ms.
+  // Before ICP; Try screens again after it. The two screens keep the parts the search finds
+  // and cut most of its cost.
   static bool Promising(double look, const Place& place) { return look >= 0.7 * place.look; }
   // The place's pose in each turn of the box that is Promising: the place search's first starts.
   [[nodiscard]] std::vector<Eigen::Isometry3f> TurnStarts(const SceneView& s, const Place& place) const {

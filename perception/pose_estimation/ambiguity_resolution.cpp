@@ -128,12 +128,10 @@ bool PoseEstimator::Impl::Contest(const SceneView& s, Verified& v, std::vector<V
   // A pose that explains far less of the scene than the kept one (its surface term) is no
   // contender: the evidence where two poses differ can side with one that misses most of the
   // part. The outline term does not screen: a part lying against a neighbour of its own height
-  // is flush there, so its true pose can score half the outline of a wrong one (on the obj_25
-  // development bins, a part 84% visible at 0.31 against its wrong turn's 0.68).
+  // is flush there, so its true pose can score half the outline of a wrong one.
   constexpr double kContender = 0.6;
-  // On 3725 scene 8, part 21 (95% visible), the true pose from a face start lost to its twin by
-  // -3 against -1 and was reported turned; that is the kept pose's seat to lose, not the
-  // contender's to take. Development bins 471 -> 473 of 499, seed 3725 746 -> 747 of 830.
+  // Evidence of a few pixels either way (twins that differ only where both are hidden) is no
+  // evidence: the kept pose's seat is not the contender's to take on it.
   constexpr int kLeastEvidence = 10;
   const double other = params.cluster_rotation_deg * M_PI / 180.0;
   std::vector<Verified*> contenders;

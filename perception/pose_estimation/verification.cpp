@@ -98,10 +98,9 @@ Verified PoseEstimator::Impl::Verify(const SceneView& s, const Eigen::Isometry3f
   det.X_SO.linear() = Eigen::Quaterniond(det.X_SO.linear()).normalized().toRotationMatrix();
   det.votes = votes;
   // Of all the silhouette's interior, measured or not. A pose laid over pixels where nothing
-  // was measured claims a part where the sensor saw none: on 30 obj_25 bins, parts standing on
-  // end were reported lying flat, their upper face over the measured end face and the part's
-  // own projector shadow, and scored as high as the truth when the share was taken of the
-  // measured pixels only (427 of 499 found then, 438 now).
+  // was measured claims a part where the sensor saw none: a part standing on end, reported
+  // lying flat with its upper face over the measured end face and the part's own projector
+  // shadow, would score as high as the truth if the share were taken of the measured pixels.
   const double surface = facing > 0 ? std::clamp(static_cast<double>(inliers - through) / facing, 0.0, 1.0) : 0.0;
   // A pose whose outline continues flush into the surrounding surface (a face of the model
   // laid into a plane, as on an empty bin floor) is not a part standing out of the scene.

@@ -298,8 +298,7 @@ TEST(PoseEstimation, TurnsAreTheNearSymmetriesOfThePrincipalBox) {
 // detection) refines it to where the wrong turn fits best, then tries every turn of the box,
 // refined, and takes the one that the pixels where the poses disagree side with. Without the
 // place search only the twin (obj_25's half turn about z, which the twin test decides) comes
-// back; with it, 6 of the 7 on this frame (session 12's test of the single best-screened turn
-// brought back 3).
+// back; with it, 6 of the 7 on this frame.
 TEST(PoseEstimation, APoseInAWrongTurnOfTheBoxIsTurnedBack) {
   const OnePartScene s = MakeOnePart(true);
   const PoseEstimator estimator(s.part);
