@@ -26,8 +26,12 @@ int main(int argc, char** argv) {
   binpick::tools::AddDocsCommand(app);
   try {
     app.parse(argc, argv);
+  } catch (const CLI::RuntimeError& e) {
+    return e.get_exit_code();  // A command's own exit code (its callback has said why).
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version print and exit 0; every other parse error (an unknown option, a
+    // missing one, a value out of its set) prints why and exits 1, as bad arguments do.
+    return app.exit(e) == 0 ? 0 : 1;
   }
   // The selected subcommand ran in its callback and set the exit code there.
   return 0;

@@ -84,11 +84,13 @@ void AddDatasetCommand(CLI::App& app) {
       "Example: binpick dataset generate --part data/parts/tless/obj_04.stl --unit mm "
       "--scenes 10 --out /tmp/bin_obj04");
   generate->add_option("--part", args->part, "part mesh (STL, PLY, OBJ, DAE, ...)")->required();
-  generate->add_option("--unit", args->unit, "unit of the mesh file: mm or m (default mm)");
-  generate->add_option("--scenario", args->scenario, "bin (piled, spec scenario 2) or pallet (grid, scenario 1)");
+  generate->add_option("--unit", args->unit, "unit of the mesh file: mm or m (default mm)")->check(CLI::IsMember({"mm", "m"}));
+  generate->add_option("--scenario", args->scenario, "bin (piled, spec scenario 2) or pallet (grid, scenario 1)")
+      ->check(CLI::IsMember({"bin", "pallet"}));
   generate->add_option("--scenes", args->scenes, "number of scenes (default 10)");
   generate->add_option("--parts-per-scene", args->parts, "parts in each scene (default 30)");
-  generate->add_option("--camera", args->camera, "camera preset: industrial_sxga (1280x1024) or vga");
+  generate->add_option("--camera", args->camera, "camera preset: industrial_sxga (1280x1024) or vga")
+      ->check(CLI::IsMember(datasets::CameraPresetNames()));
   generate->add_option("--camera-height", args->camera_height,
                        "camera height over the floor in m (default: the scene fills ~60% of the image)");
   generate->add_option("--seed", args->seed, "random seed; the same seed makes the same dataset");

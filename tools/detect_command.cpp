@@ -272,7 +272,7 @@ void AddDetectCommand(CLI::App& app) {
       "Poses are the part (mesh frame) in the sensor's optical frame, m. The first run for a model "
       "builds its pose model (seconds) and caches it on disk; later runs read it back.");
   cmd->add_option("--model", args->model, "part model: a mesh (STL, PLY, OBJ, ...) or a scanned cloud (.pcd)");
-  cmd->add_option("--unit", args->unit, "unit of the model file: mm or m (default mm)");
+  cmd->add_option("--unit", args->unit, "unit of the model file: mm or m (default mm)")->check(CLI::IsMember({"mm", "m"}));
   cmd->add_option("--cell", args->cell, "instead of --model: a cell file with work types");
   cmd->add_option("--work-type", args->work_type, "work type id (with --cell; default 1)");
   cmd->add_option("--cloud", args->cloud,

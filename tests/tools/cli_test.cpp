@@ -105,15 +105,32 @@ TEST(Cli, DatasetGenerateWritesABopDatasetAndSummarises) {
   }
 }
 
+TEST(Cli, ParseErrorsExitOneAndHelpExitsZero) {
+  EXPECT_EQ(Binpick("--help").exit_code, 0);
+  EXPECT_EQ(Binpick("simulate --help").exit_code, 0);
+  EXPECT_EQ(Binpick("--version").exit_code, 0);
+  const CliRun unknown = Binpick("simulate --colour red");
+  EXPECT_EQ(unknown.exit_code, 1);
+  EXPECT_NE(unknown.output.find("--colour"), std::string::npos) << unknown.output;
+  EXPECT_EQ(Binpick("dataset generate --out /tmp/x").exit_code, 1);  // --part is required.
+  EXPECT_EQ(Binpick("").exit_code, 1);                                // A command is required.
+  const CliRun threads = Binpick("--threads 0 validate -");
+  EXPECT_EQ(threads.exit_code, 1);
+  EXPECT_NE(threads.output.find("--threads: Value 0 not in range 1 to 4096"), std::string::npos) << threads.output;
+  EXPECT_EQ(Binpick("detect --model m.stl --unit furlong --cloud c.pcd").exit_code, 1);
+}
+
 TEST(Cli, DatasetGenerateRejectsBadArguments) {
+  // Values outside their set are refused by the parser, naming the allowed ones.
   const CliRun unit = Binpick("dataset generate --part x.stl --unit inch --out /tmp/x");
   EXPECT_EQ(unit.exit_code, 1);
-  EXPECT_NE(unit.output.find("unknown length unit \"inch\""), std::string::npos) << unit.output;
+  EXPECT_NE(unit.output.find("--unit: inch not in {mm,m}"), std::string::npos) << unit.output;
   const CliRun scenario = Binpick("dataset generate --part x.stl --scenario conveyor --out /tmp/x");
-  EXPECT_NE(scenario.output.find("unknown scenario \"conveyor\" (expected bin or pallet)"),
-            std::string::npos);
+  EXPECT_EQ(scenario.exit_code, 1);
+  EXPECT_NE(scenario.output.find("--scenario: conveyor not in {bin,pallet}"), std::string::npos) << scenario.output;
   const CliRun camera = Binpick("dataset generate --part x.stl --camera kinect9 --out /tmp/x");
-  EXPECT_NE(camera.output.find("unknown camera preset"), std::string::npos);
+  EXPECT_EQ(camera.exit_code, 1);
+  EXPECT_NE(camera.output.find("--camera: kinect9 not in {industrial_sxga,vga}"), std::string::npos) << camera.output;
   const CliRun missing = Binpick("dataset generate --part /nonexistent/p.stl --out " +
                                  ::testing::TempDir() + "/cli_missing");
   EXPECT_EQ(missing.exit_code, 3);
