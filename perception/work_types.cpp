@@ -50,7 +50,8 @@ WorkType MakeWorkTypeFromCloud(spec::WorkTypeId id, const std::string& name, con
   if (!cloud.has_normals()) {
     Eigen::AlignedBox3f box;
     for (const auto& p : cloud.points) box.extend(p);
-    EstimateNormals(cloud, 0.03 * box.diagonal().norm());
+    // Turned towards the sensor: the file's VIEWPOINT (the origin without one), scaled.
+    EstimateNormals(cloud, 0.03 * box.diagonal().norm(), cloud.X_CS.translation().cast<float>() * scale);
   }
   DropPointsWithoutNormals(cloud);
   if (cloud.size() < 10) throw geometry::GeometryError(cloud_path, "fewer than 10 points with a normal");

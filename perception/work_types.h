@@ -73,7 +73,8 @@ WorkType MakeWorkType(spec::WorkTypeId id, const std::string& name, const std::s
                       bool find_symmetries = true);
 
 /// A work type from a scanned model cloud (PCD or PLY, in `unit`): normals are estimated
-/// (radius 3% of the cloud's extent, towards the origin, its sensor) when the file has none.
+/// (radius 3% of the cloud's extent, towards the sensor: a PCD file's VIEWPOINT, else the origin)
+/// when the file has none.
 /// Symmetries are not detected (none). Throws geometry::GeometryError for a bad file.
 WorkType MakeWorkTypeFromCloud(spec::WorkTypeId id, const std::string& name, const std::string& cloud_path,
                                geometry::LengthUnit unit, const PoseEstimationParams& detection = {});

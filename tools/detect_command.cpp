@@ -63,7 +63,8 @@ struct Input {
 Input ReadInput(const DetectArgs& args) {
   Input in;
   if (!args.cloud.empty()) {
-    const geometry::PointCloud cloud = geometry::ReadCloud(args.cloud);
+    // In the sensor's frame (a PCD file's VIEWPOINT says where the sensor was).
+    const geometry::PointCloud cloud = geometry::InSensorFrame(geometry::ReadCloud(args.cloud));
     const geometry::DepthView view = geometry::DepthViewOfCloud(cloud);
     in.frame.depth = view.depth;
     in.frame.K = view.K;

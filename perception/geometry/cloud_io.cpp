@@ -41,6 +41,38 @@ long ParseCount(const std::string& path, const std::string& what, const std::str
   return v;
 }
 
+// A PCD header's VIEWPOINT: tx ty tz qw qx qy qz.
+Eigen::Isometry3d ParseViewpoint(const std::string& path, const std::vector<std::string>& values) {
+  if (values.size() != 7) {
+    throw GeometryError(path, "header: VIEWPOINT needs 7 numbers (tx ty tz qw qx qy qz), got " + std::to_string(values.size()));
+  }
+  double v[7];
+  for (int k = 0; k < 7; ++k) {
+    char* end = nullptr;
+    v[k] = std::strtod(values[static_cast<std::size_t>(k)].c_str(), &end);
+    if (end == values[static_cast<std::size_t>(k)].c_str() || *end != '\0' || !std::isfinite(v[k])) {
+      throw GeometryError(path, "header: VIEWPOINT value " + std::to_string(k + 1) + " is not a finite number: \"" +
+                                    values[static_cast<std::size_t>(k)] + "\"");
+    }
+  }
+  const Eigen::Quaterniond q(v[3], v[4], v[5], v[6]);
+  if (!(q.norm() > 1e-9)) throw GeometryError(path, "header: VIEWPOINT quaternion is zero");
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = q.normalized().toRotationMatrix();
+  X.translation() = Eigen::Vector3d(v[0], v[1], v[2]);
+  return X;
+}
+
+// X as a PCD VIEWPOINT.
+std::string ViewpointText(const Eigen::Isometry3d& X) {
+  const Eigen::Quaterniond q(X.linear());
+  std::ostringstream out;
+  out.precision(17);
+  out << X.translation().x() << " " << X.translation().y() << " " << X.translation().z() << " " << q.w() << " " << q.x()
+      << " " << q.y() << " " << q.z();
+  return out.str();
+}
+
 // One scalar column: where it is and how it is stored.
 struct Column {
   std::string name;
@@ -91,7 +123,17 @@ PointCloud Assemble(const std::string& path, const std::vector<Column>& columns,
   for (const char* axis : {"x", "y", "z"}) {
     if (!index.count(axis)) throw GeometryError(path, std::string("no field \"") + axis + "\"");
   }
-  const bool normals = index.count(nx) && index.count(ny) && index.count(nz);
+  // Normals under the format's usual names, else under the other format's (PCL writes PLY
+  // normals as normal_x/y/z).
+  const bool usual = index.count(nx) && index.count(ny) && index.count(nz);
+  const bool pcl_names = index.count("normal_x") && index.count("normal_y") && index.count("normal_z");
+  const bool short_names = index.count("nx") && index.count("ny") && index.count("nz");
+  if (!usual && pcl_names) {
+    nx = "normal_x", ny = "normal_y", nz = "normal_z";
+  } else if (!usual && short_names) {
+    nx = "nx", ny = "ny", nz = "nz";
+  }
+  const bool normals = usual || pcl_names || short_names;
   const bool labels = index.count("label") > 0;
   if (n == 0) throw GeometryError(path, "cloud has no points");
   const bool organised = height > 1;
@@ -136,10 +178,12 @@ PointCloud Assemble(const std::string& path, const std::vector<Column>& columns,
 // PCD
 // ------------------------------------------------------------------------------------------
 
-PointCloud ParsePcd(const std::string& path, const std::string& data, NanPolicy nan) {
+// `viewpoint` receives the header's VIEWPOINT (identity without one).
+PointCloud ParsePcd(const std::string& path, const std::string& data, NanPolicy nan, Eigen::Isometry3d& viewpoint) {
   std::vector<Column> columns;
   std::vector<std::string> fields, sizes, types, counts;
   long width = -1, height = -1, points = -1;
+  viewpoint = Eigen::Isometry3d::Identity();
   std::string format;
   std::size_t pos = 0;
   while (format.empty()) {
@@ -153,7 +197,9 @@ PointCloud ParsePcd(const std::string& path, const std::string& data, NanPolicy 
     if (tokens.empty() || tokens[0][0] == '#') continue;
     const std::string& key = tokens[0];
     const std::vector<std::string> rest(tokens.begin() + 1, tokens.end());
-    if (key == "VERSION" || key == "VIEWPOINT") {
+    if (key == "VERSION") {
+    } else if (key == "VIEWPOINT") {
+      viewpoint = ParseViewpoint(path, rest);
     } else if (key == "FIELDS" || key == "COLUMNS") {
       fields = rest;
     } else if (key == "SIZE") {
@@ -468,7 +514,10 @@ void AppendBinaryRecords(std::string& buffer, const PointCloud& cloud) {
 }  // namespace
 
 PointCloud ReadPcd(const std::string& path, NanPolicy nan) {
-  return ParsePcd(path, ReadWholeFile(path), nan);
+  Eigen::Isometry3d viewpoint;
+  PointCloud cloud = ParsePcd(path, ReadWholeFile(path), nan, viewpoint);
+  cloud.X_CS = viewpoint;
+  return cloud;
 }
 
 PointCloud ReadPly(const std::string& path, NanPolicy nan) {
@@ -505,7 +554,7 @@ void WritePcd(const std::string& path, const PointCloud& cloud, PcdFormat format
   out << "# .PCD v0.7 - Point Cloud Data file format (written by binpick)\nVERSION 0.7\n"
       << "FIELDS " << fields << "\nSIZE " << sizes << "\nTYPE " << types << "\nCOUNT " << counts
       << "\nWIDTH " << cloud.width << "\nHEIGHT " << cloud.height
-      << "\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << n << "\nDATA " << data << "\n";
+      << "\nVIEWPOINT " << ViewpointText(cloud.X_CS) << "\nPOINTS " << n << "\nDATA " << data << "\n";
   if (format == PcdFormat::kAscii) {
     WriteAsciiRecords(out, cloud);
   } else {

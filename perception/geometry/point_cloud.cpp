@@ -31,6 +31,15 @@ void PointCloud::Add(const Eigen::Vector3f& p, const Eigen::Vector3f* normal,
   height = 1;
 }
 
+PointCloud InSensorFrame(PointCloud cloud) {
+  if (cloud.X_CS.matrix() == Eigen::Matrix4d::Identity()) return cloud;
+  const Eigen::Isometry3f X_SC = cloud.X_CS.inverse().cast<float>();
+  for (Eigen::Vector3f& p : cloud.points) p = X_SC * p;  // NaN (missing) points stay NaN.
+  for (Eigen::Vector3f& n : cloud.normals) n = X_SC.linear() * n;
+  cloud.X_CS = Eigen::Isometry3d::Identity();
+  return cloud;
+}
+
 PointCloud CropToArea(const PointCloud& cloud_C, const spec::Area3D& area_F,
                       const Eigen::Isometry3d& X_FC) {
   spec::ValidateOrThrow(area_F);

@@ -20,6 +20,10 @@ struct PointCloud {
   std::vector<std::int32_t> labels;      ///< Empty, or one label per point.
   int width = 0;   ///< Points per row (== size() when unorganised).
   int height = 1;  ///< Rows; 1 when unorganised.
+  /// The sensor's pose in the cloud's frame C (a PCD file's VIEWPOINT: translation, then the
+  /// rotation as a quaternion); identity when the file gives none, as for a cloud in the
+  /// sensor's own frame.
+  Eigen::Isometry3d X_CS = Eigen::Isometry3d::Identity();
 
   [[nodiscard]] std::size_t size() const { return points.size(); }
   [[nodiscard]] bool empty() const { return points.empty(); }
@@ -45,16 +49,23 @@ enum class PcdFormat { kAscii, kBinary, kBinaryCompressed };
 enum class PlyFormat { kAscii, kBinaryLittleEndian };
 
 /// Reads a PCD (ascii, binary, binary_compressed) or PLY (ascii, binary little/big endian)
-/// file by its extension, in metres. Reads x y z, and normal_x/y/z (PCD) or nx/ny/nz (PLY) and
-/// label when present; other fields are skipped. Throws GeometryError naming the file and the
+/// file by its extension, in metres. Reads x y z, normals when present (normal_x/y/z, PCL's
+/// names, or nx/ny/nz, in either format) and label; other fields are skipped. A PCD file's
+/// VIEWPOINT becomes X_CS (a bad one, not seven finite numbers with a non-zero quaternion,
+/// is an error). Throws GeometryError naming the file and the
 /// problem: unknown extension, missing file, bad header, truncated data, no points, infinite
 /// coordinates, NaN where the policy forbids it.
 PointCloud ReadCloud(const std::string& path, NanPolicy nan = NanPolicy::kDefault);
 PointCloud ReadPcd(const std::string& path, NanPolicy nan = NanPolicy::kDefault);
 PointCloud ReadPly(const std::string& path, NanPolicy nan = NanPolicy::kDefault);
 
+/// Writes X_CS as the VIEWPOINT.
 void WritePcd(const std::string& path, const PointCloud& cloud, PcdFormat format);
 void WritePly(const std::string& path, const PointCloud& cloud, PlyFormat format);
+
+/// The cloud in its sensor's frame: points and normals moved by X_CS^-1 (X_CS then identity).
+/// An organised cloud stays organised.
+PointCloud InSensorFrame(PointCloud cloud);
 
 /// The points of `cloud_C` (in frame C) that lie inside `area_F` (a box in frame F), where
 /// X_FC is C's pose in F. Keeps normals and labels; the result is unorganised and its points

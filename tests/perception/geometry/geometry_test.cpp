@@ -9,6 +9,7 @@
 #include <assimp/Exporter.hpp>
 #include <assimp/scene.h>
 #include <pcl/io/pcd_io.h>
+#include <pcl/io/ply_io.h>
 #include <pcl/point_types.h>
 
 #include "module/spec/crs.h"
@@ -190,6 +191,63 @@ TEST(CloudIo, PclReadsOursAndWeReadPcls) {
   ASSERT_TRUE(back.has_normals());
   EXPECT_EQ(back.points[299], theirs[299].getVector3fMap());
   EXPECT_EQ(back.normals[5], Eigen::Vector3f(0, 0, 1));
+}
+
+TEST(CloudIo, PlyNormalsUnderPclsNamesAreRead) {
+  pcl::PointCloud<pcl::PointNormal> theirs;
+  for (int i = 0; i < 50; ++i) {
+    pcl::PointNormal p;
+    p.x = 0.01f * i;
+    p.y = 0.02f;
+    p.z = 0.9f;
+    p.normal_x = 0;
+    p.normal_y = -1;
+    p.normal_z = 0;
+    p.curvature = 0;
+    theirs.push_back(p);
+  }
+  for (const bool binary : {false, true}) {
+    SCOPED_TRACE(binary ? "binary" : "ascii");
+    const std::string path = Temp(binary ? "pcl_b.ply" : "pcl_a.ply");
+    ASSERT_EQ(binary ? pcl::io::savePLYFileBinary(path, theirs) : pcl::io::savePLYFileASCII(path, theirs), 0);
+    const PointCloud back = ReadPly(path);
+    ASSERT_EQ(back.size(), 50u);
+    ASSERT_TRUE(back.has_normals());  // PCL writes normal_x/y/z, not nx/ny/nz.
+    EXPECT_EQ(back.normals[7], Eigen::Vector3f(0, -1, 0));
+    EXPECT_EQ(back.points[49], theirs[49].getVector3fMap());
+  }
+}
+
+TEST(CloudIo, ThePcdViewpointIsTheSensorsPose) {
+  pcl::PointCloud<pcl::PointXYZ> theirs;
+  for (int i = 0; i < 20; ++i) theirs.push_back(pcl::PointXYZ(0.01f * i, 0.0f, 1.0f));
+  theirs.sensor_origin_ = Eigen::Vector4f(0.1f, -0.2f, 0.3f, 0.0f);
+  theirs.sensor_orientation_ = Eigen::Quaternionf(Eigen::AngleAxisf(0.5f, Eigen::Vector3f::UnitZ()));
+  const std::string path = Temp("viewpoint.pcd");
+  ASSERT_EQ(pcl::io::savePCDFileASCII(path, theirs), 0);
+  const PointCloud back = ReadPcd(path);
+  EXPECT_TRUE(back.X_CS.translation().isApprox(Eigen::Vector3d(0.1, -0.2, 0.3), 1e-6));
+  EXPECT_TRUE(back.X_CS.linear().isApprox(Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ()).toRotationMatrix(), 1e-6));
+  // Ours writes it back; in the sensor's frame a point is X_CS^-1 of where the file has it.
+  const std::string ours = Temp("viewpoint_ours.pcd");
+  WritePcd(ours, back, PcdFormat::kBinary);
+  const PointCloud again = ReadPcd(ours);
+  EXPECT_TRUE(again.X_CS.isApprox(back.X_CS, 1e-12));
+  const PointCloud in_sensor = InSensorFrame(again);
+  EXPECT_TRUE(in_sensor.X_CS.isApprox(Eigen::Isometry3d::Identity()));
+  EXPECT_TRUE(in_sensor.points[5].cast<double>().isApprox(back.X_CS.inverse() * back.points[5].cast<double>(), 1e-6));
+  EXPECT_EQ(InSensorFrame(RandomCloud(10, false, false)).points, RandomCloud(10, false, false).points);
+  // Bad viewpoints are refused with the line's problem.
+  const auto with_viewpoint = [&](const std::string& line) {
+    const std::string bad = Temp("bad_viewpoint.pcd");
+    std::ofstream(bad) << "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1\nHEIGHT 1\n"
+                       << line << "\nPOINTS 1\nDATA ascii\n0 0 1\n";
+    return ErrorOf([&] { (void)ReadPcd(bad); });
+  };
+  EXPECT_NE(with_viewpoint("VIEWPOINT 0 0 0 1 0 0").find("VIEWPOINT needs 7 numbers"), std::string::npos);
+  EXPECT_NE(with_viewpoint("VIEWPOINT 0 0 nan 1 0 0 0").find("VIEWPOINT value 3 is not a finite number"), std::string::npos);
+  EXPECT_NE(with_viewpoint("VIEWPOINT 0 0 0 0 0 0 0").find("VIEWPOINT quaternion is zero"), std::string::npos);
+  EXPECT_EQ(with_viewpoint("VIEWPOINT 0 0 0 2 0 0 0"), "(no error)");  // Not unit: normalised.
 }
 
 TEST(CloudIo, OrganisedCloudKeepsNanAndShape) {
