@@ -1,7 +1,6 @@
 #include "grasp/grasp_check.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <functional>
@@ -576,67 +575,63 @@ std::vector<CheckedGrasp> GraspChecker::Run(const geometry::TriangleMesh& part, 
   // Per registered grasp, the first of its variants that passes (slot 2 gi + v; v = 0: at the
   // TCP, 1: stopped short).
   std::vector<std::optional<CheckedGrasp>> slots(2 * entries.size());
-  std::atomic<std::size_t> next{0};
-  const auto work = [&] {
-    for (std::size_t gi = next++; gi < entries.size(); gi = next++) {
-      const RegisteredGrasp& r = entries[gi].r;
-      const Eigen::Isometry3d X_registered = X_SO * r.X_OG;
-      const Eigen::Vector3d approach = X_registered.linear().col(2);
-      if (approach.dot(impl_->opening_S) < cos_cone) continue;  // Not through the bin's opening.
-      for (std::size_t variant = 0; variant < shape.backs.size() && variant < 2; ++variant) {
-        const double back = shape.backs[variant];
-        Eigen::Isometry3d X_SG = X_registered;
-        X_SG.translation() -= back * approach;
-        Eigen::Isometry3d X_pre = X_SG;
-        X_pre.translation() -= p.pre_grasp_m * approach;
-        std::vector<Obb> boxes = shape.boxes(X_SG, r.opening_m);
-        for (const Obb& b : shape.boxes(X_pre, r.opening_m)) boxes.push_back(b);
-        float clearance = look;
-        bool hit = false;
-        for (std::size_t k = 0; k < boxes.size(); ++k) {
-          const Obb& box = boxes[k];
-          if (impl_->HitsObstacle(box)) {
-            hit = true;
-            break;
-          }
-          // The clearance is measured around the shape's first boxes at the grasp; the others
-          // and the pre-grasp are only tested.
-          const bool measure = k < shape.measured;
-          const float box_look = measure ? look : margin;
-          const auto visit = [&](const Eigen::Vector3f& q) {
-            if (hit) return;
-            const float d = Distance(box, q);
-            if (d > margin && (!measure || d >= clearance)) return;
-            if (is_own(q)) return;
-            if (d <= margin) hit = true;
-            if (measure) clearance = std::min(clearance, d);
-          };
-          if (indexed) {
-            // The box's bounds in S, grown by the look-out distance.
-            const Eigen::Vector3f reach = box.X_SB.linear().cwiseAbs() * box.half + Eigen::Vector3f::Constant(box_look);
-            impl_->scene.ForEachNear(box.X_SB.translation() - reach, box.X_SB.translation() + reach, visit);
-          } else {
-            for (const Eigen::Vector3f& q : impl_->scene.points()) visit(q);
-          }
-          if (hit) break;
+  ParallelFor(entries.size(), [&](std::size_t gi) {
+    const RegisteredGrasp& r = entries[gi].r;
+    const Eigen::Isometry3d X_registered = X_SO * r.X_OG;
+    const Eigen::Vector3d approach = X_registered.linear().col(2);
+    if (approach.dot(impl_->opening_S) < cos_cone) return;  // Not through the bin's opening.
+    for (std::size_t variant = 0; variant < shape.backs.size() && variant < 2; ++variant) {
+      const double back = shape.backs[variant];
+      Eigen::Isometry3d X_SG = X_registered;
+      X_SG.translation() -= back * approach;
+      Eigen::Isometry3d X_pre = X_SG;
+      X_pre.translation() -= p.pre_grasp_m * approach;
+      std::vector<Obb> boxes = shape.boxes(X_SG, r.opening_m);
+      for (const Obb& b : shape.boxes(X_pre, r.opening_m)) boxes.push_back(b);
+      float clearance = look;
+      bool hit = false;
+      for (std::size_t k = 0; k < boxes.size(); ++k) {
+        const Obb& box = boxes[k];
+        if (impl_->HitsObstacle(box)) {
+          hit = true;
+          break;
         }
-        if (hit) continue;
-        CheckedGrasp c;
-        c.X_SG = X_SG;
-        c.X_OG = r.X_OG;
-        c.X_OG.translation() -= back * r.X_OG.linear().col(2);
-        if (back > 0 && !shape.holds_after_back(c.X_OG, r.opening_m)) continue;
-        c.opening_m = r.opening_m;
-        c.clearance_m = clearance;
-        c.map_score = impl_->map != nullptr ? MapScoreAt(*impl_->map, *impl_->K, X_SG) : 1.0;
-        c.graspability = confidence * std::min(1.0, static_cast<double>(clearance) / p.clearance_full_m) *
-                         0.5 * (r.quality + 1) * 0.5 * (c.map_score + 1);
-        slots[gi * 2 + variant] = c;
-        break;  // The first variant that passes (the stopped-short one costs a closing on the mesh).
+        // The clearance is measured around the shape's first boxes at the grasp; the others
+        // and the pre-grasp are only tested.
+        const bool measure = k < shape.measured;
+        const float box_look = measure ? look : margin;
+        const auto visit = [&](const Eigen::Vector3f& q) {
+          if (hit) return;
+          const float d = Distance(box, q);
+          if (d > margin && (!measure || d >= clearance)) return;
+          if (is_own(q)) return;
+          if (d <= margin) hit = true;
+          if (measure) clearance = std::min(clearance, d);
+        };
+        if (indexed) {
+          // The box's bounds in S, grown by the look-out distance.
+          const Eigen::Vector3f reach = box.X_SB.linear().cwiseAbs() * box.half + Eigen::Vector3f::Constant(box_look);
+          impl_->scene.ForEachNear(box.X_SB.translation() - reach, box.X_SB.translation() + reach, visit);
+        } else {
+          for (const Eigen::Vector3f& q : impl_->scene.points()) visit(q);
+        }
+        if (hit) break;
       }
+      if (hit) continue;
+      CheckedGrasp c;
+      c.X_SG = X_SG;
+      c.X_OG = r.X_OG;
+      c.X_OG.translation() -= back * r.X_OG.linear().col(2);
+      if (back > 0 && !shape.holds_after_back(c.X_OG, r.opening_m)) continue;
+      c.opening_m = r.opening_m;
+      c.clearance_m = clearance;
+      c.map_score = impl_->map != nullptr ? MapScoreAt(*impl_->map, *impl_->K, X_SG) : 1.0;
+      c.graspability = confidence * std::min(1.0, static_cast<double>(clearance) / p.clearance_full_m) *
+                       0.5 * (r.quality + 1) * 0.5 * (c.map_score + 1);
+      slots[gi * 2 + variant] = c;
+      break;  // The first variant that passes (the stopped-short one costs a closing on the mesh).
     }
-  };
-  RunWorkers(WorkersFor(entries.size()), [&](int) { work(); });
+  });
   // What the camera cannot see may hold a part (one lying half under the target, say): the
   // fingers (the cup) must come down through seen space. Tested best first until max_grasps
   // pass.
@@ -671,11 +666,7 @@ std::vector<CheckedGrasp> GraspChecker::Run(const geometry::TriangleMesh& part, 
   if (p.max_grasps == 0) {
     // All of them: the tests in parallel, then the same selection.
     std::vector<char> ok(slots.size(), 0);
-    std::atomic<std::size_t> next_test{0};
-    const auto test = [&] {
-      for (std::size_t i = next_test++; i < order.size(); i = next_test++) ok[order[i]] = seen(order[i]) ? 1 : 0;
-    };
-    RunWorkers(WorkersFor(order.size()), [&](int) { test(); });
+    ParallelFor(order.size(), [&](std::size_t i) { ok[order[i]] = seen(order[i]) ? 1 : 0; });
     for (std::size_t i : order) {
       if (!ok[i] || taken[i / 2]) continue;
       taken[i / 2] = 1;

@@ -1,7 +1,6 @@
 #include "grasp/graspability.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <functional>
 
@@ -363,14 +362,9 @@ GraspabilityMap ParallelMap(const geometry::DepthImage& depth, const geometry::P
   };
   const double sigma_px = std::max(0.5, p.smoothing_sigma_m / prep.metres_per_px);
   std::vector<cv::Mat> scores(static_cast<std::size_t>(p.orientations)), levels(scores.size());
-  std::atomic<int> next{0};
-  const auto work = [&] {
-    for (int k = next++; k < p.orientations; k = next++) {
-      Orientation(prep, M_PI * k / p.orientations, sigma_px, baseline ? slow : fast, scores[static_cast<std::size_t>(k)],
-                  levels[static_cast<std::size_t>(k)]);
-    }
-  };
-  RunWorkers(WorkersFor(static_cast<std::size_t>(p.orientations)), [&](int) { work(); });
+  ParallelFor(static_cast<std::size_t>(p.orientations), [&](std::size_t k) {
+    Orientation(prep, M_PI * static_cast<double>(k) / p.orientations, sigma_px, baseline ? slow : fast, scores[k], levels[k]);
+  });
   cv::Mat best8(prep.half.size(), CV_8U, cv::Scalar(0));
   cv::Mat best_k(prep.half.size(), CV_8U, cv::Scalar(0));
   for (int k = 0; k < p.orientations; ++k) {

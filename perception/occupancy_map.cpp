@@ -177,12 +177,8 @@ constexpr int kPyramid = 4;            // Uniformity is summarised up to 16-voxe
 
 enum State : std::uint8_t { kNone = 0, kMiss = 1, kHit = 2, kMixed = 3 };
 
-// Runs fn(worker, begin, end) on [0, n) cut into one range per worker, each of 512 items at
-// least.
-template <class Fn>
-void ParallelBlocks(std::size_t n, Fn&& fn) {
-  ParallelRanges(n, 512, std::forward<Fn>(fn));
-}
+// Items per worker at least, in the parallel passes over words and levels.
+constexpr std::size_t kMinBlock = 512;
 
 // The updates of one frame, voxel by voxel over the frame's extent in key space, with a
 // pyramid of 2^l cubes (uniform: every voxel gets the same update, or none).
@@ -213,8 +209,9 @@ class UpdateGrid {
   // returns (hit voxels, miss voxels). Level 0 replaces the cells.
   std::pair<std::size_t, std::size_t> Summarise(const std::vector<std::vector<std::uint64_t>>& free_bits) {
     const std::size_t words = (cells_.size() + 63) / 64;
-    std::vector<std::size_t> hits(static_cast<std::size_t>(ThreadCount()), 0), misses(hits.size(), 0);
-    ParallelBlocks(words, [&](int t, std::size_t w0, std::size_t w1) {
+    const int workers = RangeWorkers(words, kMinBlock);
+    std::vector<std::size_t> hits(static_cast<std::size_t>(workers), 0), misses(hits.size(), 0);
+    ParallelRanges(words, workers, [&](int t, std::size_t w0, std::size_t w1) {
       std::size_t h = 0, m = 0;  // Local: the workers' counters share a cache line.
       for (std::size_t w = w0; w < w1; ++w) {
         std::uint64_t passed = 0;
@@ -247,7 +244,8 @@ class UpdateGrid {
       const std::vector<std::uint8_t>& below = l == 1 ? cells_ : levels_[l - 1];
       auto& here = levels_[l];
       here.assign(static_cast<std::size_t>(nx) * ny * nz, kNone);
-      ParallelBlocks(static_cast<std::size_t>(nz), [&](int, std::size_t z0, std::size_t z1) {
+      ParallelRanges(static_cast<std::size_t>(nz), RangeWorkers(static_cast<std::size_t>(nz), kMinBlock),
+                     [&](int, std::size_t z0, std::size_t z1) {
         for (int z = static_cast<int>(z0); z < static_cast<int>(z1); ++z) {
           for (int y = 0; y < ny; ++y) {
             for (int x = 0; x < nx; ++x) {

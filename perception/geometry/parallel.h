@@ -73,14 +73,19 @@ void ParallelFor(std::size_t n, F&& f) {
   ParallelFor(n, std::forward<F>(f), [] { return false; });
 }
 
-/// f(worker, begin, end) over [0, n) cut into one contiguous range per worker (in order: worker
-/// w's range precedes worker w + 1's), each at least min_items long; `workers` receives the
-/// number used. For stages that keep a buffer per worker and merge them in worker order.
-template <class F>
-void ParallelRanges(std::size_t n, std::size_t min_items, F&& f, int* workers = nullptr) {
+/// The workers for n items in ranges of at least min_items each: ThreadCount(), but no more
+/// than n / min_items, and at least 1.
+[[nodiscard]] inline int RangeWorkers(std::size_t n, std::size_t min_items) {
   const std::size_t most = std::max<std::size_t>(1, n / std::max<std::size_t>(1, min_items));
-  const int w = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(ThreadCount()), most));
-  if (workers != nullptr) *workers = w;
+  return static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(ThreadCount()), most));
+}
+
+/// f(worker, begin, end) over [0, n) cut into `workers` contiguous ranges (in order: worker w's
+/// range precedes worker w + 1's). For stages that keep a buffer per worker, sized by the same
+/// count (RangeWorkers), and merge them in worker order.
+template <class F>
+void ParallelRanges(std::size_t n, int workers, F&& f) {
+  const int w = std::max(1, workers);
   RunWorkers(w, [&](int k) {
     const std::size_t begin = n * static_cast<std::size_t>(k) / static_cast<std::size_t>(w);
     const std::size_t end = n * static_cast<std::size_t>(k + 1) / static_cast<std::size_t>(w);

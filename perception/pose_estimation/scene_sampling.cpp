@@ -1,15 +1,14 @@
+#include <algorithm>
 #include <array>
+#include <cmath>
+#include <limits>
 #include <unordered_map>
+#include <vector>
 
 #include <Eigen/Eigenvalues>
 
-#include "perception/geometry/parallel.h"
-#include <algorithm>
-#include <cmath>
-#include <limits>
-#include <vector>
-
 #include "perception/geometry/errors.h"
+#include "perception/geometry/parallel.h"
 #include "perception/internal/pose_estimator.h"
 
 namespace binpick::perception {
@@ -56,11 +55,11 @@ std::vector<OrientedPoint> SceneFromDepth(const DepthFrame& frame, float max_jum
   const int first = step, last = d.height - step;
   if (last <= first) return {};
   const std::size_t grid_rows = static_cast<std::size_t>((last - first + step - 1) / step);
-  std::vector<std::vector<OrientedPoint>> blocks(static_cast<std::size_t>(ThreadCount()));
-  int workers = 1;
-  ParallelRanges(grid_rows, 16, [&](int w, std::size_t begin, std::size_t end) {
+  const int workers = RangeWorkers(grid_rows, 16);
+  std::vector<std::vector<OrientedPoint>> blocks(static_cast<std::size_t>(workers));
+  ParallelRanges(grid_rows, workers, [&](int w, std::size_t begin, std::size_t end) {
     rows(first + static_cast<int>(begin) * step, first + static_cast<int>(end) * step, blocks[static_cast<std::size_t>(w)]);
-  }, &workers);
+  });
   std::vector<OrientedPoint> out = std::move(blocks[0]);
   for (int w = 1; w < workers; ++w) out.insert(out.end(), blocks[static_cast<std::size_t>(w)].begin(), blocks[static_cast<std::size_t>(w)].end());
   return out;

@@ -53,10 +53,9 @@ TEST(Parallelism, RangesCoverTheItemsInOrder) {
   for (const int threads : {1, 4}) {
     SetThreadCount(threads);
     std::vector<std::pair<std::size_t, std::size_t>> ranges(static_cast<std::size_t>(threads));
-    int workers = 0;
-    ParallelRanges(103, 10, [&](int w, std::size_t begin, std::size_t end) { ranges[static_cast<std::size_t>(w)] = {begin, end}; },
-                   &workers);
+    const int workers = RangeWorkers(103, 10);
     ASSERT_EQ(workers, threads);
+    ParallelRanges(103, workers, [&](int w, std::size_t begin, std::size_t end) { ranges[static_cast<std::size_t>(w)] = {begin, end}; });
     std::size_t at = 0;
     for (int w = 0; w < workers; ++w) {
       EXPECT_EQ(ranges[static_cast<std::size_t>(w)].first, at);
@@ -64,8 +63,7 @@ TEST(Parallelism, RangesCoverTheItemsInOrder) {
     }
     EXPECT_EQ(at, 103u);
     // Fewer items than min_items per worker: fewer workers.
-    ParallelRanges(15, 10, [](int, std::size_t, std::size_t) {}, &workers);
-    EXPECT_EQ(workers, 1);
+    EXPECT_EQ(RangeWorkers(15, 10), 1);
   }
   SetThreadCount(0);
 }
