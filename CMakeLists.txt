@@ -30,13 +30,30 @@ find_package(Threads REQUIRED)
 
 add_subdirectory(module/spec)
 add_subdirectory(module/core)
-add_subdirectory(perception/geometry)
+add_subdirectory(geometry)
+add_subdirectory(sensor)
 add_subdirectory(grasp)
 add_subdirectory(perception)
 add_subdirectory(datasets)
 add_subdirectory(planning)
+add_subdirectory(cell)
+add_subdirectory(subsystems)
+add_subdirectory(evaluation)
 add_subdirectory(module/sim)
 add_subdirectory(tools)
+binpick_check_links()
+
+# The installed library: headers under include/binpick/, the static libraries under lib/, and
+# lib/cmake/binpick/binpickConfig.cmake with the same binpick:: targets (examples/consumer).
+include(CMakePackageConfigHelpers)
+install(EXPORT binpickTargets NAMESPACE binpick:: DESTINATION lib/cmake/binpick)
+configure_package_config_file(cmake/binpickConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/binpickConfig.cmake
+                              INSTALL_DESTINATION lib/cmake/binpick)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/binpickConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/binpickConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/binpickConfigVersion.cmake
+              cmake/BinpickPcl.cmake
+        DESTINATION lib/cmake/binpick)
 
 if(BINPICK_BUILD_TESTS)
   enable_testing()

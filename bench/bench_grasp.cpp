@@ -13,7 +13,7 @@
 //   BM_GraspabilityCheck_Baseline/<part>: the same check testing every scene point against every box.
 // Counters: candidates per frame (maps), grasps kept per part and parts with a grasp (checks),
 // frames with a grasp and top1_success (the frame's best grasp judged on the true meshes by
-// datasets::GraspEvaluator), the median ms per frame.
+// evaluation::GraspEvaluator), the median ms per frame.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -22,7 +22,7 @@
 #include <optional>
 
 #include "datasets/generate.h"
-#include "datasets/grasp_evaluation.h"
+#include "evaluation/grasp_evaluation.h"
 #include "datasets/scenes.h"
 #include "grasp/grasp_check.h"
 #include "grasp/graspability.h"
@@ -168,7 +168,7 @@ void CheckTop10(benchmark::State& state) {
       // The frame's best grasp, judged on the true meshes (part i of the GT is object i).
       if (best.graspability > 0) {
         frames_with_grasp += 1;
-        const datasets::GraspEvaluator truth(f.objects);
+        const evaluation::GraspEvaluator truth(f.objects);
         top1_held += truth.Parallel(best_part, f.X_WS * best.X_SG, best.opening_m, {}).success ? 1 : 0;
       }
     }

@@ -22,7 +22,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/surface_matching.hpp>
 
-#include "datasets/evaluation.h"
+#include "evaluation/evaluation.h"
 #include "datasets/generate.h"
 #include "perception/pose_estimation.h"
 #include "perception/symmetry.h"
@@ -65,7 +65,7 @@ double Median(std::vector<double> v) {
   return v.empty() ? 0.0 : v[v.size() / 2];
 }
 
-void Report(benchmark::State& state, const datasets::EvaluationSummary& s, const std::vector<double>& ms) {
+void Report(benchmark::State& state, const evaluation::EvaluationSummary& s, const std::vector<double>& ms) {
   state.counters["top1"] = s.top1();
   state.counters["top5"] = s.top5();
   state.counters["recall"] = s.recall();
@@ -84,7 +84,7 @@ const perception::PoseEstimator& Ours(int part) {
 void RunOurs(benchmark::State& state, int part, int top) {
   const PartData& d = Data(part);
   const perception::PoseEstimator& estimator = Ours(part);
-  datasets::PoseEvaluator evaluator(d.mesh, d.info);
+  evaluation::PoseEvaluator evaluator(d.mesh, d.info);
   std::vector<double> ms;
   for (auto _ : state) {
     for (const auto& image : d.images) {
@@ -92,7 +92,7 @@ void RunOurs(benchmark::State& state, int part, int top) {
       const auto detections = estimator.Detect({image.depth, image.K, {}, Eigen::Isometry3d::Identity(), image.p_CProjector},
                                                top > 0 ? top : Instances(image));
       ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-      std::vector<datasets::PoseEstimate> estimates;
+      std::vector<evaluation::PoseEstimate> estimates;
       for (const auto& det : detections) estimates.push_back({det.confidence, det.X_SO});
       evaluator.AddImage(image, estimates);
     }
@@ -185,7 +185,7 @@ void RunPeer(benchmark::State& state, int part, int setting) {
   const PartData& d = Data(part);
   const Peer& peer = TrainedPeer(part, setting);
   const PeerSetting& s = kPeerSettings[setting];
-  datasets::PoseEvaluator evaluator(d.mesh, d.info);
+  evaluation::PoseEvaluator evaluator(d.mesh, d.info);
   std::vector<double> ms;
   for (auto _ : state) {
     for (const auto& image : d.images) {
@@ -200,7 +200,7 @@ void RunPeer(benchmark::State& state, int part, int setting) {
         icp.registerModelToScene(peer.model, scene, results);
       }
       ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-      std::vector<datasets::PoseEstimate> estimates;
+      std::vector<evaluation::PoseEstimate> estimates;
       for (const auto& r : results) {
         Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
         for (int a = 0; a < 3; ++a) {

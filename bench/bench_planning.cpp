@@ -31,7 +31,8 @@
 #include <memory>
 #include <random>
 
-#include "datasets/pick_problems.h"
+#include "cell/cell_file.h"
+#include "evaluation/pick_problems.h"
 #include "grasp/grasp_generation.h"
 #include "planning/cell.h"
 #include "planning/robot_model.h"
@@ -108,13 +109,13 @@ void BM_UrIkOutOfReach_Baseline(benchmark::State& s) { Run(s, false, true); }
 
 // The problem sets, with one runner per part (made once: settling the piles takes a while).
 struct PartProblems {
-  std::unique_ptr<datasets::PickProblemRunner> runner;
-  std::vector<datasets::PickProblem> problems;
+  std::unique_ptr<evaluation::PickProblemRunner> runner;
+  std::vector<evaluation::PickProblem> problems;
 };
 std::vector<PartProblems>& Problems() {
   static std::vector<PartProblems> sets = [] {
     const std::string root = BINPICK_SOURCE_DIR;
-    const planning::PlanningCell cell = planning::PlanningCellFromFile(root + "/data/cells/tless_bin.json");
+    const planning::PlanningCell cell = cell::CellFile::Read(root + "/data/cells/tless_bin.json").planning_cell();
     std::vector<PartProblems> out;
     // 200 in all: a part whose piles give fewer (obj_04: grasps on its round body are often
     // too close to a neighbour for the padded gripper) leaves the rest to the next.
@@ -124,13 +125,13 @@ std::vector<PartProblems>& Problems() {
       const int count = wanted + short_by;
       const auto mesh = geometry::LoadMesh(root + "/data/parts/tless/" + name + ".stl", geometry::LengthUnit::kMillimetre);
       const auto grasps = grasp::GenerateGrasps(mesh, cell.gripper.parallel);
-      datasets::PickProblemOptions options;
+      evaluation::PickProblemOptions options;
       options.problems = count;
       options.seed = 9400;  // Development used 7700; 8800 showed a lift grazing a neighbour, 9300 the cost of the check.
-      PartProblems set{std::make_unique<datasets::PickProblemRunner>(cell, mesh), {}};
+      PartProblems set{std::make_unique<evaluation::PickProblemRunner>(cell, mesh), {}};
       int refused = 0;
-      set.problems = datasets::MakePickProblems(
-          cell, mesh, grasps, options, {}, [&](const datasets::PickProblem& p) { return set.runner->Eligible(p); }, &refused);
+      set.problems = evaluation::MakePickProblems(
+          cell, mesh, grasps, options, {}, [&](const evaluation::PickProblem& p) { return set.runner->Eligible(p); }, &refused);
       std::fprintf(stderr, "%s: %zu problems (%d more grasps that hold had a goal without collision-free IK)\n", name,
                    set.problems.size(), refused);
       short_by = count - static_cast<int>(set.problems.size());
@@ -159,7 +160,7 @@ void PickPlace(benchmark::State& state, bool ompl_defaults) {
   std::map<std::string, int> failures;
   for (auto _ : state) {  // One iteration: every problem once.
     for (const auto& [r, k] : problems) {
-      const datasets::PickRun run = sets[r].runner->Run(sets[r].problems[k], options, 0.001, check);
+      const evaluation::PickRun run = sets[r].runner->Run(sets[r].problems[k], options, 0.001, check);
       state.PauseTiming();  // The dense check and the bookkeeping are not planning.
       if (!run.eligible) ++failures["not eligible: " + run.not_eligible];
       replanned += run.replanned;

@@ -8,12 +8,12 @@
 //   voxels either tree holds occupied (occ_agree) and free (free_agree), checked once.
 // Surroundings recognition: a person walking through the collaborative cell of the accuracy test
 // (VGA ceiling camera 4 m up, 30 frames along the walk):
-// - BM_IntrusionDetect: perception::IntrusionDetector::ProcessFrame (background learned), against
+// - BM_IntrusionDetect: subsystems::IntrusionDetector::ProcessFrame (background learned), against
 //   BM_IntrusionDetect_Baseline: the same steps with OpenCV (cv::compare against the background
 //   less the margin, cv::connectedComponentsWithStats, then the components' points per area).
 //   Counter: frames with an intruded area (both should agree).
 // Discharge detection: a tray half full of obj_19 (VGA 0.7 m above):
-// - BM_DischargeDetect: perception::HeightMapDischargeDetector (5 candidates), against
+// - BM_DischargeDetect: subsystems::HeightMapDischargeDetector (5 candidates), against
 //   BM_DischargeDetect_Baseline: the same height map, free cells eroded by the grown footprint
 //   with cv::erode (both orientations) and the first free cell in fill order (one candidate,
 //   unseen cells occupied). Counter: candidates.
@@ -25,11 +25,11 @@
 #include "datasets/generate.h"
 #include "datasets/scenes.h"
 #include "perception/internal/octree.h"
-#include "perception/discharge_detection.h"
+#include "subsystems/discharge_detection.h"
 #include "perception/occupancy_map.h"
-#include "perception/surroundings_recognition.h"
-#include "tests/perception/discharge_trays.h"
-#include "tests/perception/surroundings_cell.h"
+#include "subsystems/surroundings_recognition.h"
+#include "tests/subsystems/discharge_trays.h"
+#include "tests/subsystems/surroundings_cell.h"
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
@@ -149,7 +149,7 @@ const WalkFrames& Walk() {
 
 void BM_IntrusionDetect(benchmark::State& state) {
   const WalkFrames& f = Walk();
-  perception::IntrusionDetector detector(f.cell.Sensor());
+  subsystems::IntrusionDetector detector(f.cell.Sensor());
   (void)detector.SetMonitoringAreas(f.cell.Areas());
   for (const auto& d : f.background) (void)detector.ProcessFrame(d);
   std::size_t k = 0;
@@ -165,8 +165,8 @@ void BM_IntrusionDetect(benchmark::State& state) {
 
 void BM_IntrusionDetect_Baseline(benchmark::State& state) {
   const WalkFrames& f = Walk();
-  const perception::FixedSensor sensor = f.cell.Sensor();
-  const perception::SurroundingsOptions o;
+  const sensor::FixedSensor sensor = f.cell.Sensor();
+  const subsystems::SurroundingsOptions o;
   const int w = sensor.K.width, h = sensor.K.height;
   // The same background: nearest depth and spread per pixel.
   cv::Mat nearest(h, w, CV_32F, cv::Scalar(0)), farthest(h, w, CV_32F, cv::Scalar(0));
@@ -214,7 +214,7 @@ void BM_IntrusionDetect_Baseline(benchmark::State& state) {
 struct TrayFrame {
   geometry::TriangleMesh part;
   testing::Tray tray;
-  perception::StampedDepthFrame frame;
+  sensor::StampedDepthFrame frame;
 };
 
 const TrayFrame& HalfFullTray() {
@@ -232,10 +232,10 @@ const TrayFrame& HalfFullTray() {
 
 void BM_DischargeDetect(benchmark::State& state) {
   const TrayFrame& t = HalfFullTray();
-  perception::FixedDepthSource source(t.frame);
-  perception::DischargeOptions options;
+  sensor::FixedDepthSource source(t.frame);
+  subsystems::DischargeOptions options;
   options.projector_S = testing::Tray::Camera().p_SProjector;
-  perception::HeightMapDischargeDetector detector(&source, perception::PartFootprint::OfMesh(t.part), options);
+  subsystems::HeightMapDischargeDetector detector(&source, subsystems::PartFootprint::OfMesh(t.part), options);
   spec::DischargeDetectionRequest request;
   request.areas = {t.tray.Area()};
   std::size_t candidates = 0;
@@ -245,8 +245,8 @@ void BM_DischargeDetect(benchmark::State& state) {
 
 void BM_DischargeDetect_Baseline(benchmark::State& state) {
   const TrayFrame& t = HalfFullTray();
-  const perception::PartFootprint footprint = perception::PartFootprint::OfMesh(t.part);
-  const perception::DischargeOptions o;
+  const subsystems::PartFootprint footprint = subsystems::PartFootprint::OfMesh(t.part);
+  const subsystems::DischargeOptions o;
   const Eigen::AlignedBox3d box(spec::ToVector3(t.tray.Area().start), spec::ToVector3(t.tray.Area().end));
   const int nx = static_cast<int>(box.sizes().x() / o.cell_m), ny = static_cast<int>(box.sizes().y() / o.cell_m);
   const auto& K = t.frame.K;

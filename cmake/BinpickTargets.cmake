@@ -9,15 +9,53 @@ function(binpick_warnings target)
   endif()
 endfunction()
 
-# binpick_library(NAME <name> SOURCES ... [PUBLIC_DEPS ...] [PRIVATE_DEPS ...])
-# One library per folder (DESIGN.md), aliased binpick::<name>. Headers are included from the
-# repository root ("module/spec/types.h"), so the root is the public include directory.
+# binpick_library(NAME <name> SOURCES ... [PUBLIC_DEPS ...] [PRIVATE_DEPS ...]
+#                 [HEADERS_EXCLUDE <folder> ...])
+# One library per package folder (docs/architecture.md), aliased binpick::<name>. Headers are
+# included by their path from the repository root ("module/spec/types.h"). Installed, the
+# library goes to lib/ in the export set binpickTargets (binpick::<name> again), and the
+# folder's public headers to include/binpick/<folder>/, without its internal/ headers and the
+# HEADERS_EXCLUDE subfolders; a consumer includes <binpick/module/spec/types.h>.
 function(binpick_library)
-  cmake_parse_arguments(ARG "" "NAME" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "" "NAME" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS;HEADERS_EXCLUDE" ${ARGN})
   add_library(binpick_${ARG_NAME} STATIC ${ARG_SOURCES})
   add_library(binpick::${ARG_NAME} ALIAS binpick_${ARG_NAME})
-  target_include_directories(binpick_${ARG_NAME} PUBLIC ${PROJECT_SOURCE_DIR})
+  target_include_directories(binpick_${ARG_NAME} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+                                                        $<INSTALL_INTERFACE:include> $<INSTALL_INTERFACE:include/binpick>)
   target_link_libraries(binpick_${ARG_NAME} PUBLIC ${ARG_PUBLIC_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
-  set_target_properties(binpick_${ARG_NAME} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  set_target_properties(binpick_${ARG_NAME} PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME ${ARG_NAME})
   binpick_warnings(binpick_${ARG_NAME})
+  install(TARGETS binpick_${ARG_NAME} EXPORT binpickTargets ARCHIVE DESTINATION lib)
+  file(RELATIVE_PATH folder ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
+  set(excluded PATTERN internal EXCLUDE)
+  foreach(sub IN LISTS ARG_HEADERS_EXCLUDE)
+    list(APPEND excluded PATTERN ${sub} EXCLUDE)
+  endforeach()
+  install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION include/binpick/${folder}
+          FILES_MATCHING PATTERN "*.h" ${excluded})
+endfunction()
+
+# The link check: every binpick:: library a package's target links (publicly or privately) is
+# one the package may use (cmake/BinpickLayers.cmake). Called once all targets exist; a target
+# that links against a package above it stops the configuration.
+function(binpick_check_links)
+  include(${CMAKE_CURRENT_FUNCTION_LIST_DIR}/BinpickLayers.cmake)
+  set(problems "")
+  foreach(pkg IN LISTS BINPICK_PACKAGES)
+    set(name ${BINPICK_PACKAGE_TARGET_${pkg}})
+    set(allowed "")
+    foreach(u IN LISTS BINPICK_USES_${pkg})
+      list(APPEND allowed binpick::${BINPICK_PACKAGE_TARGET_${u}})
+    endforeach()
+    get_target_property(links binpick_${name} LINK_LIBRARIES)
+    foreach(l IN LISTS links)
+      if(l MATCHES "^binpick::" AND NOT l IN_LIST allowed)
+        list(APPEND problems "binpick::${name} (${pkg}) links ${l}")
+      endif()
+    endforeach()
+  endforeach()
+  if(problems)
+    string(REPLACE ";" "\n  " text "${problems}")
+    message(FATAL_ERROR "links against the package layering (cmake/BinpickLayers.cmake):\n  ${text}")
+  endif()
 endfunction()

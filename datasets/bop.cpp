@@ -9,7 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
-#include "perception/geometry/errors.h"
+#include "geometry/errors.h"
 
 namespace binpick::datasets {
 

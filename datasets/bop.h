@@ -26,8 +26,8 @@
 
 #include <Eigen/Geometry>
 
-#include "perception/geometry/depth_image.h"
-#include "perception/geometry/mesh.h"
+#include "geometry/depth_image.h"
+#include "geometry/mesh.h"
 
 namespace binpick::datasets {
 

@@ -6,8 +6,8 @@
 
 #include "datasets/internal/embree.h"
 
-#include "perception/geometry/errors.h"
-#include "perception/geometry/parallel.h"
+#include "geometry/errors.h"
+#include "geometry/parallel.h"
 
 namespace binpick::datasets {
 

@@ -10,8 +10,8 @@
 
 #include "datasets/visualize.h"
 
-#include "perception/geometry/errors.h"
-#include "perception/geometry/parallel.h"
+#include "geometry/errors.h"
+#include "geometry/parallel.h"
 
 namespace binpick::datasets {
 

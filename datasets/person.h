@@ -9,7 +9,7 @@
 #include <Eigen/Geometry>
 
 #include "datasets/depth_sensor.h"
-#include "perception/geometry/mesh.h"
+#include "geometry/mesh.h"
 
 namespace binpick::datasets {
 

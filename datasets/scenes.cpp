@@ -11,7 +11,7 @@
 #include <HACD/hacdHACD.h>
 
 #include "datasets/internal/embree.h"
-#include "perception/geometry/errors.h"
+#include "geometry/errors.h"
 
 namespace binpick::datasets {
 

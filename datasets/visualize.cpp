@@ -5,7 +5,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "perception/geometry/errors.h"
+#include "geometry/errors.h"
 
 namespace binpick::datasets {
 
@@ -113,7 +113,7 @@ void WriteDetectionOverlay(const std::string& path, const geometry::DepthImage& 
   for (std::size_t k = items.size(); k-- > 0;) {
     const auto& boxes = items[k].grasp_boxes_C;
     std::vector<cv::Point2f> centres;
-    for (const grasp::GripperBox& b : boxes) {
+    for (const geometry::OrientedBox& b : boxes) {
       std::vector<cv::Point2f> corners;
       for (int c = 0; c < 8; ++c) {
         const Eigen::Vector3d local(((c & 1) ? 0.5 : -0.5) * b.size.x(), ((c & 2) ? 0.5 : -0.5) * b.size.y(),
@@ -141,11 +141,11 @@ void WriteDetectionOverlay(const std::string& path, const geometry::DepthImage& 
   if (!cv::imwrite(path, image)) throw geometry::GeometryError(path, "cannot write PNG");
 }
 
-void WriteGraspabilityHeatMap(const std::string& path, const geometry::DepthImage& depth,
-                              const grasp::GraspabilityMap& map) {
+void WriteScoreHeatMap(const std::string& path, const geometry::DepthImage& depth, const ScoreGrid& map,
+                       const std::vector<ImageMark>& marks) {
   if (map.scale < 1 || map.score.size() != static_cast<std::size_t>(map.width) * map.height ||
       map.width != (depth.width + map.scale - 1) / map.scale || map.height != (depth.height + map.scale - 1) / map.scale) {
-    throw geometry::GeometryError(path, "the graspability map does not belong to this depth image");
+    throw geometry::GeometryError(path, "the score grid does not belong to this depth image");
   }
   cv::Mat image;
   cv::cvtColor(FalseColour(depth, 0, 0), image, cv::COLOR_BGR2GRAY);
@@ -171,7 +171,7 @@ void WriteGraspabilityHeatMap(const std::string& path, const geometry::DepthImag
     }
   }
   const double scale = std::max(1.0, depth.width / 640.0);
-  for (const auto& c : map.candidates) {
+  for (const ImageMark& c : marks) {
     const cv::Point2d centre(c.u, c.v), d(std::cos(c.angle_rad), std::sin(c.angle_rad));
     const double half = 10 * scale;
     cv::line(image, centre - half * d, centre + half * d, cv::Scalar(0, 0, 0), static_cast<int>(std::lround(3 * scale)), cv::LINE_AA);

@@ -8,10 +8,9 @@
 
 #include <Eigen/Geometry>
 
-#include "grasp/graspability.h"
-#include "grasp/gripper.h"
-#include "perception/geometry/depth_image.h"
-#include "perception/geometry/mesh.h"
+#include "geometry/depth_image.h"
+#include "geometry/mesh.h"
+#include "geometry/oriented_box.h"
 
 namespace binpick::datasets {
 
@@ -27,7 +26,7 @@ struct OverlayItem {
   std::string label;  ///< e.g. "1: 0.87" (rank and confidence).
   /// The chosen grasp, if any: the gripper's boxes at the grasp in the camera frame (fingers,
   /// or the cup), outlined in white with the closing line between the first two.
-  std::vector<grasp::GripperBox> grasp_boxes_C;
+  std::vector<geometry::OrientedBox> grasp_boxes_C;
 };
 
 /// The depth image in grey with each item's model silhouette outlined and labelled at its
@@ -37,11 +36,23 @@ void WriteDetectionOverlay(const std::string& path, const geometry::DepthImage& 
                            const geometry::PinholeIntrinsics& K, const geometry::TriangleMesh& model,
                            const std::vector<OverlayItem>& items);
 
-/// The graspability map (graspability.h) as a heat map over the grey depth image: transparent
-/// where 0, through blue and yellow to red at 1; each candidate a white dot with its closing
-/// direction. Throws GeometryError for sizes that disagree or a PNG that cannot be written.
-void WriteGraspabilityHeatMap(const std::string& path, const geometry::DepthImage& depth,
-                              const grasp::GraspabilityMap& map);
+/// A score in [0, 1] over an image, on a grid coarser by `scale` (a graspability map).
+struct ScoreGrid {
+  int width = 0, height = 0;  ///< Of the grid: the image's size / scale, rounded up.
+  int scale = 1;              ///< Image pixels per grid cell.
+  std::vector<float> score;   ///< Row-major.
+};
+/// A marked place on the image (pixels) with a direction (rad, in the image): a grasp candidate
+/// and its closing direction.
+struct ImageMark {
+  double u = 0, v = 0, angle_rad = 0;
+};
+
+/// A score grid as a heat map over the grey depth image: transparent where 0, through blue and
+/// yellow to red at 1; each mark a white dot with its direction. Throws GeometryError for sizes
+/// that disagree or a PNG that cannot be written.
+void WriteScoreHeatMap(const std::string& path, const geometry::DepthImage& depth, const ScoreGrid& grid,
+                       const std::vector<ImageMark>& marks);
 
 /// Labels as a PNG: each label >= 0 a distinct colour, scenery grey, nothing black.
 void WriteLabelImage(const std::string& path, const std::vector<std::int32_t>& labels, int width,

@@ -9,8 +9,8 @@
 
 #include "grasp/internal/fcl_mesh.h"
 #include "module/spec/error.h"
-#include "perception/geometry/errors.h"
-#include "perception/geometry/parallel.h"
+#include "geometry/errors.h"
+#include "geometry/parallel.h"
 
 namespace binpick::grasp {
 namespace {

@@ -28,9 +28,9 @@
 #include "grasp/grasp_generation.h"
 #include "grasp/graspability.h"
 #include "grasp/gripper.h"
-#include "perception/geometry/depth_image.h"
-#include "perception/geometry/mesh.h"
-#include "perception/geometry/point_cloud.h"
+#include "geometry/depth_image.h"
+#include "geometry/mesh.h"
+#include "geometry/point_cloud.h"
 
 namespace binpick::grasp {
 

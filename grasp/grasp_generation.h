@@ -23,7 +23,7 @@
 #include <Eigen/Geometry>
 
 #include "grasp/gripper.h"
-#include "perception/geometry/mesh.h"
+#include "geometry/mesh.h"
 
 namespace binpick::grasp {
 

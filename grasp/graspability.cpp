@@ -7,7 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "module/spec/error.h"
-#include "perception/geometry/parallel.h"
+#include "geometry/parallel.h"
 
 namespace binpick::grasp {
 namespace {

@@ -30,7 +30,7 @@
 #include <Eigen/Geometry>
 
 #include "grasp/gripper.h"
-#include "perception/geometry/depth_image.h"
+#include "geometry/depth_image.h"
 
 namespace binpick::grasp {
 

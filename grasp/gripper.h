@@ -6,12 +6,14 @@
 /// Gripper frame G (the TCP): z is the approach direction (out of the palm, towards the part),
 /// x the closing direction of a parallel gripper, y = z x x. The TCP of a parallel gripper sits
 /// between the fingertips' pads, half a pad in from the tips; of a suction cup, at the centre of
-/// the cup's lip.
+/// the cup's lip. A cell file's "grippers" are read by cell/cell_file.h.
 
 #include <string>
 #include <vector>
 
 #include <Eigen/Geometry>
+
+#include "geometry/oriented_box.h"
 
 namespace binpick::grasp {
 
@@ -60,11 +62,8 @@ struct Gripper {
   SuctionGripper suction;    ///< Used when kind is kSuction.
 };
 
-/// A box of a gripper's collision geometry: its pose (centre and axes) and full size.
-struct GripperBox {
-  Eigen::Isometry3d X_AB = Eigen::Isometry3d::Identity();  ///< In the frame X_AG was given in.
-  Eigen::Vector3d size = Eigen::Vector3d::Zero();
-};
+/// A box of a gripper's collision geometry, in the frame X_AG was given in.
+using GripperBox = geometry::OrientedBox;
 
 /// The open parallel gripper at X_AG (its TCP in some frame A) with the fingers `opening_m`
 /// apart: [0] and [1] the fingers (at -x and +x), [2] the palm; with `sweep`, [3] the region the
@@ -79,12 +78,5 @@ GripperBox SuctionCupBox(const SuctionGripper& gripper, const Eigen::Isometry3d&
 /// The suction gripper's body above the bellows (50 mm of it) at X_AG: what must clear
 /// everything when the lip is on the part.
 GripperBox SuctionBodyBox(const SuctionGripper& gripper, const Eigen::Isometry3d& X_AG);
-
-/// The grippers of a cell file's "grippers" array (empty when the file has none):
-///   {"name": "2f85", "type": "parallel", "stroke_m": 0.085, ..., "X_FG": [12 numbers]}
-///   {"name": "cup20", "type": "suction", "cup_diameter_m": 0.02, ...}
-/// Every field but name and type is optional (the defaults above). Throws spec::SpecError naming
-/// the file and field for an unreadable file, unknown keys or types, bad values, duplicate names.
-std::vector<Gripper> GrippersFromCellFile(const std::string& file);
 
 }  // namespace binpick::grasp

@@ -1,5 +1,5 @@
-# binpick::perception: work detection (pose estimation), WS recognition (occupancy map),
-# surroundings recognition and discharge detection.
+# binpick::perception: model-based 6D pose estimation (point pair features, refinement,
+# verification), symmetries, normals and the occupancy map: the algorithms the subsystems use.
 find_package(octomap REQUIRED)
 binpick_library(NAME perception
   SOURCES pose_estimation.cpp pose_estimation/oriented_points.cpp pose_estimation/model.cpp
@@ -8,8 +8,8 @@ binpick_library(NAME perception
           pose_estimation/verification.cpp pose_estimation/ambiguity_resolution.cpp
           pose_estimation/detection_run.cpp pose_estimation/voting.cpp pose_estimation/face_starts.cpp
           pose_estimation/place_search.cpp
-          symmetry.cpp work_types.cpp work_detector.cpp normals.cpp
-          occupancy_map.cpp ws_recognition.cpp surroundings_recognition.cpp discharge_detection.cpp
-  PUBLIC_DEPS binpick::geometry binpick::grasp Threads::Threads
-  PRIVATE_DEPS ${OCTOMAP_LIBRARIES})
+          symmetry.cpp normals.cpp occupancy_map.cpp
+  PUBLIC_DEPS binpick::spec binpick::geometry Threads::Threads
+  PRIVATE_DEPS ${OCTOMAP_LIBRARIES}
+  HEADERS_EXCLUDE pose_estimation)
 target_include_directories(binpick_perception SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})

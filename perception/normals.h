@@ -4,7 +4,7 @@
 
 #include <Eigen/Core>
 
-#include "perception/geometry/point_cloud.h"
+#include "geometry/point_cloud.h"
 
 namespace binpick::perception {
 

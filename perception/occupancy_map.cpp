@@ -13,8 +13,8 @@
 #include <sstream>
 
 #include "module/spec/error.h"
-#include "perception/geometry/errors.h"
-#include "perception/geometry/parallel.h"
+#include "geometry/errors.h"
+#include "geometry/parallel.h"
 #include "perception/internal/octree.h"
 
 namespace binpick::perception {

@@ -3,7 +3,7 @@
 
 #include <vector>
 
-#include "perception/geometry/errors.h"
+#include "geometry/errors.h"
 #include "perception/internal/pose_estimator.h"
 #include "perception/pose_estimation/detection_run.h"
 

@@ -19,9 +19,9 @@
 #include <Eigen/Geometry>
 
 #include "module/spec/stop_condition.h"
-#include "perception/geometry/depth_image.h"
-#include "perception/geometry/mesh.h"
-#include "perception/geometry/point_cloud.h"
+#include "geometry/depth_image.h"
+#include "geometry/mesh.h"
+#include "geometry/point_cloud.h"
 
 namespace binpick::perception {
 

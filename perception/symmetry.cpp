@@ -6,7 +6,7 @@
 
 #include <Eigen/Eigenvalues>
 
-#include "perception/geometry/errors.h"
+#include "geometry/errors.h"
 #include "perception/internal/spatial_hash.h"
 
 namespace binpick::perception {

@@ -14,7 +14,7 @@
 
 #include <Eigen/Geometry>
 
-#include "perception/geometry/mesh.h"
+#include "geometry/mesh.h"
 
 namespace binpick::perception {
 

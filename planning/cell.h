@@ -1,20 +1,11 @@
 #pragma once
 /// @file
-/// The robot cell planning works in, from the cell file's "robot" and "cell" sections: the arm
-/// (a URDF, its base and tip links, where it stands, its home joints, the gripper it carries),
-/// the table, the bin parts are picked from, the tray they are placed on and any other fixed
-/// boxes. `data/cells/tless_bin.json` is the repo's default: a UR5e with the 2F-85-class
-/// gripper on a table, a KLT bin in front of it and a tray to its right.
-///
-///   "robot": {"urdf": "../robots/ur5e/ur5e.urdf", "base_link": "base_link", "tip_link": "tool0",
-///             "X_WB": [12 numbers], "home": [6 numbers], "gripper": "robotiq_2f85_class"},
-///   "cell": {"table": {"center": [x, y, z], "size": [x, y, z]},
-///            "bin":  {"center": [x, y, z], "outer_size_m": [x, y, z], "wall_m": 0.005, "floor_m": 0.005},
-///            "tray": {... as the bin ...},
-///            "boxes": [{"name": "camera_post", "center": [...], "size": [...]}]}
-///
-/// Centres of the bin and tray are the middle of their bottom face; boxes are axis-aligned in
-/// the world. Paths are relative to the cell file's folder.
+/// The robot cell planning works in: the arm (a URDF, its base and tip links, where it stands,
+/// its home joints, the gripper it carries), the table, the bin parts are picked from, the tray
+/// they are placed on and any other fixed boxes; the collision world and IK made from it. A
+/// cell file's "robot" and "cell" sections describe it (cell/cell_file.h reads them);
+/// `data/cells/tless_bin.json` is the repo's default: a UR5e with the 2F-85-class gripper on a
+/// table, a KLT bin in front of it and a tray to its right.
 
 #include <memory>
 #include <string>
@@ -60,11 +51,6 @@ struct PlanningCell {
   /// "bin_wall_px", ...), then `boxes`.
   [[nodiscard]] std::vector<CellBox> AllBoxes() const;
 };
-
-/// Reads and checks the cell: every failure is a spec::SpecError naming the file and the field
-/// (missing sections, unknown keys, bad numbers, a gripper or URDF that is not there, home
-/// joints of the wrong count or out of the URDF's limits).
-PlanningCell PlanningCellFromFile(const std::string& file);
 
 /// A parallel gripper's palm and fingers in the flange frame, the fingers `opening_m` apart
 /// (the names "gripper_palm", "finger_left", "finger_right"). Throws spec::SpecError for a bad

@@ -16,7 +16,7 @@
 #include <fcl/narrowphase/distance.h>
 
 #include "module/spec/error.h"
-#include "perception/geometry/errors.h"
+#include "geometry/errors.h"
 
 namespace binpick::planning {
 

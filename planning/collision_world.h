@@ -20,7 +20,7 @@
 
 #include <Eigen/Geometry>
 
-#include "perception/geometry/mesh.h"
+#include "geometry/mesh.h"
 #include "planning/robot_model.h"
 
 namespace binpick::planning {

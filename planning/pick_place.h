@@ -18,7 +18,7 @@
 #include <Eigen/Geometry>
 
 #include "module/spec/stop_condition.h"
-#include "perception/geometry/mesh.h"
+#include "geometry/mesh.h"
 #include "planning/cartesian_path.h"
 #include "planning/collision_world.h"
 #include "planning/joint_planner.h"

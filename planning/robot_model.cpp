@@ -9,7 +9,7 @@
 #include <urdf_parser/urdf_parser.h>
 
 #include "module/spec/error.h"
-#include "perception/geometry/errors.h"
+#include "geometry/errors.h"
 
 namespace binpick::planning {
 

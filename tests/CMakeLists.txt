@@ -44,13 +44,15 @@ add_dependencies(cli_test binpick)
 
 find_package(assimp REQUIRED)
 binpick_test(NAME geometry_test LABEL unit
-  SOURCES perception/geometry/geometry_test.cpp perception/geometry/parallel_test.cpp
+  SOURCES geometry/geometry_test.cpp geometry/parallel_test.cpp
   LIBS binpick::geometry assimp::assimp binpick_pcl::io binpick_pcl::common)
 
 binpick_test(NAME datasets_test LABEL unit
-  SOURCES datasets/depth_sensor_test.cpp datasets/bop_test.cpp datasets/metrics_test.cpp
-          datasets/evaluation_test.cpp datasets/grasp_evaluation_test.cpp
+  SOURCES datasets/depth_sensor_test.cpp datasets/bop_test.cpp
   LIBS binpick::datasets)
+binpick_test(NAME evaluation_test LABEL unit
+  SOURCES evaluation/metrics_test.cpp evaluation/evaluation_test.cpp evaluation/grasp_evaluation_test.cpp
+  LIBS binpick::evaluation)
 binpick_test(NAME pile_accuracy_test LABEL accuracy
   SOURCES datasets/pile_accuracy_test.cpp
   LIBS binpick::datasets)
@@ -62,37 +64,46 @@ add_test(NAME BopToolkitCompat.GeneratedDatasetLoads
 set_tests_properties(BopToolkitCompat.GeneratedDatasetLoads PROPERTIES LABELS integration)
 
 binpick_test(NAME perception_test LABEL unit
-  SOURCES perception/pose_estimation_test.cpp perception/symmetry_test.cpp
-          perception/work_types_test.cpp perception/work_detector_test.cpp perception/normals_test.cpp
+  SOURCES perception/pose_estimation_test.cpp perception/symmetry_test.cpp perception/normals_test.cpp
           perception/spatial_hash_test.cpp perception/pose_estimation_stages_test.cpp
-  LIBS binpick::perception binpick::datasets)
+  LIBS binpick::perception binpick::evaluation)
+binpick_test(NAME subsystems_test LABEL unit
+  SOURCES subsystems/work_types_test.cpp subsystems/work_detector_test.cpp
+  LIBS binpick::subsystems binpick::evaluation)
 find_package(octomap REQUIRED)
-binpick_test(NAME ws_recognition_test LABEL unit
-  SOURCES perception/ws_recognition_test.cpp
+binpick_test(NAME occupancy_map_test LABEL unit
+  SOURCES perception/occupancy_map_test.cpp
   LIBS binpick::perception binpick::datasets ${OCTOMAP_LIBRARIES})
-target_include_directories(ws_recognition_test SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+target_include_directories(occupancy_map_test SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+binpick_test(NAME ws_recognition_test LABEL unit
+  SOURCES subsystems/ws_recognition_test.cpp
+  LIBS binpick::subsystems binpick::datasets)
 binpick_test(NAME surroundings_test LABEL unit
-  SOURCES perception/surroundings_test.cpp
-  LIBS binpick::perception binpick::datasets)
+  SOURCES subsystems/surroundings_test.cpp
+  LIBS binpick::subsystems binpick::evaluation)
 binpick_test(NAME surroundings_accuracy_test LABEL accuracy
-  SOURCES perception/surroundings_accuracy_test.cpp
-  LIBS binpick::perception binpick::datasets)
+  SOURCES subsystems/surroundings_accuracy_test.cpp
+  LIBS binpick::subsystems binpick::evaluation)
 binpick_test(NAME discharge_test LABEL unit
-  SOURCES perception/discharge_test.cpp
-  LIBS binpick::perception binpick::datasets)
+  SOURCES subsystems/discharge_test.cpp
+  LIBS binpick::subsystems binpick::evaluation)
 binpick_test(NAME discharge_accuracy_test LABEL accuracy
-  SOURCES perception/discharge_accuracy_test.cpp
-  LIBS binpick::perception binpick::datasets)
+  SOURCES subsystems/discharge_accuracy_test.cpp
+  LIBS binpick::subsystems binpick::evaluation)
 binpick_test(NAME detection_accuracy_test LABEL accuracy
   SOURCES perception/detection_accuracy_test.cpp
-  LIBS binpick::perception binpick::datasets)
+  LIBS binpick::perception binpick::evaluation)
 binpick_test(NAME grasp_accuracy_test LABEL accuracy
-  SOURCES perception/grasp_accuracy_test.cpp
-  LIBS binpick::perception binpick::datasets)
+  SOURCES subsystems/grasp_accuracy_test.cpp
+  LIBS binpick::subsystems binpick::evaluation)
 # Real Kinect data (PCL's milk scene): a cross-folder sanity check of I/O and recognition.
 binpick_test(NAME milk_real_data_test LABEL integration
-  SOURCES perception/milk_real_data_test.cpp
-  LIBS binpick::perception)
+  SOURCES subsystems/milk_real_data_test.cpp
+  LIBS binpick::subsystems)
+
+binpick_test(NAME cell_test LABEL unit
+  SOURCES cell/cell_file_test.cpp
+  LIBS binpick::cell)
 
 binpick_test(NAME grasp_test LABEL unit
   SOURCES grasp/graspability_test.cpp grasp/gripper_test.cpp grasp/grasp_generation_test.cpp grasp/grasp_check_test.cpp
@@ -102,10 +113,33 @@ binpick_test(NAME planning_test LABEL unit
   SOURCES planning/kinematics_test.cpp planning/collision_world_test.cpp planning/joint_planner_test.cpp
           planning/time_parameterization_test.cpp planning/cartesian_path_test.cpp
           planning/pick_place_test.cpp planning/numeric_ik_test.cpp planning/cell_test.cpp
-  LIBS binpick::planning)
+  LIBS binpick::planning binpick::cell)
 binpick_test(NAME occupancy_planning_test LABEL integration
   SOURCES planning/occupancy_planning_test.cpp
-  LIBS binpick::planning binpick::perception binpick::datasets)
+  LIBS binpick::subsystems binpick::evaluation)
 binpick_test(NAME pick_place_accuracy_test LABEL accuracy
   SOURCES planning/pick_place_accuracy_test.cpp
-  LIBS binpick::planning binpick::datasets binpick::grasp)
+  LIBS binpick::cell binpick::evaluation)
+
+# The package layering (docs/architecture.md): the repository's includes keep to it, and the
+# check refuses a tree that breaks it (a perception source including grasp/, another package's
+# internal header).
+add_test(NAME Architecture.IncludesKeepToTheLayering
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/CheckLayers.cmake)
+add_test(NAME Architecture.CheckRefusesAnIncludeAgainstTheLayering
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/architecture/fixture_violation
+          -P ${PROJECT_SOURCE_DIR}/cmake/CheckLayers.cmake)
+set_tests_properties(Architecture.IncludesKeepToTheLayering PROPERTIES LABELS unit)
+set_tests_properties(Architecture.CheckRefusesAnIncludeAgainstTheLayering PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "perception/uses_grasp.cpp: includes \"grasp/gripper.h\": perception may not use grasp.*planning/uses_internal.cpp: includes \"grasp/internal/detail.h\": the internal headers of grasp are for grasp only")
+
+# The installed library: `cmake --install` of this build, examples/consumer built against it.
+add_test(NAME Install.ConsumerBuildsAgainstTheInstalledTree
+  COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_test -P ${CMAKE_CURRENT_SOURCE_DIR}/install/consumer_test.cmake)
+set_tests_properties(Install.ConsumerBuildsAgainstTheInstalledTree PROPERTIES LABELS integration TIMEOUT 600)
+add_test(NAME Architecture.LinkCheckRefusesALinkAgainstTheLayering
+  COMMAND ${CMAKE_COMMAND} -S ${CMAKE_CURRENT_SOURCE_DIR}/architecture/link_violation
+          -B ${CMAKE_CURRENT_BINARY_DIR}/link_violation -G Ninja)
+set_tests_properties(Architecture.LinkCheckRefusesALinkAgainstTheLayering PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "binpick::perception \\(perception\\) links binpick::grasp")

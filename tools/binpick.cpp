@@ -1,8 +1,9 @@
 // binpick: the command-line front of the binpick bin-picking system.
 #include <iostream>
 
-#include "perception/geometry/parallel.h"
+#include "geometry/parallel.h"
 #include "tools/commands.h"
+#include "tools/verbosity.h"
 
 int main(int argc, char** argv) {
   CLI::App app{
@@ -18,11 +19,21 @@ int main(int argc, char** argv) {
          "same for any count.")
       ->check(CLI::Range(1, 4096))
       ->trigger_on_parse();
+  CLI::Option* quiet = app.add_flag_callback(
+      "-q,--quiet", [] { binpick::tools::CurrentVerbosity() = binpick::tools::Verbosity::kQuiet; },
+      "results and errors only, before the command: no progress, no per-item lines");
+  app.add_flag_callback(
+         "-v,--verbose", [] { binpick::tools::CurrentVerbosity() = binpick::tools::Verbosity::kVerbose; },
+         "also each step's details, before the command (per-pick stage times and compute split, detection statistics)")
+      ->excludes(quiet)
+      ->trigger_on_parse();
+  quiet->trigger_on_parse();
   binpick::tools::AddValidateCommand(app);
   binpick::tools::AddDetectCommand(app);
   binpick::tools::AddDatasetCommand(app);
   binpick::tools::AddGraspsCommand(app);
   binpick::tools::AddSimulateCommand(app);
+  binpick::tools::AddWsCommand(app);
   binpick::tools::AddDocsCommand(app);
   try {
     app.parse(argc, argv);

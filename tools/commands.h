@@ -6,9 +6,10 @@
 
 #include <CLI/CLI.hpp>
 
+#include "cell/cell_file.h"
 #include "grasp/gripper.h"
 #include "module/spec/error.h"
-#include "perception/geometry/errors.h"
+#include "geometry/errors.h"
 
 namespace binpick::tools {
 
@@ -24,14 +25,16 @@ void AddDetectCommand(CLI::App& app);
 void AddGraspsCommand(CLI::App& app);
 /// `binpick simulate`: the manipulation module in the simulated cell.
 void AddSimulateCommand(CLI::App& app);
+/// `binpick ws save-map`: WS recognition on recorded frames, the map written as `.bt`.
+void AddWsCommand(CLI::App& app);
 /// `binpick docs spec-mapping|state-machine`.
 void AddDocsCommand(CLI::App& app);
 
 /// The gripper a command uses: `name` among the cell file's grippers (with a cell file that has
 /// some), else among the built-in "parallel" (Robotiq 2F-85 class) and "suction" (20 mm cup);
 /// an empty name takes the first. Throws spec::SpecError naming the known grippers for an
-/// unknown name, or for a bad cell file.
-grasp::Gripper ChooseGripper(const std::string& cell, const std::string& name);
+/// unknown name.
+grasp::Gripper ChooseGripper(const cell::CellFile* file, const std::string& name);
 
 /// The pose model cache options of the commands that detect (`--cache DIR`, `--no-cache`).
 inline void AddModelCacheOptions(CLI::App* cmd, std::string& cache, bool& no_cache) {
@@ -39,13 +42,22 @@ inline void AddModelCacheOptions(CLI::App* cmd, std::string& cache, bool& no_cac
   cmd->add_flag("--no-cache", no_cache, "build pose models without reading or writing the cache");
 }
 
+/// A command that only groups others (`binpick dataset generate|eval`, `binpick ws save-map`):
+/// one of them must be given.
+inline CLI::App* AddCommandGroup(CLI::App& app, const std::string& name, const std::string& help) {
+  CLI::App* group = app.add_subcommand(name, help);
+  group->require_subcommand(1);
+  return group;
+}
+
 /// Exit codes shared by every subcommand.
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitBadInput = 1;  ///< The input was read but is not valid.
 inline constexpr int kExitIoError = 3;   ///< A file could not be read or written.
 
-/// Runs `body` (returning an exit code); bad input (SpecError) exits kExitBadInput, a file that
-/// cannot be read or written (GeometryError) kExitIoError, each with "<me>: <what>" on stderr.
+/// Runs `body` (returning an exit code); bad input (SpecError, or a GeometryError about an
+/// argument) exits kExitBadInput, a file that cannot be read, written or understood (a
+/// GeometryError about a file) kExitIoError, each with "<me>: <what>" on stderr.
 template <class Body>
 int ReportingErrors(const char* me, Body&& body) {
   try {
@@ -55,7 +67,7 @@ int ReportingErrors(const char* me, Body&& body) {
     return kExitBadInput;
   } catch (const geometry::GeometryError& e) {
     std::cerr << me << ": " << e.what() << "\n";
-    return kExitIoError;
+    return e.kind() == geometry::GeometryError::Kind::kFile ? kExitIoError : kExitBadInput;
   }
 }
 

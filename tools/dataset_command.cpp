@@ -5,10 +5,11 @@
 #include <memory>
 
 #include "datasets/generate.h"
-#include "perception/geometry/errors.h"
+#include "geometry/errors.h"
 #include "perception/symmetry.h"
 #include "tools/commands.h"
 #include "tools/progress.h"
+#include "tools/verbosity.h"
 
 namespace binpick::tools {
 namespace {
@@ -55,7 +56,9 @@ int RunGenerate(const GenerateArgs& args) {
     const perception::SymmetryReport symmetries = perception::DetectSymmetries(geometry::LoadMesh(args.part, options.unit));
     options.symmetries_discrete = symmetries.discrete;
     for (const auto& c : symmetries.continuous) options.symmetries_continuous.push_back({c.axis, c.offset_m});
-    for (const auto& line : symmetries.description) std::fprintf(stderr, "symmetry found: %s\n", line.c_str());
+    if (!Quiet()) {
+      for (const auto& line : symmetries.description) std::fprintf(stderr, "symmetry found: %s\n", line.c_str());
+    }
     const datasets::GenerateSummary s = datasets::GenerateDataset(options);
     std::printf("wrote %s: %d scenes (%s), %d parts (obj_id %d), camera %s%s\n", args.out.c_str(),
                 s.scenes, args.scenario == "bin" ? s.bin.c_str() : "pallet", s.parts, args.obj_id,
@@ -66,15 +69,14 @@ int RunGenerate(const GenerateArgs& args) {
     return kExitOk;
   } catch (const geometry::GeometryError& e) {
     std::cerr << "binpick dataset generate: " << e.what() << "\n";
-    return kExitIoError;
+    return e.kind() == geometry::GeometryError::Kind::kFile ? kExitIoError : kExitBadInput;
   }
 }
 
 }  // namespace
 
 void AddDatasetCommand(CLI::App& app) {
-  CLI::App* dataset = app.add_subcommand("dataset", "Make and score BOP-format datasets.");
-  dataset->require_subcommand(1);
+  CLI::App* dataset = AddCommandGroup(app, "dataset", "Make and score BOP-format datasets.");
   auto args = std::make_shared<GenerateArgs>();
   CLI::App* generate = dataset->add_subcommand(
       "generate",

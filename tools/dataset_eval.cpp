@@ -9,17 +9,19 @@
 #include <optional>
 
 #include "datasets/bop.h"
-#include "datasets/evaluation.h"
+#include "evaluation/evaluation.h"
 #include "datasets/generate.h"
-#include "datasets/grasp_evaluation.h"
+#include "evaluation/grasp_evaluation.h"
 #include "module/spec/types.h"
-#include "perception/work_detector.h"
+#include "subsystems/work_detector.h"
 #include "module/spec/error.h"
-#include "perception/geometry/errors.h"
+#include "geometry/errors.h"
 #include "perception/pose_estimation.h"
-#include "perception/work_types.h"
+#include "subsystems/work_types.h"
+#include "tools/bop_input.h"
 #include "tools/commands.h"
 #include "tools/progress.h"
+#include "tools/verbosity.h"
 
 namespace binpick::tools {
 namespace {
@@ -33,7 +35,7 @@ struct EvalArgs {
   std::string results;
   int top = 0;
   int max_scenes = 0;
-  std::string cache = perception::DefaultCacheDir();
+  std::string cache = subsystems::DefaultCacheDir();
   bool no_cache = false;
   std::string gripper;  ///< Non-empty: grasps are chosen and judged too.
   std::string cell;     ///< Where the gripper is defined (else the built-in ones).
@@ -46,20 +48,14 @@ double Median(std::vector<double> v) {
   return v.size() % 2 == 1 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
 }
 
-spec::WorldPosition World(const Eigen::Vector3d& p) {
-  spec::WorldPosition out;
-  static_cast<spec::Position&>(out) = spec::FromVector3(p);
-  return out;
-}
-
-void PrintGraspRow(const char* name, const datasets::GraspSummary& s, const std::vector<double>& times_ms,
+void PrintGraspRow(const char* name, const evaluation::GraspSummary& s, const std::vector<double>& times_ms,
                    const std::vector<double>& grasp_ms) {
   std::printf("%-8s %6d %6d (%5.1f%%) %7.1f%% (%d/%d) %7.1f%% (%d/%d) %8.0f %8.0f\n", name, s.images, s.offered,
               s.images > 0 ? 100.0 * s.offered / s.images : 0.0, 100 * s.top1(), s.top1_ok, s.offered, 100 * s.top5(),
               s.top5_ok, s.top5_slots, Median(times_ms), Median(grasp_ms));
 }
 
-void PrintRow(const char* name, const datasets::EvaluationSummary& s, const std::vector<double>& times_ms) {
+void PrintRow(const char* name, const evaluation::EvaluationSummary& s, const std::vector<double>& times_ms) {
   std::printf("%-8s %6d %7.1f%% %7.1f%% %7.1f%% (%d/%d) %7.3f %7.3f %7.3f %8.0f %8.0f\n", name, s.images,
               100 * s.top1(), 100 * s.top5(), 100 * s.recall(), s.found, s.instances, s.ar_mssd, s.ar_mspd, s.ar(),
               Median(times_ms), times_ms.empty() ? 0.0 : *std::max_element(times_ms.begin(), times_ms.end()));
@@ -73,7 +69,7 @@ int RunEval(const EvalArgs& args) {
   }
   return ReportingErrors(me, [&] {
     const perception::PoseEstimationParams params =
-        args.detection.empty() ? perception::PoseEstimationParams{} : perception::DetectionParamsFromJsonText(args.detection, "--detection");
+        args.detection.empty() ? perception::PoseEstimationParams{} : cell::DetectionParamsFromJsonText(args.detection, "--detection");
     const std::vector<datasets::BopModelInfo> infos = datasets::ReadBopModelsInfo(args.dataset);
     std::vector<datasets::BopModelInfo> chosen;
     for (const auto& info : infos) {
@@ -91,31 +87,31 @@ int RunEval(const EvalArgs& args) {
       return kExitBadInput;
     }
     if (args.max_scenes > 0 && static_cast<int>(scene_ids.size()) > args.max_scenes) scene_ids.resize(static_cast<std::size_t>(args.max_scenes));
-    perception::WorkTypeDatabase db(args.no_cache ? std::string() : args.cache);
-    std::map<int, std::unique_ptr<datasets::PoseEvaluator>> evaluators;
+    subsystems::WorkTypeDatabase db(args.no_cache ? std::string() : args.cache);
+    std::map<int, std::unique_ptr<evaluation::PoseEvaluator>> evaluators;
     std::map<int, std::vector<double>> times_ms;
     std::map<int, std::vector<double>> grasp_ms;  // Of times_ms, the map and the grasp checks.
     // With a gripper: the module's way (ModelBasedWorkDetector, cropped to the bin's interior,
     // the bin an obstacle) and each image's grasps judged at the true poses.
     const bool with_grasps = !args.gripper.empty();
     grasp::Gripper gripper;
-    std::vector<datasets::SceneObject> scenery;
-    std::optional<Eigen::AlignedBox3d> bin_area;
+    BopSurroundings surroundings;
     std::map<int, std::shared_ptr<const geometry::TriangleMesh>> meshes;  // Every object's, for the truth.
-    std::map<int, std::unique_ptr<datasets::GraspScorer>> scorers;
-    perception::FixedDepthSource image_source;  // Pointed at each image in turn.
-    std::map<int, perception::WorkDetectorOptions> detector_options;
-    std::map<std::pair<int, int>, std::unique_ptr<perception::ModelBasedWorkDetector>> detectors;
+    std::map<int, std::unique_ptr<evaluation::GraspScorer>> scorers;
+    sensor::FixedDepthSource image_source;  // Pointed at each image in turn.
+    std::map<int, subsystems::WorkDetectorOptions> detector_options;
+    std::map<std::pair<int, int>, std::unique_ptr<subsystems::ModelBasedWorkDetector>> detectors;
     if (with_grasps) {
-      gripper = ChooseGripper(args.cell, args.gripper);
-      const std::optional<datasets::BopScenery> bop_scenery = datasets::ReadBopScenery(args.dataset);
-      if (!bop_scenery) {
+      const std::optional<cell::CellFile> file =
+          args.cell.empty() ? std::nullopt : std::optional<cell::CellFile>(cell::CellFile::Read(args.cell));
+      gripper = ChooseGripper(file ? &*file : nullptr, args.gripper);
+      const std::optional<BopSurroundings> read = ReadBopSurroundings(args.dataset);
+      if (!read) {
         std::cerr << me << ": " << args.dataset << " has no scenery.json (the bin the parts lie in), so grasps "
                   << "cannot be judged; regenerate it with this binpick (binpick dataset generate)\n";
         return kExitBadInput;
       }
-      scenery = datasets::SceneryObjects(*bop_scenery);
-      bin_area = datasets::BinWorkArea(*bop_scenery);
+      surroundings = *read;
       for (const auto& info : infos) {
         char name[32];
         std::snprintf(name, sizeof name, "obj_%06d.ply", info.obj_id);
@@ -128,26 +124,28 @@ int RunEval(const EvalArgs& args) {
       std::snprintf(name, sizeof name, "obj_%06d.ply", info.obj_id);
       const std::string model_path = (fs::path(args.dataset) / "models" / name).string();
       // The metrics take the symmetries from models_info.json, detection needs none.
-      perception::WorkType type = perception::MakeWorkType(static_cast<spec::WorkTypeId>(info.obj_id), name, model_path,
+      subsystems::WorkType type = subsystems::MakeWorkType(static_cast<spec::WorkTypeId>(info.obj_id), name, model_path,
                                                            geometry::LengthUnit::kMillimetre, params, false);
-      evaluators[info.obj_id] = std::make_unique<datasets::PoseEvaluator>(type.mesh, info);
+      evaluators[info.obj_id] = std::make_unique<evaluation::PoseEvaluator>(type.mesh, info);
       if (info.symmetries_discrete.empty() && info.symmetries_continuous.empty()) {
         std::fprintf(stderr, "note: object %d has no symmetries in models_info.json; scored as asymmetric\n", info.obj_id);
       }
       db.Add(std::move(type));
       if (with_grasps) {
-        perception::WorkDetectorOptions options;
+        subsystems::WorkDetectorOptions options;
         options.max_results = 1 << 20;  // Set per image below through the request's top.
         options.min_confidence = 0;
         options.gripper = gripper;
-        for (const auto& o : scenery) options.obstacles.push_back({*o.mesh, o.X_WO});
-        scorers[info.obj_id] = std::make_unique<datasets::GraspScorer>(meshes[info.obj_id]);
+        options.obstacles = surroundings.obstacles;
+        scorers[info.obj_id] = std::make_unique<evaluation::GraspScorer>(meshes[info.obj_id]);
         detector_options[info.obj_id] = options;
       }
       (void)db.Estimator(static_cast<spec::WorkTypeId>(info.obj_id));
       const auto source = db.model_source(static_cast<spec::WorkTypeId>(info.obj_id));
-      std::fprintf(stderr, "object %d: pose model %s in %.2f s (not counted in the detection times)\n", info.obj_id,
-                   source.from_cache ? "read from the cache" : "built", source.seconds);
+      if (!Quiet()) {
+        std::fprintf(stderr, "object %d: pose model %s in %.2f s (not counted in the detection times)\n", info.obj_id,
+                     source.from_cache ? "read from the cache" : "built", source.seconds);
+      }
     }
     std::vector<datasets::BopResult> results;
     ProgressBar bar("scenes");
@@ -158,32 +156,29 @@ int RunEval(const EvalArgs& args) {
           int instances = 0;
           for (const auto& g : image.gt) instances += g.obj_id == info.obj_id;
           const int top = args.top > 0 ? args.top : std::max(instances, 5);
-          std::vector<datasets::PoseEstimate> estimates;
+          std::vector<evaluation::PoseEstimate> estimates;
           if (with_grasps) {
             // One detector per object and result count: it keeps the object's grasps.
             auto& slot = detectors[{info.obj_id, top}];
             if (!slot) {
-              perception::WorkDetectorOptions options = detector_options[info.obj_id];
+              subsystems::WorkDetectorOptions options = detector_options[info.obj_id];
               options.max_results = top;
-              slot = std::make_unique<perception::ModelBasedWorkDetector>(db, image_source, options);
+              slot = std::make_unique<subsystems::ModelBasedWorkDetector>(db, image_source, options);
             }
-            perception::ModelBasedWorkDetector& detector = *slot;
-            image_source.set_frame({image.depth, image.K, image.X_CW.inverse(), std::chrono::system_clock::now(),
-                                    image.p_CProjector});
+            subsystems::ModelBasedWorkDetector& detector = *slot;
+            image_source.set_frame(FrameOf(image));
             const Eigen::Isometry3d X_WS = image_source.frame().X_WS;
             spec::WorkRecognitionRequest request;
             request.work_command_id = 1;
             request.work_type_id = static_cast<spec::WorkTypeId>(info.obj_id);
-            const Eigen::AlignedBox3d area = bin_area ? *bin_area : Eigen::AlignedBox3d(Eigen::Vector3d::Constant(-1e3),
-                                                                                         Eigen::Vector3d::Constant(1e3));
-            request.area.start = World(area.min());
-            request.area.end = World(area.max());
+            request.area = spec::AreaOfBox(surroundings.bin_inside.value_or(
+                Eigen::AlignedBox3d(Eigen::Vector3d::Constant(-1e3), Eigen::Vector3d::Constant(1e3))));
             const auto t0 = std::chrono::steady_clock::now();
             const spec::WorkRecognitionResultList list = detector.Recognize(request, {});
             const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
             times_ms[info.obj_id].push_back(1000 * seconds);
             grasp_ms[info.obj_id].push_back(detector.last_grasp_ms());
-            std::vector<datasets::OfferedGrasp> offered;
+            std::vector<evaluation::OfferedGrasp> offered;
             for (std::size_t k = 0; k < list.works.size(); ++k) {
               const Eigen::Isometry3d X_SO = spec::ToIsometry(list.works[k].pose);
               estimates.push_back({*list.works[k].confidence, X_SO});
@@ -199,7 +194,7 @@ int RunEval(const EvalArgs& args) {
             for (std::size_t g = 0; g < image.gt.size(); ++g) {
               truth.push_back({meshes.at(image.gt[g].obj_id), X_WS * image.gt[g].X_CO, static_cast<std::int32_t>(g)});
             }
-            truth.insert(truth.end(), scenery.begin(), scenery.end());
+            truth.insert(truth.end(), surroundings.objects.begin(), surroundings.objects.end());
             scorers[info.obj_id]->AddImage(truth, offered, gripper);
           } else {
             perception::DepthFrame frame;
@@ -226,11 +221,11 @@ int RunEval(const EvalArgs& args) {
                 args.dataset.c_str(), scene_ids.size(), args.top > 0 ? std::to_string(args.top).c_str() : "n_gt (>= 5)");
     std::printf("%-8s %6s %8s %8s %18s %7s %7s %7s %8s %8s\n", "object", "images", "top-1", "top-5", "recall",
                 "AR_MSSD", "AR_MSPD", "AR", "med ms", "max ms");
-    datasets::EvaluationSummary all;
+    evaluation::EvaluationSummary all;
     std::vector<double> all_times;
     double mssd_weighted = 0, mspd_weighted = 0;
     for (const auto& [id, evaluator] : evaluators) {
-      const datasets::EvaluationSummary s = evaluator->Summary();
+      const evaluation::EvaluationSummary s = evaluator->Summary();
       PrintRow(("obj " + std::to_string(id)).c_str(), s, times_ms[id]);
       all.images += s.images;
       all.top1_hits += s.top1_hits;
@@ -252,10 +247,10 @@ int RunEval(const EvalArgs& args) {
                   "(top-5), judged at the TRUE poses: contacts inside the friction cones (mu 0.5), the open "
                   "gripper clear of every other part and the bin%s\n",
                   gripper.name.c_str(), gripper.kind == grasp::GripperKind::kParallel ? "parallel" : "suction",
-                  bin_area ? "; detection cropped to the bin's inside" : "");
+                  surroundings.bin_inside ? "; detection cropped to the bin's inside" : "");
       std::printf("%-8s %6s %15s %18s %18s %8s %8s\n", "object", "images", "with a grasp", "top-1 success",
                   "top-5 success", "med ms", "grasp ms");
-      datasets::GraspSummary all_grasps;
+      evaluation::GraspSummary all_grasps;
       std::vector<double> all_grasp_ms;
       for (const auto& [id, scorer] : scorers) {
         PrintGraspRow(("obj " + std::to_string(id)).c_str(), scorer->summary(), times_ms[id], grasp_ms[id]);

@@ -14,13 +14,15 @@
 #include "datasets/visualize.h"
 #include "module/spec/error.h"
 #include "module/spec/json.h"
-#include "perception/geometry/depth_image.h"
-#include "perception/geometry/errors.h"
-#include "perception/geometry/point_cloud.h"
+#include "geometry/depth_image.h"
+#include "geometry/errors.h"
+#include "geometry/point_cloud.h"
 #include "grasp/gripper.h"
-#include "perception/work_detector.h"
-#include "perception/work_types.h"
+#include "subsystems/work_detector.h"
+#include "subsystems/work_types.h"
+#include "tools/bop_input.h"
 #include "tools/commands.h"
+#include "tools/verbosity.h"
 
 namespace binpick::tools {
 namespace {
@@ -33,6 +35,7 @@ struct DetectArgs {
   std::string cell;
   spec::WorkTypeId work_type = 1;
   std::string cloud;
+  std::string cloud_unit = "m";
   std::string bop;
   std::string split = "test";
   int scene = -1;
@@ -44,7 +47,7 @@ struct DetectArgs {
   bool json = false;
   std::string overlay;
   double timeout = 0;
-  std::string cache = perception::DefaultCacheDir();
+  std::string cache = subsystems::DefaultCacheDir();
   bool no_cache = false;
   bool grasps = false;
   std::string gripper;
@@ -52,10 +55,10 @@ struct DetectArgs {
 
 // What the command works on, whatever the input.
 struct Input {
-  perception::StampedDepthFrame frame;
+  sensor::StampedDepthFrame frame;
   std::string description;
   /// A BOP dataset's scenery (the bin), world frame, when it has DIR/scenery.json.
-  std::vector<perception::WorkDetectorOptions::Obstacle> obstacles;
+  std::vector<subsystems::WorkDetectorOptions::Obstacle> obstacles;
   /// And the bin's inside, up to the rim: the area when none is given.
   std::optional<Eigen::AlignedBox3d> bin_inside;
 };
@@ -64,7 +67,8 @@ Input ReadInput(const DetectArgs& args) {
   Input in;
   if (!args.cloud.empty()) {
     // In the sensor's frame (a PCD file's VIEWPOINT says where the sensor was).
-    const geometry::PointCloud cloud = geometry::InSensorFrame(geometry::ReadCloud(args.cloud));
+    const geometry::PointCloud cloud = geometry::InSensorFrame(
+        geometry::InMetres(geometry::ReadCloud(args.cloud), geometry::ParseLengthUnit(args.cloud_unit)));
     const geometry::DepthView view = geometry::DepthViewOfCloud(cloud);
     in.frame.depth = view.depth;
     in.frame.K = view.K;
@@ -78,15 +82,11 @@ Input ReadInput(const DetectArgs& args) {
   const datasets::BopScene scene = datasets::ReadBopScene(args.bop, args.split, args.scene);
   for (const auto& image : scene.images) {
     if (image.im_id != args.image) continue;
-    in.frame.depth = image.depth;
-    in.frame.K = image.K;
-    in.frame.X_WS = image.X_CW.inverse();
-    in.frame.projector_S = image.p_CProjector;
-    in.frame.stamp = std::chrono::system_clock::now();
+    in.frame = FrameOf(image);
     in.description = args.bop + " scene " + std::to_string(args.scene) + " image " + std::to_string(args.image);
-    if (const auto scenery = datasets::ReadBopScenery(args.bop)) {
-      for (const auto& o : datasets::SceneryObjects(*scenery)) in.obstacles.push_back({*o.mesh, o.X_WO});
-      in.bin_inside = datasets::BinWorkArea(*scenery);
+    if (const auto surroundings = ReadBopSurroundings(args.bop)) {
+      in.obstacles = surroundings->obstacles;
+      in.bin_inside = surroundings->bin_inside;
     }
     return in;
   }
@@ -94,38 +94,25 @@ Input ReadInput(const DetectArgs& args) {
                                               std::to_string(args.image));
 }
 
-perception::WorkTypeDatabase MakeDatabase(const DetectArgs& args) {
+subsystems::WorkTypeDatabase MakeDatabase(const DetectArgs& args, const cell::CellFile* file) {
   const std::string cache = args.no_cache ? std::string() : args.cache;
-  if (!args.cell.empty()) return perception::WorkTypeDatabase::FromCellFile(args.cell, cache);
-  perception::WorkTypeDatabase db(cache);
+  if (file != nullptr) return subsystems::WorkTypeDatabase::FromCell(*file, cache);
+  subsystems::WorkTypeDatabase db(cache);
   const geometry::LengthUnit unit = geometry::ParseLengthUnit(args.unit);
   const std::string ext = fs::path(args.model).extension().string();
   if (ext == ".pcd") {
-    db.Add(perception::MakeWorkTypeFromCloud(args.work_type, fs::path(args.model).stem().string(), args.model, unit));
+    db.Add(subsystems::MakeWorkTypeFromCloud(args.work_type, fs::path(args.model).stem().string(), args.model, unit));
   } else {
     // Detection does not use the symmetries (the pose model holds what it needs): skip finding them.
-    db.Add(perception::MakeWorkType(args.work_type, fs::path(args.model).stem().string(), args.model, unit, {}, false));
+    db.Add(subsystems::MakeWorkType(args.work_type, fs::path(args.model).stem().string(), args.model, unit, {}, false));
   }
   return db;
 }
 
-spec::WorldPosition World(const Eigen::Vector3d& p_m) {
-  spec::WorldPosition out;
-  static_cast<spec::Position&>(out) = spec::FromVector3(p_m);
-  return out;
-}
-
 spec::Area3D AreaOf(const std::vector<double>& a) {
-  spec::Area3D area;
-  if (a.empty()) {
-    // No area given: everything the sensor sees.
-    area.start = World(Eigen::Vector3d::Constant(-1e3));
-    area.end = World(Eigen::Vector3d::Constant(1e3));
-    return area;
-  }
-  area.start = World(Eigen::Vector3d(a[0], a[1], a[2]));
-  area.end = World(Eigen::Vector3d(a[3], a[4], a[5]));
-  return area;
+  // No area given: everything the sensor sees.
+  if (a.empty()) return spec::AreaOfBox({Eigen::Vector3d::Constant(-1e3), Eigen::Vector3d::Constant(1e3)});
+  return spec::AreaOfBox({Eigen::Vector3d(a[0], a[1], a[2]), Eigen::Vector3d(a[3], a[4], a[5])});
 }
 
 // "out/det.png" -> "out/det_graspability.png".
@@ -163,8 +150,11 @@ int RunDetect(const DetectArgs& args) {
     return kExitBadInput;
   }
   return ReportingErrors(me, [&] {
-    const perception::WorkTypeDatabase db = MakeDatabase(args);
-    const perception::WorkType& type = db.Get(args.work_type);
+    const std::optional<cell::CellFile> file =
+        args.cell.empty() ? std::nullopt : std::optional<cell::CellFile>(cell::CellFile::Read(args.cell));
+    const cell::CellFile* cell_file = file ? &*file : nullptr;
+    const subsystems::WorkTypeDatabase db = MakeDatabase(args, cell_file);
+    const subsystems::WorkType& type = db.Get(args.work_type);
     Input input = ReadInput(args);
     if (!args.projector.empty()) {
       input.frame.projector_S = Eigen::Vector3d(args.projector[0], args.projector[1], args.projector[2]);
@@ -173,18 +163,18 @@ int RunDetect(const DetectArgs& args) {
     (void)db.Estimator(type.id);
     const auto source_info = db.model_source(type.id);
     const double model_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_model).count();
-    perception::FixedDepthSource source(input.frame);
-    perception::WorkDetectorOptions options;
+    sensor::FixedDepthSource source(input.frame);
+    subsystems::WorkDetectorOptions options;
     options.max_results = args.top;
     options.min_confidence = args.min_confidence;
     if (args.grasps || !args.gripper.empty()) {
-      options.gripper = ChooseGripper(args.cell, args.gripper);
+      options.gripper = ChooseGripper(cell_file, args.gripper);
       options.obstacles = input.obstacles;
       // A cloud or a BOP image without the camera's pose: its frame is the world, and the
       // camera looks into the bin along its optical axis.
       if (input.frame.X_WS.isApprox(Eigen::Isometry3d::Identity())) options.into_bin_W = Eigen::Vector3d::UnitZ();
     }
-    perception::ModelBasedWorkDetector detector(db, source, options);
+    subsystems::ModelBasedWorkDetector detector(db, source, options);
     spec::WorkRecognitionRequest request;
     request.work_command_id = 1;
     request.work_type_id = type.id;
@@ -206,12 +196,18 @@ int RunDetect(const DetectArgs& args) {
       std::cout << spec::ToJsonText(results) << "\n";
     } else {
       const auto& st = detector.last_stats();
-      std::printf("%s\n", input.description.c_str());
-      std::printf("work type %llu (%s), model %s in %.2f s; detection %.0f ms (prepare %.0f, vote %.0f, "
-                  "refine %.0f; %zu scene points, %zu outline points, %zu clusters; %zu of %zu searched places given another pose)\n",
-                  static_cast<unsigned long long>(type.id), type.name.c_str(),
-                  source_info.from_cache ? "read from the cache" : "built", model_s, detect_ms, st.prepare_ms,
-                  st.vote_ms, st.refine_ms, st.scene_points, st.boundary_points, st.clusters, st.turned, st.turn_tests);
+      if (!Quiet()) {
+        std::printf("%s\n", input.description.c_str());
+        std::printf("work type %llu (%s), model %s in %.2f s; detection %.0f ms (prepare %.0f, vote %.0f, "
+                    "refine %.0f; %zu scene points, %zu outline points, %zu clusters; %zu of %zu searched places given another pose)\n",
+                    static_cast<unsigned long long>(type.id), type.name.c_str(),
+                    source_info.from_cache ? "read from the cache" : "built", model_s, detect_ms, st.prepare_ms,
+                    st.vote_ms, st.refine_ms, st.scene_points, st.boundary_points, st.clusters, st.turned, st.turn_tests);
+      }
+      if (Verbose()) {
+        std::printf("  %zu voting references, %zu pose hypotheses, %zu face starts; pose model %s\n", st.references,
+                    st.hypotheses, st.face_starts, source_info.path.empty() ? "not cached" : source_info.path.c_str());
+      }
       if (results.works.empty()) std::printf("no part found\n");
       for (std::size_t k = 0; k < results.works.size(); ++k) {
         const auto& w = results.works[k];
@@ -250,7 +246,10 @@ int RunDetect(const DetectArgs& args) {
       if (!args.json) std::printf("overlay: %s%s\n", args.overlay.c_str(), options.gripper ? " (labels: rank and graspability; white: the chosen grasp)" : "");
       if (options.gripper && !detector.last_map().score.empty()) {
         const std::string heat = HeatMapPath(args.overlay);
-        datasets::WriteGraspabilityHeatMap(heat, input.frame.depth, detector.last_map());
+        const grasp::GraspabilityMap& map = detector.last_map();
+        std::vector<datasets::ImageMark> marks;
+        for (const auto& c : map.candidates) marks.push_back({c.u, c.v, c.angle_rad});
+        datasets::WriteScoreHeatMap(heat, input.frame.depth, {map.width, map.height, map.scale, map.score}, marks);
         if (!args.json) std::printf("graspability map: %s\n", heat.c_str());
       }
     }
@@ -277,8 +276,10 @@ void AddDetectCommand(CLI::App& app) {
   cmd->add_option("--cell", args->cell, "instead of --model: a cell file with work types");
   cmd->add_option("--work-type", args->work_type, "work type id (with --cell; default 1)");
   cmd->add_option("--cloud", args->cloud,
-                  "input cloud (.pcd or .ply) in the sensor's optical frame, m; organised clouds "
-                  "(depth cameras) are used as depth images");
+                  "input cloud (.pcd or .ply) in the sensor's optical frame (a PCD file's VIEWPOINT, when it "
+                  "has one, says where the sensor was); organised clouds (depth cameras) are used as depth images");
+  cmd->add_option("--cloud-unit", args->cloud_unit, "length unit of the --cloud file: m or mm (default m)")
+      ->check(CLI::IsMember({"mm", "m"}));
   cmd->add_option("--bop", args->bop, "input: a BOP dataset root");
   cmd->add_option("--split", args->split, "BOP split (default test)");
   cmd->add_option("--scene", args->scene, "BOP scene id");

@@ -7,14 +7,14 @@
 
 #include "grasp/grasp_generation.h"
 #include "grasp/gripper.h"
-#include "perception/work_types.h"
+#include "subsystems/work_types.h"
 #include "tools/commands.h"
 
 namespace binpick::tools {
 
-grasp::Gripper ChooseGripper(const std::string& cell, const std::string& name) {
+grasp::Gripper ChooseGripper(const cell::CellFile* file, const std::string& name) {
   std::vector<grasp::Gripper> known;
-  if (!cell.empty()) known = grasp::GrippersFromCellFile(cell);
+  if (file != nullptr) known = file->grippers();
   if (known.empty()) {
     known.push_back({"parallel", grasp::GripperKind::kParallel, {}, {}});
     known.push_back({"suction", grasp::GripperKind::kSuction, {}, {}});
@@ -25,7 +25,7 @@ grasp::Gripper ChooseGripper(const std::string& cell, const std::string& name) {
     if (g.name == name) return g;
     names += (names.empty() ? "" : ", ") + g.name;
   }
-  throw spec::SpecError("--gripper", "no gripper \"" + name + "\"" + (cell.empty() ? "" : " in " + cell) +
+  throw spec::SpecError("--gripper", "no gripper \"" + name + "\"" + (file == nullptr ? "" : " in " + file->path()) +
                                          " (known: " + names + ")");
 }
 
@@ -43,16 +43,17 @@ int RunGrasps(const GraspsArgs& args) {
   const char* me = "binpick grasps";
   return ReportingErrors(me, [&] {
     args.params.Validate();
-    const std::vector<grasp::Gripper> all = grasp::GrippersFromCellFile(args.cell);
+    const cell::CellFile file = cell::CellFile::Read(args.cell);
+    const std::vector<grasp::Gripper>& all = file.grippers();
     if (all.empty()) throw spec::SpecError(args.cell + ": grippers", "the cell file has no grippers to generate grasps for");
     std::vector<grasp::Gripper> grippers;
-    for (const auto& name : args.grippers) grippers.push_back(ChooseGripper(args.cell, name));
+    for (const auto& name : args.grippers) grippers.push_back(ChooseGripper(&file, name));
     if (grippers.empty()) grippers = all;
-    const perception::WorkTypeDatabase db = perception::WorkTypeDatabase::FromCellFile(args.cell, "");
+    const subsystems::WorkTypeDatabase db = subsystems::WorkTypeDatabase::FromCell(file, "");
     std::vector<spec::WorkTypeId> ids = args.work_types.empty() ? db.ids() : args.work_types;
     for (spec::WorkTypeId id : ids) (void)db.Get(id);  // Unknown ids: an error before any work.
     for (spec::WorkTypeId id : ids) {
-      const perception::WorkType& type = db.Get(id);
+      const subsystems::WorkType& type = db.Get(id);
       if (type.mesh.triangles.empty()) {
         std::printf("work type %llu (%s): no mesh, skipped\n", static_cast<unsigned long long>(id), type.name.c_str());
         continue;
@@ -67,7 +68,7 @@ int RunGrasps(const GraspsArgs& args) {
                     type.name.c_str(), g.name.c_str(), grasps.size(), ms);
         if (!grasps.empty()) std::printf(", quality %.2f best, %.2f worst", grasps.front().quality, grasps.back().quality);
         std::printf("%s\n", grasps.empty() ? " (the part does not fit this gripper)" : "");
-        if (!args.dry_run) perception::WriteRegisteredGrasps(args.cell, id, g.name, grasps);
+        if (!args.dry_run) cell::WriteRegisteredGrasps(args.cell, id, g.name, grasps);
       }
     }
     if (!args.dry_run) std::printf("written to %s (work_types[].grasps)\n", args.cell.c_str());

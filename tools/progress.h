@@ -7,14 +7,17 @@
 
 #include <unistd.h>
 
+#include "tools/verbosity.h"
+
 namespace binpick::tools {
 
 // A one-line progress bar on stderr, redrawn in place on a terminal, one line per step when
-// stderr is a file or a pipe (CI logs).
+// stderr is a file or a pipe (CI logs); nothing with --quiet.
 class ProgressBar {
  public:
   explicit ProgressBar(std::string what) : what_(std::move(what)), tty_(isatty(2) != 0) {}
   void Update(int done, int total) {
+    if (Quiet()) return;
     const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
     const int width = 30;
     const int filled = total > 0 ? width * done / total : width;

@@ -9,8 +9,9 @@
 #include "datasets/visualize.h"
 #include "module/sim/sim_run.h"
 #include "module/spec/json.h"
-#include "perception/work_types.h"
+#include "subsystems/work_types.h"
 #include "tools/commands.h"
+#include "tools/verbosity.h"
 #include "tools/simulate_report.h"
 
 namespace binpick::tools {
@@ -32,7 +33,7 @@ struct SimulateArgs {
   std::string out;
   bool realtime = false;
   bool ideal = false;
-  std::string cache = perception::DefaultCacheDir();
+  std::string cache = subsystems::DefaultCacheDir();
   bool no_cache = false;
 };
 
@@ -77,18 +78,34 @@ int RunSimulate(const SimulateArgs& args) {
       config.sim.parts = args.parts;
       config.sim.realtime = args.realtime;
       config.sim.artefacts = !args.ideal;
-      std::fprintf(stderr, "bin %d/%d (seed %llu): settling %d parts, loading the pose model...\n", b + 1, args.bins,
-                   static_cast<unsigned long long>(config.sim.seed), args.parts);
+      if (!Quiet()) {
+        std::fprintf(stderr, "bin %d/%d (seed %llu): settling %d parts, loading the pose model...\n", b + 1, args.bins,
+                     static_cast<unsigned long long>(config.sim.seed), args.parts);
+      }
       sim::SimulatedRun run(config);
-      std::fprintf(stderr, "bin %d/%d: work type %llu, gripper %s\n", b + 1, args.bins, static_cast<unsigned long long>(run.work_type()),
-                   run.gripper().c_str());
+      if (!Quiet()) {
+        std::fprintf(stderr, "bin %d/%d: work type %llu, gripper %s\n", b + 1, args.bins,
+                     static_cast<unsigned long long>(run.work_type()), run.gripper().c_str());
+      }
       if (!events.is_null()) run.ScheduleEvents(events, args.events);
       run.OnResult([&](const module::PickReport& r, double compute_ms) {
+        if (Quiet()) return;
         std::printf("t=%7.2f s  command %llu pick %llu: %s", r.finished_s, static_cast<unsigned long long>(r.result.work_command_id),
                     static_cast<unsigned long long>(r.result.pickup_number), r.result.result ? "ok" : "FAILED");
         std::printf("  (cycle %.2f s, compute %.0f ms)", r.finished_s - r.started_s, compute_ms);
         if (!r.result.result) std::printf("  %s", r.failure.c_str());
-        std::printf("\n  %s\n", spec::ToJsonText(r.result).c_str());
+        std::printf("\n");
+        if (Verbose()) {
+          std::printf("  recognition %.0f ms, discharge %.0f ms, planning %.0f ms (wall, with the simulation's rendering); "
+                      "%d candidates, %d tried\n",
+                      r.recognition_ms, r.discharge_ms, r.planning_ms, r.candidates, r.tried);
+          if (!r.stage_s.empty()) {
+            std::printf("  stages:");
+            for (const auto& [stage, seconds] : r.stage_s) std::printf(" %s %.2f s", stage.c_str(), seconds);
+            std::printf("\n");
+          }
+        }
+        std::printf("  %s\n", spec::ToJsonText(r.result).c_str());
         std::fflush(stdout);
       });
       const spec::WorkCommandList list = commands ? *commands : run.DefaultCommands();

@@ -9,7 +9,7 @@
 
 #include "datasets/visualize.h"
 #include "module/spec/crs.h"
-#include "perception/geometry/errors.h"
+#include "geometry/errors.h"
 
 namespace binpick::tools {
 namespace {
@@ -159,13 +159,13 @@ BinReport WriteRunFolder(const std::string& dir_text, const sim::SimulatedRun& r
     Open(dir / "summary.json") << j.dump(2) << "\n";
   }
   // Each pick's recognition frame with the part it went for.
-  const std::vector<perception::StampedDepthFrame> frames = run.recognition_frames();
+  const std::vector<sensor::StampedDepthFrame> frames = run.recognition_frames();
   std::vector<std::string> images(picks.size());
   std::size_t frame = 0;
   for (std::size_t i = 0; i < picks.size(); ++i) {
     if (picks[i].recognition_ms <= 0) continue;  // Failed before recognising.
     if (frame >= frames.size()) break;
-    const perception::StampedDepthFrame& f = frames[frame++];
+    const sensor::StampedDepthFrame& f = frames[frame++];
     std::vector<datasets::OverlayItem> items;
     if (picks[i].X_WO) items.push_back({f.X_WS.inverse() * *picks[i].X_WO, picks[i].result.result ? "picked" : "failed", {}});
     char name[32];

@@ -42,7 +42,7 @@
 
 #include "module/core/drivers.h"
 #include "module/spec/interfaces.h"
-#include "perception/geometry/mesh.h"
+#include "geometry/mesh.h"
 #include "planning/cell.h"
 #include "planning/joint_planner.h"
 #include "planning/time_parameterization.h"

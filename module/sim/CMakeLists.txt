@@ -2,4 +2,4 @@
 # scripted events and the independent collision checker.
 binpick_library(NAME sim
   SOURCES sim_cell.cpp collision_audit.cpp sim_run.cpp
-  PUBLIC_DEPS binpick::module binpick::datasets binpick::perception binpick::planning)
+  PUBLIC_DEPS binpick::module binpick::datasets binpick::evaluation binpick::subsystems binpick::planning)

@@ -7,7 +7,7 @@
 #include <map>
 
 #include "datasets/scenes.h"
-#include "perception/geometry/mesh.h"
+#include "geometry/mesh.h"
 
 namespace binpick::sim {
 

@@ -16,7 +16,7 @@
 
 #include "datasets/person.h"
 #include "grasp/gripper.h"
-#include "perception/geometry/mesh.h"
+#include "geometry/mesh.h"
 #include "planning/robot_model.h"
 
 namespace binpick::sim {

@@ -9,7 +9,7 @@
 #include <stdexcept>
 #include <thread>
 
-#include "datasets/grasp_evaluation.h"
+#include "evaluation/grasp_evaluation.h"
 #include "datasets/scenes.h"
 #include "grasp/grasp_generation.h"
 #include "module/sim/collision_audit.h"
@@ -41,13 +41,6 @@ namespace {
 
 using datasets::SceneObject;
 
-spec::WorldPosition World(const Eigen::Vector3d& p) {
-  spec::WorldPosition out;
-  static_cast<spec::Position&>(out) = spec::FromVector3(p);
-  return out;
-}
-
-spec::Area3D AreaOf(const Eigen::AlignedBox3d& box) { return {World(box.min()), World(box.max())}; }
 
 // A camera looking straight down from `p_W` (image x along world x, image y along world -y).
 datasets::Camera LookingDown(datasets::Camera camera, const Eigen::Vector3d& p_W) {
@@ -103,12 +96,12 @@ struct SimCell::Impl {
     return options.artefacts ? datasets::SensorArtefacts::Typical(options.seed * 1000003 + n) : datasets::SensorArtefacts{};
   }
   std::uint64_t frames = 0;
-  std::unique_ptr<perception::IntrusionDetector> intrusion;
-  std::unique_ptr<perception::WsRecognizer> ws;
+  std::unique_ptr<subsystems::IntrusionDetector> intrusion;
+  std::unique_ptr<subsystems::WsRecognizer> ws;
   std::vector<datasets::SensorFrame> static_area_frames;
   std::size_t static_index = 0;
   double next_area = 0, next_ws = 0, surroundings_off = std::numeric_limits<double>::infinity();
-  perception::StampedDepthFrame last_bin;
+  sensor::StampedDepthFrame last_bin;
   double bin_capture_ms = 0, tray_capture_ms = 0;  // The last captures' simulation (physics, rendering), wall.
 
   // Events.
@@ -188,11 +181,11 @@ struct SimCell::Impl {
     audit_dirty = false;
   }
 
-  perception::StampedDepthFrame Render(const datasets::Camera& cam, const std::vector<SceneObject>& scene) {
+  sensor::StampedDepthFrame Render(const datasets::Camera& cam, const std::vector<SceneObject>& scene) {
     const datasets::DepthSensor sensor(scene);
     datasets::SensorFrame frame;
     sensor.Render(cam, Artefacts(++frames), frame, {false, false});
-    perception::StampedDepthFrame out;
+    sensor::StampedDepthFrame out;
     out.depth = std::move(frame.depth);
     out.K = cam.K;
     out.X_WS = cam.X_WS;
@@ -207,7 +200,7 @@ struct SimCell::Impl {
     return scene;
   }
 
-  perception::StampedDepthFrame CaptureBin() {
+  sensor::StampedDepthFrame CaptureBin() {
     const auto w0 = std::chrono::steady_clock::now();
     std::lock_guard<std::mutex> lock(mutex);
     if (bin_dirty) {
@@ -221,7 +214,7 @@ struct SimCell::Impl {
     return last_bin;
   }
 
-  perception::StampedDepthFrame CaptureTray() {
+  sensor::StampedDepthFrame CaptureTray() {
     const auto w0 = std::chrono::steady_clock::now();
     std::lock_guard<std::mutex> lock(mutex);
     SettleReleased();
@@ -229,7 +222,7 @@ struct SimCell::Impl {
     for (auto& o : PartsAt(PartPlace::kTray)) scene.push_back(o);
     for (auto& o : PartsAt(PartPlace::kOutside)) scene.push_back(o);
     for (const auto& [c, s] : obstacles) scene.push_back({std::make_shared<geometry::TriangleMesh>(datasets::BoxMesh(s)), Eigen::Isometry3d(Eigen::Translation3d(c)), -5});
-    perception::StampedDepthFrame frame = Render(tray_cam, scene);
+    sensor::StampedDepthFrame frame = Render(tray_cam, scene);
     tray_capture_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - w0).count();
     return frame;
   }
@@ -285,16 +278,16 @@ SimCell::Impl::Impl(planning::PlanningCell c, geometry::TriangleMesh m, SimOptio
   ws_cam.far_m = 2.5;
   area_cam = LookingDown(datasets::CameraPreset("vga"), Eigen::Vector3d(1.3, -0.2, options.floor_z_m + 3.0));
   area_cam.far_m = 3.5;
-  intrusion = std::make_unique<perception::IntrusionDetector>(perception::FixedSensor{"area_camera", area_cam.K, area_cam.X_WS});
-  perception::WsRecognizerOptions wo;
+  intrusion = std::make_unique<subsystems::IntrusionDetector>(sensor::FixedSensor{"area_camera", area_cam.K, area_cam.X_WS});
+  subsystems::WsRecognizerOptions wo;
   wo.map.resolution_m = 0.01;
   wo.max_point_infos = 20000;
   const double top = cell.table.center.z() + cell.table.size.z() / 2;
   Eigen::AlignedBox3d over(Eigen::Vector3d(cell.table.center.x() - cell.table.size.x() / 2, cell.table.center.y() - cell.table.size.y() / 2, top + 0.015),
                            Eigen::Vector3d(cell.table.center.x() + cell.table.size.x() / 2, cell.table.center.y() + cell.table.size.y() / 2, top + 1.2));
-  wo.areas = {AreaOf(over)};
+  wo.areas = {spec::AreaOfBox(over)};
   wo.points_in_areas_only = true;
-  ws = std::make_unique<perception::WsRecognizer>(std::vector<perception::FixedSensor>{{"ws_camera", ws_cam.K, ws_cam.X_WS}}, wo);
+  ws = std::make_unique<subsystems::WsRecognizer>(std::vector<sensor::FixedSensor>{{"ws_camera", ws_cam.K, ws_cam.X_WS}}, wo);
   // The area camera learns the empty scene before anything starts.
   {
     const datasets::DepthSensor sensor(AreaScene());
@@ -330,10 +323,10 @@ void SimCell::Impl::Grasp() {
   }
   std::sort(near.begin(), near.end());
   if (near.empty()) return;
-  const datasets::GraspEvaluator evaluator(objects);
+  const evaluation::GraspEvaluator evaluator(objects);
   for (std::size_t n = 0; n < near.size() && n < 3; ++n) {
     const std::size_t k = near[n].second;
-    const datasets::GraspOutcome outcome =
+    const evaluation::GraspOutcome outcome =
         cell.gripper.kind == grasp::GripperKind::kParallel
             ? evaluator.Parallel(k, X_WG, opening, cell.gripper.parallel, 0.5, 0.0)
             : evaluator.Suction(k, X_WG, cell.gripper.suction);
@@ -576,10 +569,10 @@ class SimGripper final : public module::GripperDriver {
   SimCell::Impl& s_;
 };
 
-class SimCamera final : public perception::DepthSource {
+class SimCamera final : public sensor::DepthSource {
  public:
   SimCamera(SimCell::Impl& impl, bool bin) : s_(impl), bin_(bin) {}
-  perception::StampedDepthFrame Capture(const spec::StopCondition&) override { return bin_ ? s_.CaptureBin() : s_.CaptureTray(); }
+  sensor::StampedDepthFrame Capture(const spec::StopCondition&) override { return bin_ ? s_.CaptureBin() : s_.CaptureTray(); }
 
  private:
   SimCell::Impl& s_;
@@ -622,10 +615,10 @@ void SimCell::Sleep(double seconds) {
 
 module::RobotDriver& SimCell::robot() { return drivers_->robot; }
 module::GripperDriver& SimCell::gripper() { return drivers_->gripper; }
-perception::DepthSource& SimCell::bin_camera() { return drivers_->bin; }
-perception::DepthSource& SimCell::tray_camera() { return drivers_->tray; }
-perception::IntrusionDetector& SimCell::surroundings() { return *impl_->intrusion; }
-perception::WsRecognizer& SimCell::ws() { return *impl_->ws; }
+sensor::DepthSource& SimCell::bin_camera() { return drivers_->bin; }
+sensor::DepthSource& SimCell::tray_camera() { return drivers_->tray; }
+subsystems::IntrusionDetector& SimCell::surroundings() { return *impl_->intrusion; }
+subsystems::WsRecognizer& SimCell::ws() { return *impl_->ws; }
 const Eigen::Isometry3d& SimCell::X_W_bin_camera() const { return impl_->bin_cam.X_WS; }
 const Eigen::Isometry3d& SimCell::X_W_tray_camera() const { return impl_->tray_cam.X_WS; }
 const Eigen::Isometry3d& SimCell::X_W_ws_camera() const { return impl_->ws_cam.X_WS; }
@@ -635,13 +628,13 @@ const geometry::TriangleMesh& SimCell::part() const { return *impl_->part; }
 spec::AreaSettingList SimCell::MonitoringAreas() const {
   const double table_front = impl_->cell.table.center.x() + impl_->cell.table.size.x() / 2;
   spec::AreaSettingList list;
-  list.settings.push_back({AreaOf(FloorZone(table_front + 0.1, table_front + 0.9, impl_->options.floor_z_m)), spec::AreaCategory::kNonCollaborative});
-  list.settings.push_back({AreaOf(FloorZone(table_front + 0.9, table_front + 1.9, impl_->options.floor_z_m)), spec::AreaCategory::kCollaborative});
+  list.settings.push_back({spec::AreaOfBox(FloorZone(table_front + 0.1, table_front + 0.9, impl_->options.floor_z_m)), spec::AreaCategory::kNonCollaborative});
+  list.settings.push_back({spec::AreaOfBox(FloorZone(table_front + 0.9, table_front + 1.9, impl_->options.floor_z_m)), spec::AreaCategory::kCollaborative});
   return list;
 }
 
-spec::Area3D SimCell::BinArea() const { return AreaOf(impl_->cell.bin.Inner()); }
-spec::Area3D SimCell::TrayArea() const { return AreaOf(impl_->cell.tray.Inner()); }
+spec::Area3D SimCell::BinArea() const { return spec::AreaOfBox(impl_->cell.bin.Inner()); }
+spec::Area3D SimCell::TrayArea() const { return spec::AreaOfBox(impl_->cell.tray.Inner()); }
 
 void SimCell::At(double t, std::function<void()> action) {
   std::lock_guard<std::mutex> lock(impl_->events_mutex);
@@ -688,7 +681,7 @@ const std::vector<SimSample>& SimCell::samples() const { return impl_->samples; 
 const std::vector<SimCollision>& SimCell::collisions() const { return impl_->collisions; }
 const std::vector<SimPersonFrame>& SimCell::person_frames() const { return impl_->person_frames; }
 int SimCell::dropped_outside() const { return impl_->dropped; }
-perception::StampedDepthFrame SimCell::last_bin_frame() const {
+sensor::StampedDepthFrame SimCell::last_bin_frame() const {
   std::lock_guard<std::mutex> lock(impl_->mutex);
   return impl_->last_bin;
 }

@@ -13,7 +13,7 @@
 /// clock to catch up.
 ///
 /// The truth: a grasp holds only if the gripper at the robot's actual TCP pose holds the part
-/// at its true pose (datasets::GraspEvaluator); the held part moves with the flange; a released
+/// at its true pose (evaluation::GraspEvaluator); the held part moves with the flange; a released
 /// part falls and settles (Bullet) among the tray's parts; when a part has left the bin the rest
 /// of the pile settles again before the next frame of the bin camera.
 ///
@@ -35,10 +35,10 @@
 #include "datasets/person.h"
 #include "module/core/drivers.h"
 #include "module/spec/types.h"
-#include "perception/discharge_detection.h"
-#include "perception/surroundings_recognition.h"
-#include "perception/work_detector.h"
-#include "perception/ws_recognition.h"
+#include "subsystems/discharge_detection.h"
+#include "subsystems/surroundings_recognition.h"
+#include "subsystems/work_detector.h"
+#include "subsystems/ws_recognition.h"
 #include "planning/cell.h"
 
 namespace binpick::sim {
@@ -104,10 +104,10 @@ class SimCell final : public module::Clock {
   // The drivers and sensors the composition root hands to the module and subsystems.
   [[nodiscard]] module::RobotDriver& robot();
   [[nodiscard]] module::GripperDriver& gripper();
-  [[nodiscard]] perception::DepthSource& bin_camera();
-  [[nodiscard]] perception::DepthSource& tray_camera();
-  [[nodiscard]] perception::IntrusionDetector& surroundings();
-  [[nodiscard]] perception::WsRecognizer& ws();
+  [[nodiscard]] sensor::DepthSource& bin_camera();
+  [[nodiscard]] sensor::DepthSource& tray_camera();
+  [[nodiscard]] subsystems::IntrusionDetector& surroundings();
+  [[nodiscard]] subsystems::WsRecognizer& ws();
   [[nodiscard]] const Eigen::Isometry3d& X_W_bin_camera() const;
   [[nodiscard]] const Eigen::Isometry3d& X_W_tray_camera() const;
   [[nodiscard]] const Eigen::Isometry3d& X_W_ws_camera() const;
@@ -145,7 +145,7 @@ class SimCell final : public module::Clock {
   /// Parts released outside the tray so far.
   [[nodiscard]] int dropped_outside() const;
   /// The last frame the bin camera captured (for overlays).
-  [[nodiscard]] perception::StampedDepthFrame last_bin_frame() const;
+  [[nodiscard]] sensor::StampedDepthFrame last_bin_frame() const;
   /// Wall seconds spent simulating (stepping, rendering, physics, checking).
   [[nodiscard]] double sim_wall_s() const;
   /// Wall milliseconds the last bin (tray) camera capture spent simulating: the pile settling

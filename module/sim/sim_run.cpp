@@ -11,13 +11,14 @@
 #include "datasets/scenes.h"
 #include "grasp/grasp_check.h"
 #include "grasp/grasp_generation.h"
+#include "cell/cell_file.h"
 #include "module/spec/crs.h"
 #include "module/spec/error.h"
 #include "module/spec/json.h"
 #include "module/spec/validation.h"
-#include "perception/discharge_detection.h"
-#include "perception/work_detector.h"
-#include "perception/work_types.h"
+#include "subsystems/discharge_detection.h"
+#include "subsystems/work_detector.h"
+#include "subsystems/work_types.h"
 
 namespace binpick::sim {
 
@@ -45,7 +46,7 @@ class MessageLog {
 
 class LoggingDetector final : public spec::WorkDetector {
  public:
-  LoggingDetector(spec::WorkDetector& inner, MessageLog& log, SimCell& cell, std::vector<perception::StampedDepthFrame>& frames,
+  LoggingDetector(spec::WorkDetector& inner, MessageLog& log, SimCell& cell, std::vector<sensor::StampedDepthFrame>& frames,
                   std::mutex& mutex, double& capture_ms)
       : inner_(inner), log_(log), cell_(cell), frames_(frames), mutex_(mutex), capture_ms_(capture_ms) {}
   spec::WorkRecognitionResultList Recognize(const spec::WorkRecognitionRequest& request, const spec::StopCondition& stop) override {
@@ -62,7 +63,7 @@ class LoggingDetector final : public spec::WorkDetector {
   spec::WorkDetector& inner_;
   MessageLog& log_;
   SimCell& cell_;
-  std::vector<perception::StampedDepthFrame>& frames_;
+  std::vector<sensor::StampedDepthFrame>& frames_;
   std::mutex& mutex_;
   double& capture_ms_;  // Guarded by mutex_.
 };
@@ -143,21 +144,21 @@ class LoggingWs final : public spec::WsRecognizer {
 
 struct SimulatedRun::Impl : spec::ModuleListener {
   SimRunConfig config;
-  perception::WorkTypeDatabase db;
+  subsystems::WorkTypeDatabase db;
   spec::WorkTypeId type_id = 0;
   std::unique_ptr<SimCell> cell;
   std::unique_ptr<MessageLog> log;
-  std::unique_ptr<perception::ModelBasedWorkDetector> detector;
+  std::unique_ptr<subsystems::ModelBasedWorkDetector> detector;
   std::unique_ptr<spec::WorkDetector> wrapped;
   std::unique_ptr<LoggingDetector> logged_detector;
-  std::unique_ptr<perception::HeightMapDischargeDetector> discharge;
+  std::unique_ptr<subsystems::HeightMapDischargeDetector> discharge;
   std::unique_ptr<LoggingDischarge> logged_discharge;
   std::unique_ptr<LoggingSurroundings> logged_surroundings;
   std::unique_ptr<LoggingWs> logged_ws;
   std::unique_ptr<module::Module> module;
   spec::Subscription listening;
   std::mutex mutex;
-  std::vector<perception::StampedDepthFrame> frames;
+  std::vector<sensor::StampedDepthFrame> frames;
   std::function<void(const module::PickReport&, double)> on_result;
   std::vector<double> compute;         // Per pick, in order.
   double pending_bin_ms = 0, pending_tray_ms = 0;  // The captures of the attempt under way.
@@ -208,24 +209,25 @@ SimulatedRun::SimulatedRun(SimRunConfig config) : impl_(std::make_unique<Impl>()
   const SimRunConfig& c = s.config;
   if (c.cell_file.empty()) throw spec::SpecError("cell_file", "a cell file is needed (the robot, gripper, bin and tray)");
   if (c.detector_results < 1) throw spec::SpecError("detector_results", "must be at least 1");
-  planning::PlanningCell pc = planning::PlanningCellFromFile(c.cell_file);
+  const cell::CellFile file = cell::CellFile::Read(c.cell_file);
+  planning::PlanningCell pc = file.planning_cell();
   // The work type: the cell's, or any mesh.
   if (c.part_mesh.empty()) {
-    s.db = perception::WorkTypeDatabase::FromCellFile(c.cell_file, c.cache_dir);
+    s.db = subsystems::WorkTypeDatabase::FromCell(file, c.cache_dir);
     s.type_id = c.work_type != 0 ? c.work_type : s.db.ids().front();
     (void)s.db.Get(s.type_id);  // Unknown ids: a clear error before anything is built.
   } else {
-    s.db = perception::WorkTypeDatabase(c.cache_dir);
+    s.db = subsystems::WorkTypeDatabase(c.cache_dir);
     s.type_id = c.work_type != 0 ? c.work_type : 1;
-    s.db.Add(perception::MakeWorkType(s.type_id, c.part_mesh, c.part_mesh, c.unit));
+    s.db.Add(subsystems::MakeWorkType(s.type_id, c.part_mesh, c.part_mesh, c.unit));
   }
-  perception::WorkType type = s.db.Get(s.type_id);
+  subsystems::WorkType type = s.db.Get(s.type_id);
   // The gripper: --gripper, else the work type's, else the robot's.
   const std::string gripper = !c.gripper.empty() ? c.gripper : type.gripper;
   if (!gripper.empty()) {
     bool found = false;
     std::string names;
-    for (const auto& g : grasp::GrippersFromCellFile(c.cell_file)) {
+    for (const auto& g : file.grippers()) {
       names += (names.empty() ? "" : ", ") + g.name;
       if (g.name == gripper) {
         pc.gripper = g;
@@ -243,16 +245,16 @@ SimulatedRun::SimulatedRun(SimRunConfig config) : impl_(std::make_unique<Impl>()
   } else {
     grasps = pc.gripper.kind == grasp::GripperKind::kParallel ? grasp::GenerateGrasps(type.mesh, pc.gripper.parallel)
                                                               : grasp::GenerateGrasps(type.mesh, pc.gripper.suction);
-    perception::WorkType with = type;
+    subsystems::WorkType with = type;
     with.grasps[pc.gripper.name] = grasps;
-    perception::WorkTypeDatabase db2(c.cache_dir);
+    subsystems::WorkTypeDatabase db2(c.cache_dir);
     for (spec::WorkTypeId id : s.db.ids()) db2.Add(id == s.type_id ? with : s.db.Get(id));
     s.db = std::move(db2);
   }
   s.cell = std::make_unique<SimCell>(pc, type.mesh, c.sim);
   s.log = std::make_unique<MessageLog>(*s.cell);
   // Work detection on the bin camera: the bin's walls and floor are obstacles for the grasps.
-  perception::WorkDetectorOptions wo;
+  subsystems::WorkDetectorOptions wo;
   wo.gripper = pc.gripper;
   wo.max_results = c.detector_results;
   for (const auto& b : pc.AllBoxes()) {
@@ -260,7 +262,7 @@ SimulatedRun::SimulatedRun(SimRunConfig config) : impl_(std::make_unique<Impl>()
       wo.obstacles.push_back({datasets::BoxMesh(b.size), Eigen::Isometry3d(Eigen::Translation3d(b.center))});
     }
   }
-  s.detector = std::make_unique<perception::ModelBasedWorkDetector>(s.db, s.cell->bin_camera(), wo);
+  s.detector = std::make_unique<subsystems::ModelBasedWorkDetector>(s.db, s.cell->bin_camera(), wo);
   spec::WorkDetector* detector = s.detector.get();
   if (c.wrap_detector) {
     s.wrapped = c.wrap_detector(*s.detector);
@@ -270,15 +272,15 @@ SimulatedRun::SimulatedRun(SimRunConfig config) : impl_(std::make_unique<Impl>()
   // Discharge detection on the tray camera. The module says how big the held part is as it will
   // set it down; a request without that gets the part's footprint in any orientation (a square
   // of its diameter).
-  perception::PartFootprint footprint = perception::PartFootprint::OfMesh(type.mesh);
+  subsystems::PartFootprint footprint = subsystems::PartFootprint::OfMesh(type.mesh);
   const double d = type.mesh.Diameter();
   footprint.size_m = Eigen::Vector2d(d, d);
   footprint.origin_offset_m = Eigen::Vector3d::Zero();
-  perception::DischargeOptions dopt;
+  subsystems::DischargeOptions dopt;
   // Room around the footprint for the planner's padding of the held part (5 mm) and the drop.
   dopt.clearance_m = 0.008;
   if (c.sim.artefacts) dopt.projector_S = datasets::CameraPreset("vga").p_SProjector;
-  s.discharge = std::make_unique<perception::HeightMapDischargeDetector>(&s.cell->tray_camera(), footprint, dopt);
+  s.discharge = std::make_unique<subsystems::HeightMapDischargeDetector>(&s.cell->tray_camera(), footprint, dopt);
   s.logged_discharge = std::make_unique<LoggingDischarge>(*s.discharge, *s.log, *s.cell, s.mutex, s.pending_tray_ms);
   s.logged_surroundings = std::make_unique<LoggingSurroundings>(s.cell->surroundings(), *s.log);
   s.logged_ws = std::make_unique<LoggingWs>(s.cell->ws(), *s.log);
@@ -443,7 +445,7 @@ void SimulatedRun::OnResult(std::function<void(const module::PickReport&, double
 std::vector<LoggedMessage> SimulatedRun::messages() const { return impl_->log->All(); }
 std::vector<module::PickReport> SimulatedRun::picks() const { return impl_->module->picks(); }
 
-std::vector<perception::StampedDepthFrame> SimulatedRun::recognition_frames() const {
+std::vector<sensor::StampedDepthFrame> SimulatedRun::recognition_frames() const {
   std::lock_guard<std::mutex> lock(impl_->mutex);
   return impl_->frames;
 }

@@ -20,7 +20,7 @@
 
 #include "module/core/manipulation_module.h"
 #include "module/sim/sim_cell.h"
-#include "perception/geometry/errors.h"
+#include "geometry/errors.h"
 
 namespace binpick::sim {
 
@@ -111,7 +111,7 @@ class SimulatedRun {
   [[nodiscard]] std::vector<module::PickReport> picks() const;
   [[nodiscard]] RunSummary Summary() const;
   /// The bin camera's frame of each pick's recognition (by pick index), for overlays.
-  [[nodiscard]] std::vector<perception::StampedDepthFrame> recognition_frames() const;
+  [[nodiscard]] std::vector<sensor::StampedDepthFrame> recognition_frames() const;
   [[nodiscard]] const geometry::TriangleMesh& part() const;
 
  private:

@@ -254,6 +254,10 @@ Eigen::Vector3d ToVector3(const Position& position) {
   return Eigen::Vector3d(p[0], p[1], p[2]) * layout.metres_per_unit;
 }
 
+Area3D AreaOfBox(const Eigen::AlignedBox3d& box_m, CrsId id) {
+  return {FromVector3As<WorldPosition>(box_m.min(), id), FromVector3As<WorldPosition>(box_m.max(), id)};
+}
+
 Position FromVector3(const Eigen::Vector3d& p_m, CrsId id) {
   const CrsLayout& layout = PositionLayout(id);
   if (!p_m.allFinite()) {

@@ -30,6 +30,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Geometry>
@@ -99,6 +100,25 @@ Eigen::Vector3d ToVector3(const Position& position);
 /// or a non-finite input.
 Position FromVector3(const Eigen::Vector3d& p_m, CrsId id = crs::kDefaultPosition);
 
+/// `base` as the derived spec type P that adds nothing to it (WorldPosition from a Position,
+/// SensorPose from a Pose, ...).
+template <class P, class Base>
+P As(Base base) {
+  P out;
+  static_cast<Base&>(out) = std::move(base);
+  return out;
+}
+
+/// FromVector3 for a derived position type: `FromVector3As<WorldPosition>(p_W, id)`.
+template <class P>
+P FromVector3As(const Eigen::Vector3d& p_m, CrsId id = crs::kDefaultPosition) {
+  return As<P>(FromVector3(p_m, id));
+}
+
+/// A box (metres, corners min and max) as the spec's Area3D, its corners written in layout `id`.
+/// Throws SpecError for a non-finite corner.
+Area3D AreaOfBox(const Eigen::AlignedBox3d& box_m, CrsId id = crs::kDefaultPosition);
+
 /// A pose as a canonical isometry (metres). Throws SpecError when the crsId is unknown or not
 /// for poses, a length does not fit, a number is not finite, or the orientation is not a
 /// rotation (see the file comment for the tolerances).
@@ -111,9 +131,7 @@ Pose FromIsometry(const Eigen::Isometry3d& X, CrsId id = crs::kDefaultPose);
 /// FromIsometry for a derived pose type: `FromIsometryAs<SensorPose>(X_SO, id)`.
 template <class P>
 P FromIsometryAs(const Eigen::Isometry3d& X, CrsId id = crs::kDefaultPose) {
-  P out;
-  static_cast<Pose&>(out) = FromIsometry(X, id);
-  return out;
+  return As<P>(FromIsometry(X, id));
 }
 
 /// Checks `position` against its layout; appends issues under `path` instead of throwing.

@@ -11,7 +11,7 @@
 
 #include <Eigen/Geometry>
 
-#include "perception/geometry/depth_image.h"
+#include "geometry/depth_image.h"
 #include "perception/internal/spatial_hash.h"
 #include "perception/pose_estimation.h"
 

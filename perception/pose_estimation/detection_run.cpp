@@ -6,7 +6,7 @@
 #include <limits>
 #include <numeric>
 
-#include "perception/geometry/parallel.h"
+#include "geometry/parallel.h"
 
 namespace binpick::perception::internal {
 

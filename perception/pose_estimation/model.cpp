@@ -10,7 +10,7 @@
 #include <limits>
 #include <vector>
 
-#include "perception/geometry/errors.h"
+#include "geometry/errors.h"
 #include "perception/internal/pose_estimator.h"
 #include "perception/symmetry.h"
 

@@ -11,7 +11,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "perception/geometry/parallel.h"
+#include "geometry/parallel.h"
 #include "perception/pose_estimation/detection_run.h"
 
 namespace binpick::perception::internal {

@@ -7,8 +7,8 @@
 
 #include <Eigen/Eigenvalues>
 
-#include "perception/geometry/errors.h"
-#include "perception/geometry/parallel.h"
+#include "geometry/errors.h"
+#include "geometry/parallel.h"
 #include "perception/internal/pose_estimator.h"
 
 namespace binpick::perception {

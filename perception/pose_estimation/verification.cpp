@@ -3,7 +3,7 @@
 #include <limits>
 #include <vector>
 
-#include "perception/geometry/errors.h"
+#include "geometry/errors.h"
 #include "perception/internal/pose_estimator.h"
 
 namespace binpick::perception {

@@ -6,7 +6,7 @@
 #include <mutex>
 #include <numeric>
 
-#include "perception/geometry/parallel.h"
+#include "geometry/parallel.h"
 #include "perception/pose_estimation/detection_run.h"
 
 namespace binpick::perception::internal {

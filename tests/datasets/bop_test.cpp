@@ -7,7 +7,7 @@
 #include <sstream>
 
 #include "datasets/generate.h"
-#include "perception/geometry/errors.h"
+#include "geometry/errors.h"
 
 namespace binpick::datasets {
 namespace {

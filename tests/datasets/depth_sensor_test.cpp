@@ -6,8 +6,8 @@
 
 #include "datasets/generate.h"
 #include "datasets/scenes.h"
-#include "perception/geometry/errors.h"
-#include "perception/geometry/parallel.h"
+#include "geometry/errors.h"
+#include "geometry/parallel.h"
 
 namespace binpick::datasets {
 namespace {

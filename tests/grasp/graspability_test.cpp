@@ -7,7 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "module/spec/error.h"
-#include "perception/geometry/parallel.h"
+#include "geometry/parallel.h"
 #include "tests/grasp/test_meshes.h"
 
 namespace binpick::grasp {

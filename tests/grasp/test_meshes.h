@@ -3,8 +3,8 @@
 
 #include <cmath>
 
-#include "perception/geometry/depth_image.h"
-#include "perception/geometry/mesh.h"
+#include "geometry/depth_image.h"
+#include "geometry/mesh.h"
 
 namespace binpick::grasp::test {
 

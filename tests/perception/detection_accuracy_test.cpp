@@ -14,7 +14,7 @@
 
 #include <algorithm>
 
-#include "datasets/evaluation.h"
+#include "evaluation/evaluation.h"
 #include "datasets/generate.h"
 #include "perception/pose_estimation.h"
 #include "perception/symmetry.h"
@@ -24,7 +24,7 @@ namespace {
 
 constexpr int kBinsPerPart = 4;
 
-datasets::EvaluationSummary DetectBins(const std::string& part_name, std::uint64_t seed, bool every_part,
+evaluation::EvaluationSummary DetectBins(const std::string& part_name, std::uint64_t seed, bool every_part,
                                        int bins = kBinsPerPart) {
   datasets::GenerateOptions options;
   options.part_path = std::string(BINPICK_SOURCE_DIR) + "/data/parts/tless/" + part_name + ".stl";
@@ -36,7 +36,7 @@ datasets::EvaluationSummary DetectBins(const std::string& part_name, std::uint64
   for (const auto& c : symmetries.continuous) info.symmetries_continuous.push_back({c.axis, c.offset_m});
   const datasets::PartCollisionModel model = datasets::MakeCollisionModel(part);
   const PoseEstimator estimator(part);
-  datasets::PoseEvaluator evaluator(part, info);
+  evaluation::PoseEvaluator evaluator(part, info);
   for (int s = 0; s < bins; ++s) {
     const datasets::SyntheticScene scene = datasets::MakeScene(part, model, options, s);
     const auto detections =
@@ -45,7 +45,7 @@ datasets::EvaluationSummary DetectBins(const std::string& part_name, std::uint64
     EXPECT_TRUE(std::is_sorted(detections.begin(), detections.end(),
                                [](const Detection& a, const Detection& b) { return a.confidence > b.confidence; }))
         << "best first, bin " << s;
-    std::vector<datasets::PoseEstimate> estimates;
+    std::vector<evaluation::PoseEstimate> estimates;
     for (const auto& d : detections) estimates.push_back({d.confidence, d.X_SO});
     evaluator.AddImage(scene.image, estimates);
   }
@@ -56,7 +56,7 @@ class DetectionAccuracy : public ::testing::TestWithParam<std::pair<const char*,
 
 TEST_P(DetectionAccuracy, PickGradeTop1AndTop5) {
   const auto [part, seed] = GetParam();
-  const datasets::EvaluationSummary s = DetectBins(part, seed, false);
+  const evaluation::EvaluationSummary s = DetectBins(part, seed, false);
   ASSERT_EQ(s.images, kBinsPerPart);
   // >= 99% of 4 bins is all of them; >= 97% of 20 slots allows none wrong.
   EXPECT_GE(s.top1(), 0.99) << s.top1_hits << " of " << s.images << " bins";
@@ -71,24 +71,24 @@ INSTANTIATE_TEST_SUITE_P(TlessBins, DetectionAccuracy,
 // obj_25's top-5 holds on 50 unseen bins (99.2%), but its one wrong slot in a hundred or so
 // makes 4 bins (20 slots, none allowed wrong) a coin toss: these 4 have one (19 of 20).
 TEST(DetectionAccuracy, PickGradeTop1Obj25) {
-  const datasets::EvaluationSummary s = DetectBins("obj_25", 31725, false);
+  const evaluation::EvaluationSummary s = DetectBins("obj_25", 31725, false);
   EXPECT_GE(s.top1(), 0.99) << s.top1_hits << " of " << s.images << " bins";
 }
 
 TEST(DetectionAccuracy, RecallAndAverageRecallObj04) {
-  const datasets::EvaluationSummary s = DetectBins("obj_04", 31804, true);
+  const evaluation::EvaluationSummary s = DetectBins("obj_04", 31804, true);
   EXPECT_GE(s.recall(), 0.90) << s.found << " of " << s.instances;
   EXPECT_GE(s.ar(), 0.85) << "AR MSSD " << s.ar_mssd << ", MSPD " << s.ar_mspd;
 }
 
 TEST(DetectionAccuracy, RecallAndAverageRecallObj25) {
-  const datasets::EvaluationSummary s = DetectBins("obj_25", 31825, true, 2 * kBinsPerPart);
+  const evaluation::EvaluationSummary s = DetectBins("obj_25", 31825, true, 2 * kBinsPerPart);
   EXPECT_GE(s.recall(), 0.90) << s.found << " of " << s.instances;
   EXPECT_GE(s.ar(), 0.85) << "AR MSSD " << s.ar_mssd << ", MSPD " << s.ar_mspd;
 }
 
 TEST(DetectionAccuracy, RecallAndAverageRecallObj19) {
-  const datasets::EvaluationSummary s = DetectBins("obj_19", 31819, true, 2 * kBinsPerPart);
+  const evaluation::EvaluationSummary s = DetectBins("obj_19", 31819, true, 2 * kBinsPerPart);
   EXPECT_GE(s.recall(), 0.90) << s.found << " of " << s.instances;
   EXPECT_GE(s.ar(), 0.85) << "AR MSSD " << s.ar_mssd << ", MSPD " << s.ar_mspd;
 }

@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "perception/geometry/errors.h"
+#include "geometry/errors.h"
 
 namespace binpick::perception {
 namespace {

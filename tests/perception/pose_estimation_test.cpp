@@ -9,10 +9,10 @@
 #include <vector>
 
 #include "datasets/generate.h"
-#include "datasets/metrics.h"
+#include "evaluation/metrics.h"
 #include "datasets/scenes.h"
-#include "perception/geometry/errors.h"
-#include "perception/geometry/parallel.h"
+#include "geometry/errors.h"
+#include "geometry/parallel.h"
 
 namespace binpick::perception {
 namespace {
@@ -76,7 +76,7 @@ BinScene MakeBin(const std::string& part_path, std::uint64_t seed, int index) {
 }
 
 double Error(const OnePartScene& s, const Eigen::Isometry3d& X) {
-  return datasets::Mssd(X, s.X_SO, s.part.vertices, {Eigen::Isometry3d::Identity()});
+  return evaluation::Mssd(X, s.X_SO, s.part.vertices, {Eigen::Isometry3d::Identity()});
 }
 
 TEST(PoseEstimation, FindsALonePartWithinAMillimetre) {
@@ -244,7 +244,7 @@ TEST(PoseEstimation, AFaceOnPartIsFoundByItsOutline) {
   const auto best_error = [&](const std::vector<Detection>& detections) {
     double best = std::numeric_limits<double>::infinity();
     for (const Detection& d : detections) {
-      if (d.confidence >= 0.5) best = std::min(best, datasets::Mssd(d.X_SO, X_SO, box.vertices, symmetries));
+      if (d.confidence >= 0.5) best = std::min(best, evaluation::Mssd(d.X_SO, X_SO, box.vertices, symmetries));
     }
     return best;
   };
@@ -372,7 +372,7 @@ TEST(PoseEstimation, PartsStandingOnEndAreFoundByTheirFace) {
   const auto without = PoseEstimator(part, no_faces).Detect(frame, asked);
   const auto found = [&](const std::vector<Detection>& detections, const Eigen::Isometry3d& X) {
     return std::any_of(detections.begin(), detections.end(), [&](const Detection& d) {
-      return datasets::Mssd(d.X_SO, X, part.vertices, {Eigen::Isometry3d::Identity()}) < 0.1 * part.Diameter();
+      return evaluation::Mssd(d.X_SO, X, part.vertices, {Eigen::Isometry3d::Identity()}) < 0.1 * part.Diameter();
     });
   };
   const Eigen::Vector3d centre = part.BoundingBox().center();

@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "datasets/scenes.h"
-#include "perception/geometry/errors.h"
+#include "geometry/errors.h"
 
 namespace binpick::perception {
 namespace {

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "cell/cell_file.h"
+
 #include <fstream>
 
 #include <nlohmann/json.hpp>
@@ -16,7 +18,7 @@ namespace {
 const std::string kCell = std::string(BINPICK_SOURCE_DIR) + "/data/cells/tless_bin.json";
 
 TEST(PlanningCell, ReadsTheDefaultCell) {
-  const PlanningCell cell = PlanningCellFromFile(kCell);
+  const PlanningCell cell = cell::CellFile::Read(kCell).planning_cell();
   EXPECT_EQ(cell.base_link, "base_link");
   EXPECT_EQ(cell.tip_link, "tool0");
   EXPECT_EQ(cell.gripper.name, "robotiq_2f85_class");
@@ -57,7 +59,7 @@ TEST(PlanningCell, ReadsTheDefaultCell) {
 }
 
 TEST(PlanningCell, ToolBoxesAndEnabledObjects) {
-  CellWorld w = MakeCellWorld(PlanningCellFromFile(kCell));
+  CellWorld w = MakeCellWorld(cell::CellFile::Read(kCell).planning_cell());
   EXPECT_THROW(w.world.SetTool({{"", Eigen::Isometry3d::Identity(), {0.01, 0.01, 0.01}}}), spec::SpecError);
   EXPECT_THROW(w.world.SetTool({{"table", Eigen::Isometry3d::Identity(), {0.01, 0.01, 0.01}}}), spec::SpecError);
   EXPECT_THROW(w.world.SetTool({{"a", Eigen::Isometry3d::Identity(), {0.01, 0, 0.01}}}), spec::SpecError);
@@ -68,7 +70,7 @@ TEST(PlanningCell, ToolBoxesAndEnabledObjects) {
   EXPECT_THROW(w.world.SetEnabled("no_such_box", false), spec::SpecError);
   EXPECT_THROW((void)ParallelGripperTool(grasp::ParallelGripper{}, 0.2), spec::SpecError);  // Wider than the stroke.
   // A box in the gripper's way, then taken out.
-  const PlanningCell cell = PlanningCellFromFile(kCell);
+  const PlanningCell cell = cell::CellFile::Read(kCell).planning_cell();
   const Eigen::Isometry3d X_WT = w.world.X_WB() * w.chain.Forward(cell.home);
   w.world.AddBox("probe", Eigen::Isometry3d(Eigen::Translation3d(X_WT * Eigen::Vector3d(0.0475, 0, 0.14))), {0.02, 0.02, 0.02});
   Contact c;
@@ -81,47 +83,6 @@ TEST(PlanningCell, ToolBoxesAndEnabledObjects) {
   EXPECT_FALSE(w.world.InCollision(cell.home));
   w.world.SetEnabled("probe", true);
   EXPECT_TRUE(w.world.InCollision(cell.home));
-}
-
-TEST(PlanningCell, BadCellFilesNameTheFileAndField) {
-  const testing::ScratchDir dir("planning_cell");
-  const nlohmann::json good = [] {
-    std::ifstream in(kCell);
-    return nlohmann::json::parse(in);
-  }();
-  const auto expect_error = [&](const std::function<void(nlohmann::json&)>& edit, const std::string& field) {
-    nlohmann::json j = good;
-    edit(j);
-    // The URDF path is relative to the cell file: point it back at the repo's.
-    if (j.contains("robot") && j["robot"].is_object() && j["robot"].contains("urdf") && j["robot"]["urdf"] == "../robots/ur5e/ur5e.urdf") {
-      j["robot"]["urdf"] = std::string(BINPICK_SOURCE_DIR) + "/data/robots/ur5e/ur5e.urdf";
-    }
-    const std::string file = dir.str() + "/cell.json";
-    std::ofstream(file) << j.dump(2);
-    try {
-      (void)PlanningCellFromFile(file);
-      ADD_FAILURE() << "accepted a cell with a bad " << field;
-    } catch (const spec::SpecError& e) {
-      const std::string what = e.what();
-      EXPECT_NE(what.find("cell.json"), std::string::npos) << what;
-      EXPECT_NE(what.find(field), std::string::npos) << what;
-    }
-  };
-  expect_error([](auto& j) { j.erase("robot"); }, "robot");
-  expect_error([](auto& j) { j.erase("cell"); }, "cell");
-  expect_error([](auto& j) { j["robot"]["colour"] = "red"; }, "robot.colour");
-  expect_error([](auto& j) { j["robot"]["urdf"] = "nowhere.urdf"; }, "robot.urdf");
-  expect_error([](auto& j) { j["robot"]["gripper"] = "hand"; }, "robot.gripper");
-  expect_error([](auto& j) { j["robot"]["home"] = {0, 0, 0}; }, "robot.home");
-  expect_error([](auto& j) { j["robot"]["home"] = {0, 0, 9, 0, 0, 0}; }, "robot.home");
-  expect_error([](auto& j) { j["robot"]["tip_link"] = "hand"; }, "robot.base_link/tip_link");
-  expect_error([](auto& j) { j["robot"]["X_WB"] = {1, 0, 0}; }, "robot.X_WB");
-  expect_error([](auto& j) { j["cell"]["table"]["size"] = {1, -1, 1}; }, "cell.table.size");
-  expect_error([](auto& j) { j["cell"]["bin"]["outer_size_m"] = {0.005, 0.3, 0.1}; }, "cell.bin.outer_size_m");
-  expect_error([](auto& j) { j["cell"]["tray"].erase("center"); }, "cell.tray.center");
-  expect_error([](auto& j) { j["cell"]["boxes"] = {{{"name", "table"}, {"center", {0, 0, 0}}, {"size", {1, 1, 1}}}}; }, "table");
-  expect_error([](auto& j) { j["cell"]["boxes"] = {{{"center", {0, 0, 0}}, {"size", {1, 1, 1}}}}; }, "cell.boxes[0].name");
-  EXPECT_THROW((void)PlanningCellFromFile(dir.str() + "/missing.json"), spec::SpecError);
 }
 
 }  // namespace

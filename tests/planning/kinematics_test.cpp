@@ -5,7 +5,7 @@
 #include <random>
 
 #include "module/spec/error.h"
-#include "perception/geometry/errors.h"
+#include "geometry/errors.h"
 #include "planning/robot_model.h"
 #include "planning/ur_kinematics.h"
 #include "tests/planning/ur5e.h"

@@ -4,11 +4,13 @@
 // check against the voxels and against the box's true shape.
 #include <gtest/gtest.h>
 
+#include "cell/cell_file.h"
+
 #include <cstdio>
 
 #include "datasets/depth_sensor.h"
 #include "datasets/scenes.h"
-#include "perception/ws_recognition.h"
+#include "subsystems/ws_recognition.h"
 #include "planning/cell.h"
 #include "planning/joint_planner.h"
 
@@ -16,7 +18,7 @@ namespace binpick::planning {
 namespace {
 
 TEST(OccupancyPlanning, PlansAroundWhatWsRecognitionMeasured) {
-  const PlanningCell cell = PlanningCellFromFile(std::string(BINPICK_SOURCE_DIR) + "/data/cells/tless_bin.json");
+  const PlanningCell cell = cell::CellFile::Read(std::string(BINPICK_SOURCE_DIR) + "/data/cells/tless_bin.json").planning_cell();
   CellWorld w = MakeCellWorld(cell);
   const auto ik = MakeInverseKinematics(w.chain);
   // The tool down above the bin's centre and above the tray.
@@ -49,7 +51,7 @@ TEST(OccupancyPlanning, PlansAroundWhatWsRecognitionMeasured) {
   camera.X_WS = Eigen::Translation3d(-0.05, -0.25, 1.5) * Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX());
   const datasets::DepthSensor sensor(scene);
   const geometry::DepthImage depth = sensor.Render(camera, datasets::SensorArtefacts::Typical(3)).depth;
-  perception::WsRecognizer ws({{"top", camera.K, camera.X_WS}});
+  subsystems::WsRecognizer ws({{"top", camera.K, camera.X_WS}});
   (void)ws.ProcessFrame("top", depth);
   // The table is the cell's own: the voxels above it.
   const Eigen::AlignedBox3d above_table(Eigen::Vector3d(-1, -1, 0.01), Eigen::Vector3d(1, 1, 1.5));

@@ -4,20 +4,22 @@
 // 1 mm dense check. Planning times are printed, not asserted.
 #include <gtest/gtest.h>
 
+#include "cell/cell_file.h"
+
 #include <algorithm>
 #include <cstdio>
 
-#include "datasets/pick_problems.h"
+#include "evaluation/pick_problems.h"
 #include "grasp/grasp_generation.h"
 #include "module/spec/error.h"
 #include "planning/cell.h"
 
-namespace binpick::datasets {
+namespace binpick::evaluation {
 namespace {
 
 TEST(PickPlaceAccuracy, PlansNinetyNinePercentAndEveryPlanPassesTheDenseCheck) {
   const std::string root = BINPICK_SOURCE_DIR;
-  const planning::PlanningCell cell = planning::PlanningCellFromFile(root + "/data/cells/tless_bin.json");
+  const planning::PlanningCell cell = cell::CellFile::Read(root + "/data/cells/tless_bin.json").planning_cell();
   const auto mesh = geometry::LoadMesh(root + "/data/parts/tless/obj_19.stl", geometry::LengthUnit::kMillimetre);
   const auto grasps = grasp::GenerateGrasps(mesh, cell.gripper.parallel);
   PickProblemOptions options;
@@ -58,7 +60,7 @@ TEST(PickPlaceAccuracy, PlansNinetyNinePercentAndEveryPlanPassesTheDenseCheck) {
 
 TEST(PickProblems, BadOptionsAreRefused) {
   const std::string root = BINPICK_SOURCE_DIR;
-  const planning::PlanningCell cell = planning::PlanningCellFromFile(root + "/data/cells/tless_bin.json");
+  const planning::PlanningCell cell = cell::CellFile::Read(root + "/data/cells/tless_bin.json").planning_cell();
   const auto mesh = geometry::LoadMesh(root + "/data/parts/tless/obj_19.stl", geometry::LengthUnit::kMillimetre);
   PickProblemOptions bad;
   bad.problems = 0;
@@ -70,4 +72,4 @@ TEST(PickProblems, BadOptionsAreRefused) {
 }
 
 }  // namespace
-}  // namespace binpick::datasets
+}  // namespace binpick::evaluation

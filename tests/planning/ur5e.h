@@ -5,7 +5,7 @@
 #include <random>
 #include <string>
 
-#include "perception/geometry/mesh.h"
+#include "geometry/mesh.h"
 #include "planning/collision_world.h"
 #include "planning/robot_model.h"
 #include "planning/ur_kinematics.h"

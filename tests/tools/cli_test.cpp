@@ -41,6 +41,14 @@ CliRun Binpick(const std::string& args, const std::string& stdin_text = "") {
   return run;
 }
 
+// The first line of a file ("" when it cannot be read).
+std::string FirstLine(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  std::getline(in, line);
+  return line;
+}
+
 const std::string kExample = std::string(BINPICK_SOURCE_DIR) + "/examples/work_commands.json";
 
 TEST(Cli, ValidateExamplePrintsNormalisedJson) {
@@ -118,6 +126,9 @@ TEST(Cli, ParseErrorsExitOneAndHelpExitsZero) {
   EXPECT_EQ(threads.exit_code, 1);
   EXPECT_NE(threads.output.find("--threads: Value 0 not in range 1 to 4096"), std::string::npos) << threads.output;
   EXPECT_EQ(Binpick("detect --model m.stl --unit furlong --cloud c.pcd").exit_code, 1);
+  const CliRun cloud_unit = Binpick("detect --model m.stl --cloud c.pcd --cloud-unit inch");
+  EXPECT_EQ(cloud_unit.exit_code, 1);
+  EXPECT_NE(cloud_unit.output.find("--cloud-unit: inch not in {mm,m}"), std::string::npos) << cloud_unit.output;
 }
 
 TEST(Cli, DatasetGenerateRejectsBadArguments) {
@@ -275,10 +286,7 @@ TEST(Cli, DatasetEvalScoresEveryImageAndWritesBopResults) {
   EXPECT_NE(run.output.find("2/2 scenes"), std::string::npos) << "progress is shown";
   EXPECT_NE(run.output.find("AR_MSSD"), std::string::npos) << run.output;
   EXPECT_NE(run.output.find("obj 1 "), std::string::npos) << run.output;
-  std::ifstream in(csv);
-  std::string header;
-  std::getline(in, header);
-  EXPECT_EQ(header, "scene_id,im_id,obj_id,score,R,t,time");
+  EXPECT_EQ(FirstLine(csv), "scene_id,im_id,obj_id,score,R,t,time");
   const CliRun wrong_part = Binpick("dataset eval --dataset " + SmallDataset() + " --part 9");
   EXPECT_EQ(wrong_part.exit_code, 1);
   EXPECT_NE(wrong_part.output.find("the dataset has no object 9"), std::string::npos) << wrong_part.output;
@@ -290,6 +298,33 @@ TEST(Cli, DatasetEvalScoresEveryImageAndWritesBopResults) {
   EXPECT_NE(missing.output.find("/nonexistent/ds"), std::string::npos) << missing.output;
 }
 
+TEST(Cli, WsSaveMapWritesTheOccupancyMapOfRecordedFrames) {
+  const binpick::testing::ScratchDir scratch("cli_ws");
+  const std::string map = scratch.str() + "/ws.bt";
+  const CliRun run = Binpick("ws save-map --bop " + SmallDataset() + " --scene 1 --resolution 0.01 --out " + map);
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_NE(run.output.find("occupied voxels at 10.0 mm"), std::string::npos) << run.output;
+  EXPECT_EQ(FirstLine(map), "# Octomap OcTree binary file");  // OctoMap's .bt header.
+  // Bad requests name the problem; a missing scene is a file that cannot be read.
+  const CliRun neither = Binpick("ws save-map --out " + map);
+  EXPECT_EQ(neither.exit_code, 1);
+  EXPECT_NE(neither.output.find("give the frames as --cloud FILE or as --bop DIR --scene S"), std::string::npos);
+  const CliRun no_image = Binpick("ws save-map --bop " + SmallDataset() + " --scene 1 --images 99 --out " + map);
+  EXPECT_EQ(no_image.exit_code, 1);
+  EXPECT_NE(no_image.output.find("--images: scene 1 of " + SmallDataset() + " has no image 99"), std::string::npos)
+      << no_image.output;
+  EXPECT_EQ(Binpick("ws save-map --bop " + SmallDataset() + " --scene 7 --out " + map).exit_code, 3);
+  EXPECT_EQ(Binpick("ws save-map --bop " + SmallDataset() + " --scene 1 --resolution 0 --out " + map).exit_code, 1);
+  // A cloud that reads but cannot be a frame (three points) is bad input, not an unreadable file.
+  const std::string tiny = scratch.str() + "/tiny.pcd";
+  std::ofstream(tiny) << "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 3\nHEIGHT 1\n"
+                         "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 3\nDATA ascii\n0 0 1\n0.1 0 1\n0 0.1 1\n";
+  const CliRun few = Binpick("ws save-map --cloud " + tiny + " --out " + map);
+  EXPECT_EQ(few.exit_code, 1) << few.output;
+  EXPECT_NE(few.output.find("fewer than 10 points"), std::string::npos) << few.output;
+  EXPECT_EQ(Binpick("ws save-map --cloud " + scratch.str() + "/none.pcd --out " + map).exit_code, 3);
+}
+
 TEST(Cli, HelpExplainsEveryCommand) {
   const CliRun help = Binpick("--help");
   EXPECT_EQ(help.exit_code, 0);
@@ -298,6 +333,8 @@ TEST(Cli, HelpExplainsEveryCommand) {
   EXPECT_NE(help.output.find("dataset"), std::string::npos);
   EXPECT_NE(help.output.find("detect"), std::string::npos);
   EXPECT_NE(help.output.find("grasps"), std::string::npos);
+  EXPECT_NE(help.output.find("ws"), std::string::npos);
+  EXPECT_NE(Binpick("ws save-map --help").output.find("octovis"), std::string::npos);
   const CliRun detect_help = Binpick("detect --help");
   EXPECT_NE(detect_help.output.find("--overlay"), std::string::npos);
   EXPECT_NE(detect_help.output.find("--area"), std::string::npos);

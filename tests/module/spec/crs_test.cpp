@@ -65,6 +65,21 @@ TEST(Crs, PositionsInMetresAndMillimetres) {
   EXPECT_LT((ToVector3(p) - Eigen::Vector3d(0.01, 0.02, 0.03)).norm(), 1e-15);
 }
 
+TEST(Crs, ABoxBecomesAnAreaInTheLayoutAsked) {
+  const Eigen::AlignedBox3d box(Eigen::Vector3d(-0.2, -0.15, 0.005), Eigen::Vector3d(0.2, 0.15, 0.147));
+  const Area3D m = AreaOfBox(box);
+  EXPECT_EQ(m.start.crs_id, crs::kDefaultPosition);
+  EXPECT_DOUBLE_EQ(m.start.position[0], -0.2);
+  EXPECT_DOUBLE_EQ(m.end.position[2], 0.147);
+  const Area3D mm = AreaOfBox(box, crs::kXyzMm);
+  EXPECT_NEAR(mm.start.position[1], -150.0, 1e-9);
+  EXPECT_NEAR(mm.end.position[0], 200.0, 1e-9);
+  EXPECT_NEAR(ToVector3(mm.end).z(), 0.147, 1e-12);
+  EXPECT_THROW(AreaOfBox(Eigen::AlignedBox3d(Eigen::Vector3d::Zero(), Eigen::Vector3d(NAN, 0, 0))), SpecError);
+  const WorldPosition p = FromVector3As<WorldPosition>(Eigen::Vector3d(1, 2, 3));
+  EXPECT_DOUBLE_EQ(p.position[2], 3.0);
+}
+
 TEST(Crs, RollPitchYawHandComputed) {
   ExpectMatrixNear(ToIsometry(MakePose(crs::kXyzMRpyRad, {0, 0, 0}, {kPi / 2, 0, 0})).linear(),
                    kRx90, 1e-15);

@@ -1,0 +1,41 @@
+#include "cell/cell_file.h"
+
+#include "cell/internal/fields.h"
+#include "cell/internal/sections.h"
+#include "module/spec/error.h"
+
+namespace binpick::cell {
+
+CellFile CellFile::Read(const std::string& path) {
+  const nlohmann::json root = internal::ReadRoot(path);
+  // Grippers first: the robot and the work types name them.
+  CellFile out;
+  out.path_ = path;
+  out.grippers_ = internal::ReadGrippers(root, path);
+  if (root.contains("robot") || root.contains("cell")) {
+    out.planning_cell_ = internal::ReadPlanningCell(root, path, out.grippers_);
+  }
+  if (root.contains("work_types")) out.work_types_ = internal::ReadWorkTypes(root, path, out.grippers_);
+  return out;
+}
+
+const std::vector<WorkTypeEntry>& CellFile::work_types() const {
+  if (!work_types_) internal::Fail(path_, "work_types", "missing");
+  return *work_types_;
+}
+
+const grasp::Gripper& CellFile::gripper(const std::string& name) const {
+  std::string known;
+  for (const grasp::Gripper& g : grippers_) {
+    if (g.name == name) return g;
+    known += (known.empty() ? "" : ", ") + g.name;
+  }
+  internal::Fail(path_, "grippers", "no gripper \"" + name + "\" (known: " + (known.empty() ? "none" : known) + ")");
+}
+
+const planning::PlanningCell& CellFile::planning_cell() const {
+  if (!planning_cell_) internal::Fail(path_, "robot", "missing");
+  return *planning_cell_;
+}
+
+}  // namespace binpick::cell

@@ -1,0 +1,18 @@
+#include "sensor/fixed_sensor.h"
+
+#include "geometry/errors.h"
+#include "module/spec/error.h"
+
+namespace binpick::sensor {
+
+void FixedSensor::Validate(const std::string& path) const {
+  if (name.empty()) throw spec::SpecError(path + ".name", "is empty");
+  try {
+    K.Validate();
+  } catch (const geometry::GeometryError& e) {
+    throw spec::SpecError(path + ".K", e.what());
+  }
+  if (!X_WS.matrix().allFinite()) throw spec::SpecError(path + ".X_WS", "pose is not finite");
+}
+
+}  // namespace binpick::sensor
