@@ -24,15 +24,6 @@ const std::vector<WorkTypeEntry>& CellFile::work_types() const {
   return *work_types_;
 }
 
-const grasp::Gripper& CellFile::gripper(const std::string& name) const {
-  std::string known;
-  for (const grasp::Gripper& g : grippers_) {
-    if (g.name == name) return g;
-    known += (known.empty() ? "" : ", ") + g.name;
-  }
-  internal::Fail(path_, "grippers", "no gripper \"" + name + "\" (known: " + (known.empty() ? "none" : known) + ")");
-}
-
 const planning::PlanningCell& CellFile::planning_cell() const {
   if (!planning_cell_) internal::Fail(path_, "robot", "missing");
   return *planning_cell_;

@@ -83,8 +83,6 @@ class CellFile {
   [[nodiscard]] const std::vector<WorkTypeEntry>& work_types() const;
   /// The grippers (empty when the file has none).
   [[nodiscard]] const std::vector<grasp::Gripper>& grippers() const { return grippers_; }
-  /// The gripper named `name`; throws spec::SpecError naming the known ones.
-  [[nodiscard]] const grasp::Gripper& gripper(const std::string& name) const;
   /// The robot and the cell; throws spec::SpecError ("<file>: robot: missing") when the file
   /// has no robot.
   [[nodiscard]] const planning::PlanningCell& planning_cell() const;

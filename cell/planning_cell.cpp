@@ -84,16 +84,11 @@ planning::PlanningCell ReadPlanningCell(const json& root, const std::string& fil
     Fail(file, "robot.home", e.what());
   }
   const std::string gripper = String(Required(robot, "gripper", file, "robot"), file, "robot.gripper");
-  bool found = false;
-  std::string known;
-  for (const auto& g : grippers) {
-    known += (known.empty() ? "" : ", ") + g.name;
-    if (g.name == gripper) {
-      cell.gripper = g;
-      found = true;
-    }
+  const grasp::Gripper* carried = grasp::FindGripper(grippers, gripper);
+  if (carried == nullptr) {
+    Fail(file, "robot.gripper", "no gripper \"" + gripper + "\" in grippers (known: " + grasp::GripperNames(grippers) + ")");
   }
-  if (!found) Fail(file, "robot.gripper", "no gripper \"" + gripper + "\" in grippers (known: " + known + ")");
+  cell.gripper = *carried;
 
   const json& c = Required(root, "cell", file, "");
   CheckKeys(c, file, "cell", {"table", "bin", "tray", "boxes"});

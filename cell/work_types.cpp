@@ -38,13 +38,10 @@ std::vector<WorkTypeEntry> ReadWorkTypes(const json& root, const std::string& fi
         Fail(file, path + ".gripper", "must be the name of one of the cell's grippers, is " + j["gripper"].dump());
       }
       gripper = j["gripper"].get<std::string>();
-      std::string known;
-      bool found = false;
-      for (const grasp::Gripper& g : grippers) {
-        known += (known.empty() ? "" : ", ") + g.name;
-        found = found || g.name == gripper;
+      if (grasp::FindGripper(grippers, gripper) == nullptr) {
+        const std::string known = grasp::GripperNames(grippers);
+        Fail(file, path + ".gripper", "no gripper \"" + gripper + "\" in the cell's grippers (" + (known.empty() ? "none" : known) + ")");
       }
-      if (!found) Fail(file, path + ".gripper", "no gripper \"" + gripper + "\" in the cell's grippers (" + (known.empty() ? "none" : known) + ")");
     }
     geometry::LengthUnit unit{};
     try {

@@ -87,4 +87,17 @@ GripperBox SuctionBodyBox(const SuctionGripper& g, const Eigen::Isometry3d& X_AG
   return b;
 }
 
+const Gripper* FindGripper(const std::vector<Gripper>& grippers, const std::string& name) {
+  for (const Gripper& g : grippers) {
+    if (g.name == name) return &g;
+  }
+  return nullptr;
+}
+
+std::string GripperNames(const std::vector<Gripper>& grippers) {
+  std::string names;
+  for (const Gripper& g : grippers) names += (names.empty() ? "" : ", ") + g.name;
+  return names;
+}
+
 }  // namespace binpick::grasp

@@ -62,6 +62,11 @@ struct Gripper {
   SuctionGripper suction;    ///< Used when kind is kSuction.
 };
 
+/// The gripper called `name` among `grippers`, or nullptr.
+const Gripper* FindGripper(const std::vector<Gripper>& grippers, const std::string& name);
+/// Their names, comma-separated in order (empty for none): for messages that list the known ones.
+std::string GripperNames(const std::vector<Gripper>& grippers);
+
 /// A box of a gripper's collision geometry, in the frame X_AG was given in.
 using GripperBox = geometry::OrientedBox;
 

@@ -136,20 +136,10 @@ WorkTypeDatabase::ModelSource WorkTypeDatabase::model_source(spec::WorkTypeId id
 }
 
 WorkType MakeWorkType(const cell::WorkTypeEntry& entry) {
-  WorkType type;
-  type.id = entry.id;
-  type.name = entry.name;
-  type.mesh_path = entry.mesh_path;
-  type.unit = entry.unit;
-  type.mesh = geometry::LoadMesh(entry.mesh_path, entry.unit);
-  type.detection = entry.detection;
+  // The file's symmetries when it gives them, else found from the mesh.
+  WorkType type = MakeWorkType(entry.id, entry.name, entry.mesh_path, entry.unit, entry.detection, !entry.symmetries);
+  if (entry.symmetries) type.symmetries = *entry.symmetries;
   type.gripper = entry.gripper;
-  if (entry.symmetries) {
-    type.symmetries = *entry.symmetries;
-  } else {
-    type.symmetries = perception::DetectSymmetries(type.mesh);
-    type.symmetries_detected = true;
-  }
   type.grasps = entry.grasps;
   return type;
 }

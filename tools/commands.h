@@ -2,6 +2,7 @@
 // The subcommands of `binpick`: each registers itself on the app and runs when selected.
 
 #include <iostream>
+#include <optional>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -35,6 +36,12 @@ void AddDocsCommand(CLI::App& app);
 /// an empty name takes the first. Throws spec::SpecError naming the known grippers for an
 /// unknown name.
 grasp::Gripper ChooseGripper(const cell::CellFile* file, const std::string& name);
+
+/// The cell file at `path`, read and checked; nullopt for an empty path (no --cell given).
+inline std::optional<cell::CellFile> ReadCellFileIfGiven(const std::string& path) {
+  if (path.empty()) return std::nullopt;
+  return cell::CellFile::Read(path);
+}
 
 /// The pose model cache options of the commands that detect (`--cache DIR`, `--no-cache`).
 inline void AddModelCacheOptions(CLI::App* cmd, std::string& cache, bool& no_cache) {

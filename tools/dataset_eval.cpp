@@ -102,8 +102,7 @@ int RunEval(const EvalArgs& args) {
     std::map<int, subsystems::WorkDetectorOptions> detector_options;
     std::map<std::pair<int, int>, std::unique_ptr<subsystems::ModelBasedWorkDetector>> detectors;
     if (with_grasps) {
-      const std::optional<cell::CellFile> file =
-          args.cell.empty() ? std::nullopt : std::optional<cell::CellFile>(cell::CellFile::Read(args.cell));
+      const std::optional<cell::CellFile> file = ReadCellFileIfGiven(args.cell);
       gripper = ChooseGripper(file ? &*file : nullptr, args.gripper);
       const std::optional<BopSurroundings> read = ReadBopSurroundings(args.dataset);
       if (!read) {

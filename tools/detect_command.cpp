@@ -150,8 +150,7 @@ int RunDetect(const DetectArgs& args) {
     return kExitBadInput;
   }
   return ReportingErrors(me, [&] {
-    const std::optional<cell::CellFile> file =
-        args.cell.empty() ? std::nullopt : std::optional<cell::CellFile>(cell::CellFile::Read(args.cell));
+    const std::optional<cell::CellFile> file = ReadCellFileIfGiven(args.cell);
     const cell::CellFile* cell_file = file ? &*file : nullptr;
     const subsystems::WorkTypeDatabase db = MakeDatabase(args, cell_file);
     const subsystems::WorkType& type = db.Get(args.work_type);

@@ -20,13 +20,9 @@ grasp::Gripper ChooseGripper(const cell::CellFile* file, const std::string& name
     known.push_back({"suction", grasp::GripperKind::kSuction, {}, {}});
   }
   if (name.empty()) return known.front();
-  std::string names;
-  for (const auto& g : known) {
-    if (g.name == name) return g;
-    names += (names.empty() ? "" : ", ") + g.name;
-  }
+  if (const grasp::Gripper* g = grasp::FindGripper(known, name)) return *g;
   throw spec::SpecError("--gripper", "no gripper \"" + name + "\"" + (file == nullptr ? "" : " in " + file->path()) +
-                                         " (known: " + names + ")");
+                                         " (known: " + grasp::GripperNames(known) + ")");
 }
 
 namespace {

@@ -5,7 +5,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -15,7 +14,7 @@
 #include "subsystems/ws_recognition.h"
 #include "tools/bop_input.h"
 #include "tools/commands.h"
-#include "tools/verbosity.h"
+#include "tools/progress.h"
 
 namespace binpick::tools {
 namespace {
@@ -32,9 +31,8 @@ struct SaveMapArgs {
   double max_range_m = 2.0;
 };
 
-// One recorded frame and where its sensor was.
+// One recorded frame and the sensor, where it stood, that took it.
 struct Frame {
-  std::string name;
   sensor::FixedSensor sensor;
   geometry::DepthImage depth;
 };
@@ -47,25 +45,23 @@ std::vector<Frame> ReadFrames(const SaveMapArgs& args) {
         geometry::InMetres(geometry::ReadCloud(args.cloud), geometry::ParseLengthUnit(args.cloud_unit));
     const Eigen::Isometry3d X_WS = cloud.X_CS;
     const geometry::DepthView view = geometry::DepthViewOfCloud(geometry::InSensorFrame(cloud));
-    frames.push_back({args.cloud, {"cloud", view.K, X_WS}, view.depth});
+    frames.push_back({{"cloud", view.K, X_WS}, view.depth});
     return frames;
   }
   const datasets::BopScene scene = datasets::ReadBopScene(args.bop, args.split, args.scene);
-  for (const datasets::BopImage& image : scene.images) {
-    if (!args.images.empty() && std::find(args.images.begin(), args.images.end(), image.im_id) == args.images.end()) {
-      continue;
-    }
-    const std::string name = "image_" + std::to_string(image.im_id);
-    const sensor::StampedDepthFrame frame = FrameOf(image);
-    frames.push_back({name, {name, frame.K, frame.X_WS}, frame.depth});
-  }
+  const auto wanted = [&](int im_id) {
+    return args.images.empty() || std::find(args.images.begin(), args.images.end(), im_id) != args.images.end();
+  };
   for (int id : args.images) {
-    bool found = false;
-    for (const Frame& f : frames) found = found || f.name == "image_" + std::to_string(id);
-    if (!found) {
+    if (std::none_of(scene.images.begin(), scene.images.end(), [id](const auto& image) { return image.im_id == id; })) {
       throw spec::SpecError("--images", "scene " + std::to_string(args.scene) + " of " + args.bop + " has no image " +
                                             std::to_string(id));
     }
+  }
+  for (const datasets::BopImage& image : scene.images) {
+    if (!wanted(image.im_id)) continue;
+    const sensor::StampedDepthFrame frame = FrameOf(image);
+    frames.push_back({{"image_" + std::to_string(image.im_id), frame.K, frame.X_WS}, frame.depth});
   }
   if (frames.empty()) throw spec::SpecError("--scene", args.bop + " scene " + std::to_string(args.scene) + " has no images");
   return frames;
@@ -91,13 +87,13 @@ int RunSaveMap(const SaveMapArgs& args) {
     subsystems::WsRecognizer ws(sensors, options);
     std::size_t points = 0;
     double ms = 0;
+    ProgressBar bar("frames");
     for (std::size_t i = 0; i < frames.size(); ++i) {
       const subsystems::WsFrameReport report = ws.ProcessFrame(frames[i].sensor.name, frames[i].depth);
       points += report.insert.points;
       ms += report.milliseconds;
-      if (!Quiet()) std::fprintf(stderr, "\r%s: frame %zu/%zu", me, i + 1, frames.size());
+      bar.Update(static_cast<int>(i + 1), static_cast<int>(frames.size()));
     }
-    if (!Quiet()) std::fprintf(stderr, "\n");
     ws.SaveMap(args.out);
     const auto map = ws.Snapshot();
     std::printf("%zu frame(s), %zu points in %.0f ms: %zu occupied voxels at %.1f mm, %zu nodes\n", frames.size(),

@@ -225,16 +225,12 @@ SimulatedRun::SimulatedRun(SimRunConfig config) : impl_(std::make_unique<Impl>()
   // The gripper: --gripper, else the work type's, else the robot's.
   const std::string gripper = !c.gripper.empty() ? c.gripper : type.gripper;
   if (!gripper.empty()) {
-    bool found = false;
-    std::string names;
-    for (const auto& g : file.grippers()) {
-      names += (names.empty() ? "" : ", ") + g.name;
-      if (g.name == gripper) {
-        pc.gripper = g;
-        found = true;
-      }
+    const grasp::Gripper* chosen = grasp::FindGripper(file.grippers(), gripper);
+    if (chosen == nullptr) {
+      throw spec::SpecError("--gripper", "no gripper \"" + gripper + "\" in " + c.cell_file + " (known: " +
+                                             grasp::GripperNames(file.grippers()) + ")");
     }
-    if (!found) throw spec::SpecError("--gripper", "no gripper \"" + gripper + "\" in " + c.cell_file + " (known: " + names + ")");
+    pc.gripper = *chosen;
   }
   // The registered grasps for this gripper (generated from the mesh when the cell has none):
   // work detection offers them, the module opens the gripper as they say.

@@ -14,5 +14,14 @@ TEST(Gripper, DefaultsAreValidAndOfThe2F85Class) {
   EXPECT_NO_THROW(SuctionGripper{}.Validate());
 }
 
+TEST(Gripper, FoundByNameAndListedForMessages) {
+  const std::vector<Gripper> grippers{{"fingers", GripperKind::kParallel, {}, {}}, {"cup", GripperKind::kSuction, {}, {}}};
+  ASSERT_NE(FindGripper(grippers, "cup"), nullptr);
+  EXPECT_EQ(FindGripper(grippers, "cup")->kind, GripperKind::kSuction);
+  EXPECT_EQ(FindGripper(grippers, "hand"), nullptr);
+  EXPECT_EQ(GripperNames(grippers), "fingers, cup");
+  EXPECT_EQ(GripperNames({}), "");
+}
+
 }  // namespace
 }  // namespace binpick::grasp
