@@ -23,6 +23,7 @@ endif()
 
 include(cmake/BinpickTargets.cmake)
 include(cmake/BinpickPcl.cmake)
+binpick_link_package_headers()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)

@@ -1,4 +1,6 @@
 # Google Benchmark binaries; each runs its baseline in the same process on the same data.
+# Its own headers ("bench/...") by their path from the repository root; the packages' as "binpick/...".
+include_directories(${PROJECT_SOURCE_DIR})
 find_package(benchmark REQUIRED)
 add_executable(bench_spec bench_spec.cpp)
 target_link_libraries(bench_spec PRIVATE binpick::spec benchmark::benchmark)

@@ -11,8 +11,8 @@
 
 #include <embree3/rtcore.h>
 
-#include "datasets/generate.h"
-#include "datasets/scenes.h"
+#include "binpick/datasets/generate.h"
+#include "binpick/datasets/scenes.h"
 
 namespace {
 

@@ -21,11 +21,11 @@
 #include <map>
 #include <optional>
 
-#include "datasets/generate.h"
-#include "evaluation/grasp_evaluation.h"
-#include "datasets/scenes.h"
-#include "grasp/grasp_check.h"
-#include "grasp/graspability.h"
+#include "binpick/datasets/generate.h"
+#include "binpick/evaluation/grasp_evaluation.h"
+#include "binpick/datasets/scenes.h"
+#include "binpick/grasp/grasp_check.h"
+#include "binpick/grasp/graspability.h"
 
 namespace {
 

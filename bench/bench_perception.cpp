@@ -22,10 +22,10 @@
 #include <opencv2/core.hpp>
 #include <opencv2/surface_matching.hpp>
 
-#include "evaluation/evaluation.h"
-#include "datasets/generate.h"
-#include "perception/pose_estimation.h"
-#include "perception/symmetry.h"
+#include "binpick/evaluation/evaluation.h"
+#include "binpick/datasets/generate.h"
+#include "binpick/perception/pose_estimation.h"
+#include "binpick/perception/symmetry.h"
 
 namespace {
 

@@ -31,12 +31,12 @@
 #include <memory>
 #include <random>
 
-#include "cell/cell_file.h"
-#include "evaluation/pick_problems.h"
-#include "grasp/grasp_generation.h"
-#include "planning/cell.h"
-#include "planning/robot_model.h"
-#include "planning/ur_kinematics.h"
+#include "binpick/cell/cell_file.h"
+#include "binpick/evaluation/pick_problems.h"
+#include "binpick/grasp/grasp_generation.h"
+#include "binpick/planning/cell.h"
+#include "binpick/planning/robot_model.h"
+#include "binpick/planning/ur_kinematics.h"
 
 namespace {
 

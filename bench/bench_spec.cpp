@@ -7,8 +7,8 @@
 
 #include <string>
 
-#include "module/spec/crs.h"
-#include "module/spec/json.h"
+#include "binpick/module/spec/crs.h"
+#include "binpick/module/spec/json.h"
 
 namespace {
 

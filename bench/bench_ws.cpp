@@ -21,13 +21,13 @@
 
 #include <map>
 
-#include "datasets/depth_sensor.h"
-#include "datasets/generate.h"
-#include "datasets/scenes.h"
-#include "perception/internal/octree.h"
-#include "subsystems/discharge_detection.h"
-#include "perception/occupancy_map.h"
-#include "subsystems/surroundings_recognition.h"
+#include "binpick/datasets/depth_sensor.h"
+#include "binpick/datasets/generate.h"
+#include "binpick/datasets/scenes.h"
+#include "binpick/perception/internal/octree.h"
+#include "binpick/subsystems/discharge_detection.h"
+#include "binpick/perception/occupancy_map.h"
+#include "binpick/subsystems/surroundings_recognition.h"
 #include "tests/subsystems/discharge_trays.h"
 #include "tests/subsystems/surroundings_cell.h"
 

@@ -1,8 +1,8 @@
-#include "cell/cell_file.h"
+#include "binpick/cell/cell_file.h"
 
-#include "cell/internal/fields.h"
-#include "cell/internal/sections.h"
-#include "module/spec/error.h"
+#include "binpick/cell/internal/fields.h"
+#include "binpick/cell/internal/sections.h"
+#include "binpick/module/spec/error.h"
 
 namespace binpick::cell {
 

@@ -46,13 +46,13 @@
 #include <string>
 #include <vector>
 
-#include "geometry/mesh.h"
-#include "grasp/grasp_generation.h"
-#include "grasp/gripper.h"
-#include "module/spec/types.h"
-#include "perception/pose_estimation.h"
-#include "perception/symmetry.h"
-#include "planning/cell.h"
+#include "binpick/geometry/mesh.h"
+#include "binpick/grasp/grasp_generation.h"
+#include "binpick/grasp/gripper.h"
+#include "binpick/module/spec/types.h"
+#include "binpick/perception/pose_estimation.h"
+#include "binpick/perception/symmetry.h"
+#include "binpick/planning/cell.h"
 
 namespace binpick::cell {
 

@@ -2,11 +2,11 @@
 
 #include <nlohmann/json.hpp>
 
-#include "cell/cell_file.h"
-#include "cell/internal/fields.h"
-#include "cell/internal/sections.h"
-#include "geometry/errors.h"
-#include "module/spec/error.h"
+#include "binpick/cell/cell_file.h"
+#include "binpick/cell/internal/fields.h"
+#include "binpick/cell/internal/sections.h"
+#include "binpick/geometry/errors.h"
+#include "binpick/module/spec/error.h"
 
 namespace binpick::cell {
 

@@ -1,9 +1,9 @@
 #include <set>
 #include <string>
 
-#include "cell/internal/fields.h"
-#include "cell/internal/sections.h"
-#include "module/spec/error.h"
+#include "binpick/cell/internal/fields.h"
+#include "binpick/cell/internal/sections.h"
+#include "binpick/module/spec/error.h"
 
 namespace binpick::cell::internal {
 

@@ -2,10 +2,10 @@
 #include <set>
 #include <string>
 
-#include "cell/internal/fields.h"
-#include "cell/internal/sections.h"
-#include "module/spec/error.h"
-#include "planning/robot_model.h"
+#include "binpick/cell/internal/fields.h"
+#include "binpick/cell/internal/sections.h"
+#include "binpick/module/spec/error.h"
+#include "binpick/planning/robot_model.h"
 
 namespace binpick::cell::internal {
 

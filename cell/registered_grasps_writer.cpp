@@ -6,9 +6,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "cell/cell_file.h"
-#include "cell/internal/fields.h"
-#include "module/spec/error.h"
+#include "binpick/cell/cell_file.h"
+#include "binpick/cell/internal/fields.h"
+#include "binpick/module/spec/error.h"
 
 namespace binpick::cell {
 

@@ -2,10 +2,10 @@
 #include <set>
 #include <string>
 
-#include "cell/internal/fields.h"
-#include "cell/internal/sections.h"
-#include "geometry/errors.h"
-#include "module/spec/error.h"
+#include "binpick/cell/internal/fields.h"
+#include "binpick/cell/internal/sections.h"
+#include "binpick/geometry/errors.h"
+#include "binpick/module/spec/error.h"
 
 namespace binpick::cell::internal {
 

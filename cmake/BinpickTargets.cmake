@@ -12,16 +12,17 @@ endfunction()
 # binpick_library(NAME <name> SOURCES ... [PUBLIC_DEPS ...] [PRIVATE_DEPS ...]
 #                 [HEADERS_EXCLUDE <folder> ...])
 # One library per package folder (docs/architecture.md), aliased binpick::<name>. Headers are
-# included by their path from the repository root ("module/spec/types.h"). Installed, the
-# library goes to lib/ in the export set binpickTargets (binpick::<name> again), and the
-# folder's public headers to include/binpick/<folder>/, without its internal/ headers and the
-# HEADERS_EXCLUDE subfolders; a consumer includes <binpick/module/spec/types.h>.
+# included as "binpick/<folder>/<file>.h", in the build tree as installed: the build tree's
+# include/binpick/ holds one link per package folder (binpick_link_package_headers), and that
+# is the only include path a library gives. Installed, the library goes to lib/ in the export
+# set binpickTargets (binpick::<name> again), and the folder's public headers to
+# include/binpick/<folder>/, without its internal/ headers and the HEADERS_EXCLUDE subfolders.
 function(binpick_library)
   cmake_parse_arguments(ARG "" "NAME" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS;HEADERS_EXCLUDE" ${ARGN})
   add_library(binpick_${ARG_NAME} STATIC ${ARG_SOURCES})
   add_library(binpick::${ARG_NAME} ALIAS binpick_${ARG_NAME})
-  target_include_directories(binpick_${ARG_NAME} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
-                                                        $<INSTALL_INTERFACE:include> $<INSTALL_INTERFACE:include/binpick>)
+  target_include_directories(binpick_${ARG_NAME} PUBLIC $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
+                                                        $<INSTALL_INTERFACE:include>)
   target_link_libraries(binpick_${ARG_NAME} PUBLIC ${ARG_PUBLIC_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
   set_target_properties(binpick_${ARG_NAME} PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME ${ARG_NAME})
   binpick_warnings(binpick_${ARG_NAME})
@@ -33,6 +34,26 @@ function(binpick_library)
   endforeach()
   install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION include/binpick/${folder}
           FILES_MATCHING PATTERN "*.h" ${excluded})
+endfunction()
+
+# The build tree's include/binpick/<top folder> -> the source folder, for every top folder of
+# the packages in cmake/BinpickLayers.cmake: "binpick/geometry/mesh.h" resolves to the source
+# file itself, so editors, diagnostics and ccache see the real path's contents.
+function(binpick_link_package_headers)
+  include(${CMAKE_CURRENT_FUNCTION_LIST_DIR}/BinpickLayers.cmake)
+  file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/include/binpick)
+  set(tops "")
+  foreach(pkg IN LISTS BINPICK_PACKAGES)
+    string(REGEX REPLACE "/.*" "" top "${pkg}")
+    list(APPEND tops ${top})
+  endforeach()
+  list(REMOVE_DUPLICATES tops)
+  foreach(top IN LISTS tops)
+    set(link ${PROJECT_BINARY_DIR}/include/binpick/${top})
+    if(NOT IS_SYMLINK ${link})
+      file(CREATE_LINK ${PROJECT_SOURCE_DIR}/${top} ${link} SYMBOLIC)
+    endif()
+  endforeach()
 endfunction()
 
 # The link check: every binpick:: library a package's target links (publicly or privately) is

@@ -1,6 +1,8 @@
-# The include check: every `#include "<package>/..."` in a package's sources names the package
-# itself or one it may use (cmake/BinpickLayers.cmake), and `<package>/internal/` headers are
-# included only from inside their package. Fails listing every file and line that breaks it.
+# The include check: every `#include "binpick/<package>/..."` in a package's sources names the
+# package itself or one it may use (cmake/BinpickLayers.cmake), `<package>/internal/` headers
+# are included only from inside their package, and every include of a package's header, in
+# the packages and in tools/, tests/, bench/ and examples/, carries the binpick/ prefix it has
+# once installed. Fails listing every file and line that breaks it.
 #   cmake -DSOURCE_DIR=<repository root> -P cmake/CheckLayers.cmake
 cmake_minimum_required(VERSION 3.25)
 if(NOT SOURCE_DIR)
@@ -25,6 +27,35 @@ function(package_of path out)
   set(${out} "${best}" PARENT_SCOPE)
 endfunction()
 
+# The package an include names, or "" for one that is not binpick's; an include of a package
+# without the binpick/ prefix is a problem of its own.
+function(included_package file inc out)
+  set(target "")
+  if(inc MATCHES "^binpick/")
+    string(SUBSTRING "${inc}" 8 -1 rel)
+    package_of("${rel}" target)
+    if(target STREQUAL "")
+      set(problems ${problems} "${file}: includes \"${inc}\": binpick has no such package" PARENT_SCOPE)
+    endif()
+  else()
+    package_of("${inc}" bare)
+    if(NOT bare STREQUAL "")
+      set(problems ${problems} "${file}: includes \"${inc}\": write \"binpick/${inc}\", as installed" PARENT_SCOPE)
+    endif()
+  endif()
+  set(${out} "${target}" PARENT_SCOPE)
+endfunction()
+
+function(include_lines file out)
+  file(STRINGS ${SOURCE_DIR}/${file} lines REGEX "^[ \t]*#[ \t]*include[ \t]*\"")
+  set(incs "")
+  foreach(line IN LISTS lines)
+    string(REGEX REPLACE "^[ \t]*#[ \t]*include[ \t]*\"([^\"]*)\".*" "\\1" inc "${line}")
+    list(APPEND incs "${inc}")
+  endforeach()
+  set(${out} "${incs}" PARENT_SCOPE)
+endfunction()
+
 set(problems "")
 set(checked 0)
 foreach(pkg IN LISTS BINPICK_PACKAGES)
@@ -35,19 +66,31 @@ foreach(pkg IN LISTS BINPICK_PACKAGES)
       continue()  # A nested package (module/core under module) is checked as itself.
     endif()
     math(EXPR checked "${checked} + 1")
-    file(STRINGS ${SOURCE_DIR}/${f} lines REGEX "^[ \t]*#[ \t]*include[ \t]*\"")
-    foreach(line IN LISTS lines)
-      string(REGEX REPLACE "^[ \t]*#[ \t]*include[ \t]*\"([^\"]*)\".*" "\\1" inc "${line}")
-      package_of("${inc}" target)
+    include_lines("${f}" incs)
+    foreach(inc IN LISTS incs)
+      included_package("${f}" "${inc}" target)
       if(target STREQUAL "" OR target STREQUAL pkg)
         continue()
       endif()
       if(NOT target IN_LIST BINPICK_USES_${pkg})
         string(REPLACE ";" ", " allowed "${BINPICK_USES_${pkg}}")
         list(APPEND problems "${f}: includes \"${inc}\": ${pkg} may not use ${target} (it may use: ${allowed})")
-      elseif(inc MATCHES "^${target}/internal/")
+      elseif(inc MATCHES "^binpick/${target}/internal/")
         list(APPEND problems "${f}: includes \"${inc}\": the internal headers of ${target} are for ${target} only")
       endif()
+    endforeach()
+  endforeach()
+endforeach()
+
+# The folders on top use any package, by its installed path.
+foreach(top IN ITEMS tools tests bench examples)
+  file(GLOB_RECURSE files RELATIVE ${SOURCE_DIR} ${SOURCE_DIR}/${top}/*.h ${SOURCE_DIR}/${top}/*.cpp)
+  list(FILTER files EXCLUDE REGEX "^tests/architecture/")  # The check's own fixtures.
+  foreach(f IN LISTS files)
+    math(EXPR checked "${checked} + 1")
+    include_lines("${f}" incs)
+    foreach(inc IN LISTS incs)
+      included_package("${f}" "${inc}" target)
     endforeach()
   endforeach()
 endforeach()

@@ -1,4 +1,4 @@
-#include "datasets/bop.h"
+#include "binpick/datasets/bop.h"
 
 #include <cmath>
 #include <cstdio>
@@ -9,7 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
-#include "geometry/errors.h"
+#include "binpick/geometry/errors.h"
 
 namespace binpick::datasets {
 

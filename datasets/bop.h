@@ -26,8 +26,8 @@
 
 #include <Eigen/Geometry>
 
-#include "geometry/depth_image.h"
-#include "geometry/mesh.h"
+#include "binpick/geometry/depth_image.h"
+#include "binpick/geometry/mesh.h"
 
 namespace binpick::datasets {
 

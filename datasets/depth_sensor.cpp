@@ -1,13 +1,13 @@
-#include "datasets/depth_sensor.h"
+#include "binpick/datasets/depth_sensor.h"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
-#include "datasets/internal/embree.h"
+#include "binpick/datasets/internal/embree.h"
 
-#include "geometry/errors.h"
-#include "geometry/parallel.h"
+#include "binpick/geometry/errors.h"
+#include "binpick/geometry/parallel.h"
 
 namespace binpick::datasets {
 

@@ -1,4 +1,4 @@
-#include "datasets/generate.h"
+#include "binpick/datasets/generate.h"
 
 #include <algorithm>
 #include <atomic>
@@ -8,10 +8,10 @@
 #include <cstdio>
 #include <filesystem>
 
-#include "datasets/visualize.h"
+#include "binpick/datasets/visualize.h"
 
-#include "geometry/errors.h"
-#include "geometry/parallel.h"
+#include "binpick/geometry/errors.h"
+#include "binpick/geometry/parallel.h"
 
 namespace binpick::datasets {
 

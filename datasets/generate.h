@@ -8,9 +8,9 @@
 #include <string>
 #include <vector>
 
-#include "datasets/bop.h"
-#include "datasets/depth_sensor.h"
-#include "datasets/scenes.h"
+#include "binpick/datasets/bop.h"
+#include "binpick/datasets/depth_sensor.h"
+#include "binpick/datasets/scenes.h"
 
 namespace binpick::datasets {
 

@@ -1,10 +1,10 @@
-#include "datasets/person.h"
+#include "binpick/datasets/person.h"
 
 #include <algorithm>
 #include <cmath>
 #include <memory>
 
-#include "geometry/errors.h"
+#include "binpick/geometry/errors.h"
 
 namespace binpick::datasets {
 

@@ -1,4 +1,4 @@
-#include "datasets/scenes.h"
+#include "binpick/datasets/scenes.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,8 +10,8 @@
 #include <btBulletDynamicsCommon.h>
 #include <HACD/hacdHACD.h>
 
-#include "datasets/internal/embree.h"
-#include "geometry/errors.h"
+#include "binpick/datasets/internal/embree.h"
+#include "binpick/geometry/errors.h"
 
 namespace binpick::datasets {
 

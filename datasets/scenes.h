@@ -10,8 +10,8 @@
 
 #include <Eigen/Geometry>
 
-#include "datasets/depth_sensor.h"
-#include "geometry/mesh.h"
+#include "binpick/datasets/depth_sensor.h"
+#include "binpick/geometry/mesh.h"
 
 namespace binpick::datasets {
 

@@ -1,11 +1,11 @@
-#include "datasets/visualize.h"
+#include "binpick/datasets/visualize.h"
 
 #include <algorithm>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "geometry/errors.h"
+#include "binpick/geometry/errors.h"
 
 namespace binpick::datasets {
 

@@ -8,9 +8,9 @@
 
 #include <Eigen/Geometry>
 
-#include "geometry/depth_image.h"
-#include "geometry/mesh.h"
-#include "geometry/oriented_box.h"
+#include "binpick/geometry/depth_image.h"
+#include "binpick/geometry/mesh.h"
+#include "binpick/geometry/oriented_box.h"
 
 namespace binpick::datasets {
 

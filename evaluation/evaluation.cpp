@@ -1,9 +1,9 @@
-#include "evaluation/evaluation.h"
+#include "binpick/evaluation/evaluation.h"
 
 #include <algorithm>
 #include <limits>
 
-#include "geometry/errors.h"
+#include "binpick/geometry/errors.h"
 
 namespace binpick::evaluation {
 

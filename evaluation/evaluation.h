@@ -21,9 +21,9 @@
 
 #include <Eigen/Geometry>
 
-#include "datasets/bop.h"
-#include "evaluation/metrics.h"
-#include "geometry/mesh.h"
+#include "binpick/datasets/bop.h"
+#include "binpick/evaluation/metrics.h"
+#include "binpick/geometry/mesh.h"
 
 namespace binpick::evaluation {
 

@@ -1,4 +1,4 @@
-#include "evaluation/grasp_evaluation.h"
+#include "binpick/evaluation/grasp_evaluation.h"
 
 #include <cmath>
 #include <map>
@@ -8,9 +8,9 @@
 #include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/collision_object.h>
 
-#include "grasp/grasp_generation.h"
-#include "module/spec/error.h"
-#include "geometry/errors.h"
+#include "binpick/grasp/grasp_generation.h"
+#include "binpick/module/spec/error.h"
+#include "binpick/geometry/errors.h"
 
 namespace binpick::evaluation {
 namespace {

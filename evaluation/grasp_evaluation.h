@@ -20,8 +20,8 @@
 
 #include <Eigen/Geometry>
 
-#include "datasets/depth_sensor.h"
-#include "grasp/gripper.h"
+#include "binpick/datasets/depth_sensor.h"
+#include "binpick/grasp/gripper.h"
 
 namespace binpick::evaluation {
 

@@ -1,11 +1,11 @@
-#include "evaluation/metrics.h"
+#include "binpick/evaluation/metrics.h"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numeric>
 
-#include "geometry/errors.h"
+#include "binpick/geometry/errors.h"
 
 namespace binpick::evaluation {
 

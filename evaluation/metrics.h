@@ -22,8 +22,8 @@
 
 #include <Eigen/Geometry>
 
-#include "datasets/bop.h"
-#include "geometry/depth_image.h"
+#include "binpick/datasets/bop.h"
+#include "binpick/geometry/depth_image.h"
 
 namespace binpick::evaluation {
 

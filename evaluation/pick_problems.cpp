@@ -1,12 +1,12 @@
-#include "evaluation/pick_problems.h"
+#include "binpick/evaluation/pick_problems.h"
 
 #include <algorithm>
 #include <cmath>
 #include <numeric>
 #include <random>
 
-#include "evaluation/grasp_evaluation.h"
-#include "module/spec/error.h"
+#include "binpick/evaluation/grasp_evaluation.h"
+#include "binpick/module/spec/error.h"
 
 namespace binpick::evaluation {
 

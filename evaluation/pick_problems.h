@@ -15,12 +15,12 @@
 
 #include <Eigen/Geometry>
 
-#include "datasets/scenes.h"
-#include "grasp/grasp_generation.h"
-#include "grasp/gripper.h"
-#include "geometry/mesh.h"
-#include "planning/cell.h"
-#include "planning/pick_place.h"
+#include "binpick/datasets/scenes.h"
+#include "binpick/grasp/grasp_generation.h"
+#include "binpick/grasp/gripper.h"
+#include "binpick/geometry/mesh.h"
+#include "binpick/planning/cell.h"
+#include "binpick/planning/pick_place.h"
 
 namespace binpick::evaluation {
 

@@ -10,8 +10,8 @@
 
 #include <pcl/io/lzf.h>
 
-#include "geometry/errors.h"
-#include "geometry/point_cloud.h"
+#include "binpick/geometry/errors.h"
+#include "binpick/geometry/point_cloud.h"
 
 namespace binpick::geometry {
 namespace {

@@ -1,4 +1,4 @@
-#include "geometry/depth_image.h"
+#include "binpick/geometry/depth_image.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 
 #include <Eigen/Cholesky>
 
-#include "geometry/errors.h"
+#include "binpick/geometry/errors.h"
 
 namespace binpick::geometry {
 

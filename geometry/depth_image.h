@@ -8,7 +8,7 @@
 
 #include <Eigen/Core>
 
-#include "geometry/point_cloud.h"
+#include "binpick/geometry/point_cloud.h"
 
 namespace binpick::geometry {
 

@@ -1,4 +1,4 @@
-#include "geometry/mesh.h"
+#include "binpick/geometry/mesh.h"
 
 #include <algorithm>
 #include <array>

@@ -9,8 +9,8 @@
 
 #include <Eigen/Geometry>
 
-#include "geometry/errors.h"
-#include "geometry/point_cloud.h"
+#include "binpick/geometry/errors.h"
+#include "binpick/geometry/point_cloud.h"
 
 namespace binpick::geometry {
 

@@ -1,8 +1,8 @@
-#include "geometry/point_cloud.h"
+#include "binpick/geometry/point_cloud.h"
 
-#include "module/spec/crs.h"
-#include "module/spec/validation.h"
-#include "geometry/errors.h"
+#include "binpick/module/spec/crs.h"
+#include "binpick/module/spec/validation.h"
+#include "binpick/geometry/errors.h"
 
 namespace binpick::geometry {
 

@@ -8,8 +8,8 @@
 
 #include <Eigen/Geometry>
 
-#include "geometry/errors.h"
-#include "module/spec/types.h"
+#include "binpick/geometry/errors.h"
+#include "binpick/module/spec/types.h"
 
 namespace binpick::geometry {
 

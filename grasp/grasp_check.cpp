@@ -1,4 +1,4 @@
-#include "grasp/grasp_check.h"
+#include "binpick/grasp/grasp_check.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,10 +7,10 @@
 #include <optional>
 #include <unordered_map>
 
-#include "grasp/internal/fcl_mesh.h"
-#include "module/spec/error.h"
-#include "geometry/errors.h"
-#include "geometry/parallel.h"
+#include "binpick/grasp/internal/fcl_mesh.h"
+#include "binpick/module/spec/error.h"
+#include "binpick/geometry/errors.h"
+#include "binpick/geometry/parallel.h"
 
 namespace binpick::grasp {
 namespace {

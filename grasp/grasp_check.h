@@ -25,12 +25,12 @@
 
 #include <Eigen/Geometry>
 
-#include "grasp/grasp_generation.h"
-#include "grasp/graspability.h"
-#include "grasp/gripper.h"
-#include "geometry/depth_image.h"
-#include "geometry/mesh.h"
-#include "geometry/point_cloud.h"
+#include "binpick/grasp/grasp_generation.h"
+#include "binpick/grasp/graspability.h"
+#include "binpick/grasp/gripper.h"
+#include "binpick/geometry/depth_image.h"
+#include "binpick/geometry/mesh.h"
+#include "binpick/geometry/point_cloud.h"
 
 namespace binpick::grasp {
 

@@ -1,4 +1,4 @@
-#include "grasp/grasp_generation.h"
+#include "binpick/grasp/grasp_generation.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,8 +6,8 @@
 #include <memory>
 
 
-#include "grasp/internal/fcl_mesh.h"
-#include "module/spec/error.h"
+#include "binpick/grasp/internal/fcl_mesh.h"
+#include "binpick/module/spec/error.h"
 
 namespace binpick::grasp {
 namespace {

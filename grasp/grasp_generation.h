@@ -22,8 +22,8 @@
 
 #include <Eigen/Geometry>
 
-#include "grasp/gripper.h"
-#include "geometry/mesh.h"
+#include "binpick/grasp/gripper.h"
+#include "binpick/geometry/mesh.h"
 
 namespace binpick::grasp {
 

@@ -1,4 +1,4 @@
-#include "grasp/graspability.h"
+#include "binpick/grasp/graspability.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,8 +6,8 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "module/spec/error.h"
-#include "geometry/parallel.h"
+#include "binpick/module/spec/error.h"
+#include "binpick/geometry/parallel.h"
 
 namespace binpick::grasp {
 namespace {

@@ -29,8 +29,8 @@
 
 #include <Eigen/Geometry>
 
-#include "grasp/gripper.h"
-#include "geometry/depth_image.h"
+#include "binpick/grasp/gripper.h"
+#include "binpick/geometry/depth_image.h"
 
 namespace binpick::grasp {
 

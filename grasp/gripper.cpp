@@ -1,8 +1,8 @@
-#include "grasp/gripper.h"
+#include "binpick/grasp/gripper.h"
 
 #include <cmath>
 
-#include "module/spec/error.h"
+#include "binpick/module/spec/error.h"
 
 namespace binpick::grasp {
 namespace {

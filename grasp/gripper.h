@@ -13,7 +13,7 @@
 
 #include <Eigen/Geometry>
 
-#include "geometry/oriented_box.h"
+#include "binpick/geometry/oriented_box.h"
 
 namespace binpick::grasp {
 

@@ -1,12 +1,12 @@
-#include "perception/normals.h"
+#include "binpick/perception/normals.h"
 
 #include <cmath>
 #include <limits>
 
 #include <Eigen/Eigenvalues>
 
-#include "geometry/errors.h"
-#include "perception/internal/spatial_hash.h"
+#include "binpick/geometry/errors.h"
+#include "binpick/perception/internal/spatial_hash.h"
 
 namespace binpick::perception {
 

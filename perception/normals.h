@@ -4,7 +4,7 @@
 
 #include <Eigen/Core>
 
-#include "geometry/point_cloud.h"
+#include "binpick/geometry/point_cloud.h"
 
 namespace binpick::perception {
 

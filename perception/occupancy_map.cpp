@@ -1,4 +1,4 @@
-#include "perception/occupancy_map.h"
+#include "binpick/perception/occupancy_map.h"
 
 #include <algorithm>
 #include <array>
@@ -12,10 +12,10 @@
 #include <numeric>
 #include <sstream>
 
-#include "module/spec/error.h"
-#include "geometry/errors.h"
-#include "geometry/parallel.h"
-#include "perception/internal/octree.h"
+#include "binpick/module/spec/error.h"
+#include "binpick/geometry/errors.h"
+#include "binpick/geometry/parallel.h"
+#include "binpick/perception/internal/octree.h"
 
 namespace binpick::perception {
 

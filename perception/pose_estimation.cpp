@@ -1,11 +1,11 @@
 // PoseEstimator::Evaluate and the Detect pipeline; the stages are in perception/pose_estimation/.
-#include "perception/pose_estimation.h"
+#include "binpick/perception/pose_estimation.h"
 
 #include <vector>
 
-#include "geometry/errors.h"
-#include "perception/internal/pose_estimator.h"
-#include "perception/pose_estimation/detection_run.h"
+#include "binpick/geometry/errors.h"
+#include "binpick/perception/internal/pose_estimator.h"
+#include "binpick/perception/pose_estimation/detection_run.h"
 
 namespace binpick::perception {
 

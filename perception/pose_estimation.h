@@ -18,10 +18,10 @@
 
 #include <Eigen/Geometry>
 
-#include "module/spec/stop_condition.h"
-#include "geometry/depth_image.h"
-#include "geometry/mesh.h"
-#include "geometry/point_cloud.h"
+#include "binpick/module/spec/stop_condition.h"
+#include "binpick/geometry/depth_image.h"
+#include "binpick/geometry/mesh.h"
+#include "binpick/geometry/point_cloud.h"
 
 namespace binpick::perception {
 

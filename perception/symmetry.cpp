@@ -1,4 +1,4 @@
-#include "perception/symmetry.h"
+#include "binpick/perception/symmetry.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,8 +6,8 @@
 
 #include <Eigen/Eigenvalues>
 
-#include "geometry/errors.h"
-#include "perception/internal/spatial_hash.h"
+#include "binpick/geometry/errors.h"
+#include "binpick/perception/internal/spatial_hash.h"
 
 namespace binpick::perception {
 namespace {

@@ -14,7 +14,7 @@
 
 #include <Eigen/Geometry>
 
-#include "geometry/mesh.h"
+#include "binpick/geometry/mesh.h"
 
 namespace binpick::perception {
 

@@ -1,9 +1,9 @@
-#include "planning/cartesian_path.h"
+#include "binpick/planning/cartesian_path.h"
 
 #include <algorithm>
 #include <cmath>
 
-#include "module/spec/error.h"
+#include "binpick/module/spec/error.h"
 
 namespace binpick::planning {
 

@@ -11,8 +11,8 @@
 
 #include <Eigen/Geometry>
 
-#include "planning/joint_planner.h"
-#include "planning/inverse_kinematics.h"
+#include "binpick/planning/joint_planner.h"
+#include "binpick/planning/inverse_kinematics.h"
 
 namespace binpick::planning {
 

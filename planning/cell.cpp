@@ -1,7 +1,7 @@
-#include "planning/cell.h"
+#include "binpick/planning/cell.h"
 
-#include "module/spec/error.h"
-#include "planning/ur_kinematics.h"
+#include "binpick/module/spec/error.h"
+#include "binpick/planning/ur_kinematics.h"
 
 namespace binpick::planning {
 

@@ -13,10 +13,10 @@
 
 #include <Eigen/Geometry>
 
-#include "grasp/gripper.h"
-#include "planning/collision_world.h"
-#include "planning/inverse_kinematics.h"
-#include "planning/robot_model.h"
+#include "binpick/grasp/gripper.h"
+#include "binpick/planning/collision_world.h"
+#include "binpick/planning/inverse_kinematics.h"
+#include "binpick/planning/robot_model.h"
 
 namespace binpick::planning {
 

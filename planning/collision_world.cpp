@@ -1,4 +1,4 @@
-#include "planning/collision_world.h"
+#include "binpick/planning/collision_world.h"
 
 #include <algorithm>
 #include <cmath>
@@ -15,8 +15,8 @@
 #include <fcl/narrowphase/collision_object.h>
 #include <fcl/narrowphase/distance.h>
 
-#include "module/spec/error.h"
-#include "geometry/errors.h"
+#include "binpick/module/spec/error.h"
+#include "binpick/geometry/errors.h"
 
 namespace binpick::planning {
 

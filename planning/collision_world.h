@@ -20,8 +20,8 @@
 
 #include <Eigen/Geometry>
 
-#include "geometry/mesh.h"
-#include "planning/robot_model.h"
+#include "binpick/geometry/mesh.h"
+#include "binpick/planning/robot_model.h"
 
 namespace binpick::planning {
 

@@ -1,4 +1,4 @@
-#include "planning/inverse_kinematics.h"
+#include "binpick/planning/inverse_kinematics.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include <limits>
 #include <random>
 
-#include "module/spec/error.h"
+#include "binpick/module/spec/error.h"
 
 namespace binpick::planning {
 

@@ -17,7 +17,7 @@
 
 #include <Eigen/Geometry>
 
-#include "planning/robot_model.h"
+#include "binpick/planning/robot_model.h"
 
 namespace binpick::planning {
 

@@ -1,4 +1,4 @@
-#include "planning/joint_planner.h"
+#include "binpick/planning/joint_planner.h"
 
 #include <chrono>
 #include <cmath>
@@ -17,7 +17,7 @@
 #include <ompl/util/Console.h>
 #include <ompl/util/RandomNumbers.h>
 
-#include "module/spec/error.h"
+#include "binpick/module/spec/error.h"
 
 namespace binpick::planning {
 

@@ -16,8 +16,8 @@
 
 #include <Eigen/Core>
 
-#include "module/spec/stop_condition.h"
-#include "planning/collision_world.h"
+#include "binpick/module/spec/stop_condition.h"
+#include "binpick/planning/collision_world.h"
 
 namespace binpick::planning {
 

@@ -1,11 +1,11 @@
-#include "planning/pick_place.h"
+#include "binpick/planning/pick_place.h"
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 
-#include "module/spec/error.h"
+#include "binpick/module/spec/error.h"
 
 namespace binpick::planning {
 

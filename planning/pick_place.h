@@ -17,13 +17,13 @@
 
 #include <Eigen/Geometry>
 
-#include "module/spec/stop_condition.h"
-#include "geometry/mesh.h"
-#include "planning/cartesian_path.h"
-#include "planning/collision_world.h"
-#include "planning/joint_planner.h"
-#include "planning/time_parameterization.h"
-#include "planning/inverse_kinematics.h"
+#include "binpick/module/spec/stop_condition.h"
+#include "binpick/geometry/mesh.h"
+#include "binpick/planning/cartesian_path.h"
+#include "binpick/planning/collision_world.h"
+#include "binpick/planning/joint_planner.h"
+#include "binpick/planning/time_parameterization.h"
+#include "binpick/planning/inverse_kinematics.h"
 
 namespace binpick::planning {
 

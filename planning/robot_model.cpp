@@ -1,4 +1,4 @@
-#include "planning/robot_model.h"
+#include "binpick/planning/robot_model.h"
 
 #include <cmath>
 #include <filesystem>
@@ -8,8 +8,8 @@
 
 #include <urdf_parser/urdf_parser.h>
 
-#include "module/spec/error.h"
-#include "geometry/errors.h"
+#include "binpick/module/spec/error.h"
+#include "binpick/geometry/errors.h"
 
 namespace binpick::planning {
 

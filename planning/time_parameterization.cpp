@@ -1,10 +1,10 @@
-#include "planning/time_parameterization.h"
+#include "binpick/planning/time_parameterization.h"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
-#include "module/spec/error.h"
+#include "binpick/module/spec/error.h"
 
 namespace binpick::planning {
 

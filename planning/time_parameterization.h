@@ -14,7 +14,7 @@
 
 #include <Eigen/Core>
 
-#include "planning/robot_model.h"
+#include "binpick/planning/robot_model.h"
 
 namespace binpick::planning {
 

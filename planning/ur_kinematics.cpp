@@ -1,11 +1,11 @@
-#include "planning/ur_kinematics.h"
+#include "binpick/planning/ur_kinematics.h"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
 
-#include "module/spec/error.h"
+#include "binpick/module/spec/error.h"
 
 namespace binpick::planning {
 

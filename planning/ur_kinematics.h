@@ -16,8 +16,8 @@
 
 #include <Eigen/Geometry>
 
-#include "planning/inverse_kinematics.h"
-#include "planning/robot_model.h"
+#include "binpick/planning/inverse_kinematics.h"
+#include "binpick/planning/robot_model.h"
 
 namespace binpick::planning {
 

@@ -10,8 +10,8 @@
 
 #include <Eigen/Geometry>
 
-#include "geometry/depth_image.h"
-#include "module/spec/stop_condition.h"
+#include "binpick/geometry/depth_image.h"
+#include "binpick/module/spec/stop_condition.h"
 
 namespace binpick::sensor {
 

@@ -1,7 +1,7 @@
-#include "sensor/fixed_sensor.h"
+#include "binpick/sensor/fixed_sensor.h"
 
-#include "geometry/errors.h"
-#include "module/spec/error.h"
+#include "binpick/geometry/errors.h"
+#include "binpick/module/spec/error.h"
 
 namespace binpick::sensor {
 

@@ -7,7 +7,7 @@
 
 #include <Eigen/Geometry>
 
-#include "geometry/depth_image.h"
+#include "binpick/geometry/depth_image.h"
 
 namespace binpick::sensor {
 

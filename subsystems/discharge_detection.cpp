@@ -1,12 +1,12 @@
-#include "subsystems/discharge_detection.h"
+#include "binpick/subsystems/discharge_detection.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 
-#include "module/spec/error.h"
-#include "module/spec/validation.h"
+#include "binpick/module/spec/error.h"
+#include "binpick/module/spec/validation.h"
 
 namespace binpick::subsystems {
 

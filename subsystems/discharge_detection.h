@@ -37,11 +37,11 @@
 
 #include <Eigen/Geometry>
 
-#include "module/spec/crs.h"
-#include "module/spec/interfaces.h"
-#include "sensor/fixed_sensor.h"
-#include "geometry/mesh.h"
-#include "subsystems/work_detector.h"
+#include "binpick/module/spec/crs.h"
+#include "binpick/module/spec/interfaces.h"
+#include "binpick/sensor/fixed_sensor.h"
+#include "binpick/geometry/mesh.h"
+#include "binpick/subsystems/work_detector.h"
 
 namespace binpick::subsystems {
 

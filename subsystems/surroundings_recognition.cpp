@@ -1,4 +1,4 @@
-#include "subsystems/surroundings_recognition.h"
+#include "binpick/subsystems/surroundings_recognition.h"
 
 #include <algorithm>
 #include <chrono>
@@ -6,10 +6,10 @@
 #include <limits>
 #include <thread>
 
-#include "module/spec/crs.h"
-#include "module/spec/error.h"
-#include "module/spec/validation.h"
-#include "subsystems/internal/subscribers.h"
+#include "binpick/module/spec/crs.h"
+#include "binpick/module/spec/error.h"
+#include "binpick/module/spec/validation.h"
+#include "binpick/subsystems/internal/subscribers.h"
 
 namespace binpick::subsystems {
 

@@ -23,10 +23,10 @@
 
 #include <Eigen/Geometry>
 
-#include "module/spec/interfaces.h"
-#include "sensor/fixed_sensor.h"
-#include "geometry/depth_image.h"
-#include "subsystems/work_detector.h"
+#include "binpick/module/spec/interfaces.h"
+#include "binpick/sensor/fixed_sensor.h"
+#include "binpick/geometry/depth_image.h"
+#include "binpick/subsystems/work_detector.h"
 
 namespace binpick::subsystems {
 

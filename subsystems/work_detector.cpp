@@ -1,4 +1,4 @@
-#include "subsystems/work_detector.h"
+#include "binpick/subsystems/work_detector.h"
 
 #include <algorithm>
 #include <array>
@@ -6,9 +6,9 @@
 #include <ctime>
 #include <memory>
 
-#include "module/spec/error.h"
-#include "module/spec/validation.h"
-#include "geometry/depth_image.h"
+#include "binpick/module/spec/error.h"
+#include "binpick/module/spec/validation.h"
+#include "binpick/geometry/depth_image.h"
 
 namespace binpick::subsystems {
 

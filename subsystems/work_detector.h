@@ -12,12 +12,12 @@
 
 #include <Eigen/Geometry>
 
-#include "module/spec/crs.h"
-#include "module/spec/interfaces.h"
-#include "geometry/depth_image.h"
-#include "sensor/depth_source.h"
-#include "grasp/grasp_check.h"
-#include "subsystems/work_types.h"
+#include "binpick/module/spec/crs.h"
+#include "binpick/module/spec/interfaces.h"
+#include "binpick/geometry/depth_image.h"
+#include "binpick/sensor/depth_source.h"
+#include "binpick/grasp/grasp_check.h"
+#include "binpick/subsystems/work_types.h"
 
 namespace binpick::subsystems {
 

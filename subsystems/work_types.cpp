@@ -1,4 +1,4 @@
-#include "subsystems/work_types.h"
+#include "binpick/subsystems/work_types.h"
 
 #include <algorithm>
 #include <chrono>
@@ -10,8 +10,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "module/spec/error.h"
-#include "perception/normals.h"
+#include "binpick/module/spec/error.h"
+#include "binpick/perception/normals.h"
 
 namespace binpick::subsystems {
 

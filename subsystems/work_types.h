@@ -14,13 +14,13 @@
 
 #include <Eigen/Geometry>
 
-#include "cell/cell_file.h"
-#include "grasp/grasp_generation.h"
-#include "module/spec/types.h"
-#include "geometry/errors.h"
-#include "geometry/mesh.h"
-#include "perception/pose_estimation.h"
-#include "perception/symmetry.h"
+#include "binpick/cell/cell_file.h"
+#include "binpick/grasp/grasp_generation.h"
+#include "binpick/module/spec/types.h"
+#include "binpick/geometry/errors.h"
+#include "binpick/geometry/mesh.h"
+#include "binpick/perception/pose_estimation.h"
+#include "binpick/perception/symmetry.h"
 
 namespace binpick::subsystems {
 

@@ -1,13 +1,13 @@
-#include "subsystems/ws_recognition.h"
+#include "binpick/subsystems/ws_recognition.h"
 
 #include <chrono>
 #include <cmath>
 #include <set>
 
-#include "module/spec/error.h"
-#include "module/spec/validation.h"
-#include "geometry/errors.h"
-#include "subsystems/internal/subscribers.h"
+#include "binpick/module/spec/error.h"
+#include "binpick/module/spec/validation.h"
+#include "binpick/geometry/errors.h"
+#include "binpick/subsystems/internal/subscribers.h"
 
 namespace binpick::subsystems {
 

@@ -15,11 +15,11 @@
 
 #include <Eigen/Geometry>
 
-#include "module/spec/crs.h"
-#include "module/spec/interfaces.h"
-#include "sensor/fixed_sensor.h"
-#include "geometry/depth_image.h"
-#include "perception/occupancy_map.h"
+#include "binpick/module/spec/crs.h"
+#include "binpick/module/spec/interfaces.h"
+#include "binpick/sensor/fixed_sensor.h"
+#include "binpick/geometry/depth_image.h"
+#include "binpick/perception/occupancy_map.h"
 
 namespace binpick::subsystems {
 

@@ -1,5 +1,7 @@
 # ctest labels: unit (one folder), integration (across folders or through the binpick binary),
 # accuracy (fixed-seed synthetic datasets against the issues' thresholds).
+# Its own headers ("tests/...") by their path from the repository root; the packages' as "binpick/...".
+include_directories(${PROJECT_SOURCE_DIR})
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
@@ -123,7 +125,7 @@ binpick_test(NAME pick_place_accuracy_test LABEL accuracy
 
 # The package layering (docs/architecture.md): the repository's includes keep to it, and the
 # check refuses a tree that breaks it (a perception source including grasp/, another package's
-# internal header).
+# internal header, a package header without its binpick/ prefix).
 add_test(NAME Architecture.IncludesKeepToTheLayering
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/CheckLayers.cmake)
 add_test(NAME Architecture.CheckRefusesAnIncludeAgainstTheLayering
@@ -131,7 +133,7 @@ add_test(NAME Architecture.CheckRefusesAnIncludeAgainstTheLayering
           -P ${PROJECT_SOURCE_DIR}/cmake/CheckLayers.cmake)
 set_tests_properties(Architecture.IncludesKeepToTheLayering PROPERTIES LABELS unit)
 set_tests_properties(Architecture.CheckRefusesAnIncludeAgainstTheLayering PROPERTIES LABELS unit
-  PASS_REGULAR_EXPRESSION "perception/uses_grasp.cpp: includes \"grasp/gripper.h\": perception may not use grasp.*planning/uses_internal.cpp: includes \"grasp/internal/detail.h\": the internal headers of grasp are for grasp only")
+  PASS_REGULAR_EXPRESSION "perception/uses_grasp.cpp: includes \"binpick/grasp/gripper.h\": perception may not use grasp.*planning/uses_internal.cpp: includes \"binpick/grasp/internal/detail.h\": the internal headers of grasp are for grasp only.*tools/bare_include.cpp: includes \"geometry/mesh.h\": write \"binpick/geometry/mesh.h\"")
 
 # The installed library: `cmake --install` of this build, examples/consumer built against it.
 add_test(NAME Install.ConsumerBuildsAgainstTheInstalledTree

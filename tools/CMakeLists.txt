@@ -1,4 +1,6 @@
 # The `binpick` command line: the composition root that wires concrete subsystems together.
+# Its own headers ("tools/...") by their path from the repository root; the packages' as "binpick/...".
+include_directories(${PROJECT_SOURCE_DIR})
 find_package(CLI11 REQUIRED)
 add_executable(binpick binpick.cpp validate_command.cpp detect_command.cpp dataset_command.cpp dataset_eval.cpp grasp_command.cpp docs_command.cpp
   simulate_command.cpp simulate_report.cpp ws_command.cpp bop_input.cpp)

@@ -1,7 +1,7 @@
 // binpick: the command-line front of the binpick bin-picking system.
 #include <iostream>
 
-#include "geometry/parallel.h"
+#include "binpick/geometry/parallel.h"
 #include "tools/commands.h"
 #include "tools/verbosity.h"
 

@@ -8,11 +8,11 @@
 
 #include <Eigen/Geometry>
 
-#include "datasets/bop.h"
-#include "datasets/generate.h"
-#include "datasets/scenes.h"
-#include "sensor/depth_source.h"
-#include "subsystems/work_detector.h"
+#include "binpick/datasets/bop.h"
+#include "binpick/datasets/generate.h"
+#include "binpick/datasets/scenes.h"
+#include "binpick/sensor/depth_source.h"
+#include "binpick/subsystems/work_detector.h"
 
 namespace binpick::tools {
 

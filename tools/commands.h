@@ -7,10 +7,10 @@
 
 #include <CLI/CLI.hpp>
 
-#include "cell/cell_file.h"
-#include "grasp/gripper.h"
-#include "module/spec/error.h"
-#include "geometry/errors.h"
+#include "binpick/cell/cell_file.h"
+#include "binpick/grasp/gripper.h"
+#include "binpick/module/spec/error.h"
+#include "binpick/geometry/errors.h"
 
 namespace binpick::tools {
 

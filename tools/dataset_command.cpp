@@ -4,9 +4,9 @@
 #include <iostream>
 #include <memory>
 
-#include "datasets/generate.h"
-#include "geometry/errors.h"
-#include "perception/symmetry.h"
+#include "binpick/datasets/generate.h"
+#include "binpick/geometry/errors.h"
+#include "binpick/perception/symmetry.h"
 #include "tools/commands.h"
 #include "tools/progress.h"
 #include "tools/verbosity.h"

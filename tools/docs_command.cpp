@@ -2,8 +2,8 @@
 #include <iostream>
 #include <memory>
 
-#include "module/core/state_machine.h"
-#include "module/spec/mapping.h"
+#include "binpick/module/core/state_machine.h"
+#include "binpick/module/spec/mapping.h"
 #include "tools/commands.h"
 
 namespace binpick::tools {

@@ -5,9 +5,9 @@
 #include <iostream>
 #include <memory>
 
-#include "grasp/grasp_generation.h"
-#include "grasp/gripper.h"
-#include "subsystems/work_types.h"
+#include "binpick/grasp/grasp_generation.h"
+#include "binpick/grasp/gripper.h"
+#include "binpick/subsystems/work_types.h"
 #include "tools/commands.h"
 
 namespace binpick::tools {

@@ -6,10 +6,10 @@
 #include <iostream>
 #include <memory>
 
-#include "datasets/visualize.h"
-#include "module/sim/sim_run.h"
-#include "module/spec/json.h"
-#include "subsystems/work_types.h"
+#include "binpick/datasets/visualize.h"
+#include "binpick/module/sim/sim_run.h"
+#include "binpick/module/spec/json.h"
+#include "binpick/subsystems/work_types.h"
 #include "tools/commands.h"
 #include "tools/verbosity.h"
 #include "tools/simulate_report.h"

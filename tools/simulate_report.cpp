@@ -7,9 +7,9 @@
 #include <map>
 #include <sstream>
 
-#include "datasets/visualize.h"
-#include "module/spec/crs.h"
-#include "geometry/errors.h"
+#include "binpick/datasets/visualize.h"
+#include "binpick/module/spec/crs.h"
+#include "binpick/geometry/errors.h"
 
 namespace binpick::tools {
 namespace {

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "module/sim/sim_run.h"
+#include "binpick/module/sim/sim_run.h"
 
 namespace binpick::tools {
 

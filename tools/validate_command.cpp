@@ -5,8 +5,8 @@
 #include <memory>
 #include <sstream>
 
-#include "module/spec/error.h"
-#include "module/spec/json.h"
+#include "binpick/module/spec/error.h"
+#include "binpick/module/spec/json.h"
 #include "tools/commands.h"
 
 namespace binpick::tools {

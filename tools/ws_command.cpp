@@ -8,10 +8,10 @@
 #include <string>
 #include <vector>
 
-#include "datasets/bop.h"
-#include "geometry/depth_image.h"
-#include "geometry/point_cloud.h"
-#include "subsystems/ws_recognition.h"
+#include "binpick/datasets/bop.h"
+#include "binpick/geometry/depth_image.h"
+#include "binpick/geometry/point_cloud.h"
+#include "binpick/subsystems/ws_recognition.h"
 #include "tools/bop_input.h"
 #include "tools/commands.h"
 #include "tools/progress.h"

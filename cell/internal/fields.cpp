@@ -1,9 +1,9 @@
-#include "cell/internal/fields.h"
+#include "binpick/cell/internal/fields.h"
 
 #include <cmath>
 #include <fstream>
 
-#include "module/spec/error.h"
+#include "binpick/module/spec/error.h"
 
 namespace binpick::cell::internal {
 

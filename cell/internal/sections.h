@@ -8,7 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "cell/cell_file.h"
+#include "binpick/cell/cell_file.h"
 
 namespace binpick::cell::internal {
 

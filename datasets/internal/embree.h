@@ -5,7 +5,7 @@
 
 #include <embree3/rtcore.h>
 
-#include "datasets/depth_sensor.h"
+#include "binpick/datasets/depth_sensor.h"
 
 namespace binpick::datasets::internal {
 

@@ -9,7 +9,7 @@
 #include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/collision_object.h>
 
-#include "geometry/mesh.h"
+#include "binpick/geometry/mesh.h"
 
 namespace binpick::grasp::internal {
 

@@ -1,4 +1,4 @@
-#include "module/core/drivers.h"
+#include "binpick/module/core/drivers.h"
 
 #include <chrono>
 #include <thread>

@@ -12,7 +12,7 @@
 
 #include <Eigen/Core>
 
-#include "planning/time_parameterization.h"
+#include "binpick/planning/time_parameterization.h"
 
 namespace binpick::module {
 

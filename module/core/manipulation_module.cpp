@@ -1,4 +1,4 @@
-#include "module/core/manipulation_module.h"
+#include "binpick/module/core/manipulation_module.h"
 
 #include <algorithm>
 #include <atomic>
@@ -11,13 +11,13 @@
 #include <sstream>
 #include <thread>
 
-#include "module/core/pick_geometry.h"
-#include "module/core/state_machine.h"
-#include "module/spec/crs.h"
-#include "module/spec/error.h"
-#include "module/spec/subsystem_id.h"
-#include "module/spec/validation.h"
-#include "planning/pick_place.h"
+#include "binpick/module/core/pick_geometry.h"
+#include "binpick/module/core/state_machine.h"
+#include "binpick/module/spec/crs.h"
+#include "binpick/module/spec/error.h"
+#include "binpick/module/spec/subsystem_id.h"
+#include "binpick/module/spec/validation.h"
+#include "binpick/planning/pick_place.h"
 
 namespace binpick::module {
 

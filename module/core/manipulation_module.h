@@ -40,12 +40,12 @@
 
 #include <Eigen/Geometry>
 
-#include "module/core/drivers.h"
-#include "module/spec/interfaces.h"
-#include "geometry/mesh.h"
-#include "planning/cell.h"
-#include "planning/joint_planner.h"
-#include "planning/time_parameterization.h"
+#include "binpick/module/core/drivers.h"
+#include "binpick/module/spec/interfaces.h"
+#include "binpick/geometry/mesh.h"
+#include "binpick/planning/cell.h"
+#include "binpick/planning/joint_planner.h"
+#include "binpick/planning/time_parameterization.h"
 
 namespace binpick::module {
 

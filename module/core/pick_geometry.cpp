@@ -1,4 +1,4 @@
-#include "module/core/pick_geometry.h"
+#include "binpick/module/core/pick_geometry.h"
 
 #include <algorithm>
 #include <array>
@@ -7,8 +7,8 @@
 #include <set>
 #include <tuple>
 
-#include "module/spec/crs.h"
-#include "planning/joint_planner.h"
+#include "binpick/module/spec/crs.h"
+#include "binpick/planning/joint_planner.h"
 
 namespace binpick::module {
 

@@ -12,8 +12,8 @@
 
 #include <Eigen/Geometry>
 
-#include "module/core/manipulation_module.h"
-#include "planning/pick_place.h"
+#include "binpick/module/core/manipulation_module.h"
+#include "binpick/planning/pick_place.h"
 
 namespace binpick::module {
 

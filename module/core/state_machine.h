@@ -25,8 +25,8 @@
 #include <thread>
 #include <vector>
 
-#include "module/spec/interfaces.h"
-#include "module/spec/module_state.h"
+#include "binpick/module/spec/interfaces.h"
+#include "binpick/module/spec/module_state.h"
 
 namespace binpick::module {
 

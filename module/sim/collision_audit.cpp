@@ -1,4 +1,4 @@
-#include "module/sim/collision_audit.h"
+#include "binpick/module/sim/collision_audit.h"
 
 #include <algorithm>
 #include <array>
@@ -6,8 +6,8 @@
 #include <limits>
 #include <map>
 
-#include "datasets/scenes.h"
-#include "geometry/mesh.h"
+#include "binpick/datasets/scenes.h"
+#include "binpick/geometry/mesh.h"
 
 namespace binpick::sim {
 

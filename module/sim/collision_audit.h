@@ -14,10 +14,10 @@
 
 #include <Eigen/Geometry>
 
-#include "datasets/person.h"
-#include "grasp/gripper.h"
-#include "geometry/mesh.h"
-#include "planning/robot_model.h"
+#include "binpick/datasets/person.h"
+#include "binpick/grasp/gripper.h"
+#include "binpick/geometry/mesh.h"
+#include "binpick/planning/robot_model.h"
 
 namespace binpick::sim {
 

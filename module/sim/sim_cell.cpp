@@ -1,4 +1,4 @@
-#include "module/sim/sim_cell.h"
+#include "binpick/module/sim/sim_cell.h"
 
 #include <algorithm>
 #include <chrono>
@@ -9,12 +9,12 @@
 #include <stdexcept>
 #include <thread>
 
-#include "evaluation/grasp_evaluation.h"
-#include "datasets/scenes.h"
-#include "grasp/grasp_generation.h"
-#include "module/sim/collision_audit.h"
-#include "module/spec/crs.h"
-#include "module/spec/error.h"
+#include "binpick/evaluation/grasp_evaluation.h"
+#include "binpick/datasets/scenes.h"
+#include "binpick/grasp/grasp_generation.h"
+#include "binpick/module/sim/collision_audit.h"
+#include "binpick/module/spec/crs.h"
+#include "binpick/module/spec/error.h"
 
 namespace binpick::sim {
 

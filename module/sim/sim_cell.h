@@ -31,15 +31,15 @@
 
 #include <Eigen/Geometry>
 
-#include "datasets/depth_sensor.h"
-#include "datasets/person.h"
-#include "module/core/drivers.h"
-#include "module/spec/types.h"
-#include "subsystems/discharge_detection.h"
-#include "subsystems/surroundings_recognition.h"
-#include "subsystems/work_detector.h"
-#include "subsystems/ws_recognition.h"
-#include "planning/cell.h"
+#include "binpick/datasets/depth_sensor.h"
+#include "binpick/datasets/person.h"
+#include "binpick/module/core/drivers.h"
+#include "binpick/module/spec/types.h"
+#include "binpick/subsystems/discharge_detection.h"
+#include "binpick/subsystems/surroundings_recognition.h"
+#include "binpick/subsystems/work_detector.h"
+#include "binpick/subsystems/ws_recognition.h"
+#include "binpick/planning/cell.h"
 
 namespace binpick::sim {
 

@@ -1,4 +1,4 @@
-#include "module/sim/sim_run.h"
+#include "binpick/module/sim/sim_run.h"
 
 #include <algorithm>
 #include <atomic>
@@ -8,17 +8,17 @@
 #include <mutex>
 #include <sstream>
 
-#include "datasets/scenes.h"
-#include "grasp/grasp_check.h"
-#include "grasp/grasp_generation.h"
-#include "cell/cell_file.h"
-#include "module/spec/crs.h"
-#include "module/spec/error.h"
-#include "module/spec/json.h"
-#include "module/spec/validation.h"
-#include "subsystems/discharge_detection.h"
-#include "subsystems/work_detector.h"
-#include "subsystems/work_types.h"
+#include "binpick/datasets/scenes.h"
+#include "binpick/grasp/grasp_check.h"
+#include "binpick/grasp/grasp_generation.h"
+#include "binpick/cell/cell_file.h"
+#include "binpick/module/spec/crs.h"
+#include "binpick/module/spec/error.h"
+#include "binpick/module/spec/json.h"
+#include "binpick/module/spec/validation.h"
+#include "binpick/subsystems/discharge_detection.h"
+#include "binpick/subsystems/work_detector.h"
+#include "binpick/subsystems/work_types.h"
 
 namespace binpick::sim {
 

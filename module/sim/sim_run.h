@@ -18,9 +18,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "module/core/manipulation_module.h"
-#include "module/sim/sim_cell.h"
-#include "geometry/errors.h"
+#include "binpick/module/core/manipulation_module.h"
+#include "binpick/module/sim/sim_cell.h"
+#include "binpick/geometry/errors.h"
 
 namespace binpick::sim {
 

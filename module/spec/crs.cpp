@@ -1,6 +1,6 @@
-#include "module/spec/crs.h"
+#include "binpick/module/spec/crs.h"
 
-#include "module/spec/internal/fields.h"
+#include "binpick/module/spec/internal/fields.h"
 
 #include <algorithm>
 #include <cmath>

@@ -35,8 +35,8 @@
 
 #include <Eigen/Geometry>
 
-#include "module/spec/error.h"
-#include "module/spec/types.h"
+#include "binpick/module/spec/error.h"
+#include "binpick/module/spec/types.h"
 
 namespace binpick::spec {
 

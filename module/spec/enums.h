@@ -6,7 +6,7 @@
 #include <string_view>
 #include <vector>
 
-#include "module/spec/types.h"
+#include "binpick/module/spec/types.h"
 
 namespace binpick::spec {
 

@@ -16,9 +16,9 @@
 #include <utility>
 #include <vector>
 
-#include "module/spec/module_state.h"
-#include "module/spec/stop_condition.h"
-#include "module/spec/types.h"
+#include "binpick/module/spec/module_state.h"
+#include "binpick/module/spec/stop_condition.h"
+#include "binpick/module/spec/types.h"
 
 namespace binpick::spec {
 

@@ -1,4 +1,4 @@
-#include "module/spec/json.h"
+#include "binpick/module/spec/json.h"
 
 #include <functional>
 #include <map>
@@ -6,10 +6,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include "module/spec/enums.h"
-#include "module/spec/error.h"
-#include "module/spec/internal/fields.h"
-#include "module/spec/validation.h"
+#include "binpick/module/spec/enums.h"
+#include "binpick/module/spec/error.h"
+#include "binpick/module/spec/internal/fields.h"
+#include "binpick/module/spec/validation.h"
 
 namespace binpick::spec {
 namespace {

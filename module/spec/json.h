@@ -16,7 +16,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
-#include "module/spec/types.h"
+#include "binpick/module/spec/types.h"
 
 namespace binpick::spec {
 

@@ -1,11 +1,11 @@
-#include "module/spec/mapping.h"
+#include "binpick/module/spec/mapping.h"
 
 #include <sstream>
 
-#include "module/spec/crs.h"
-#include "module/spec/enums.h"
-#include "module/spec/internal/fields.h"
-#include "module/spec/subsystem_id.h"
+#include "binpick/module/spec/crs.h"
+#include "binpick/module/spec/enums.h"
+#include "binpick/module/spec/internal/fields.h"
+#include "binpick/module/spec/subsystem_id.h"
 
 namespace binpick::spec {
 namespace {

@@ -1,7 +1,7 @@
 // Small tables of module/spec: error text, enum names, subsystem ids.
-#include "module/spec/enums.h"
-#include "module/spec/error.h"
-#include "module/spec/subsystem_id.h"
+#include "binpick/module/spec/enums.h"
+#include "binpick/module/spec/error.h"
+#include "binpick/module/spec/subsystem_id.h"
 
 namespace binpick::spec {
 namespace {

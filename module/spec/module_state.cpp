@@ -1,4 +1,4 @@
-#include "module/spec/module_state.h"
+#include "binpick/module/spec/module_state.h"
 
 namespace binpick::spec {
 namespace {

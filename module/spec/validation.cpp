@@ -1,11 +1,11 @@
-#include "module/spec/validation.h"
+#include "binpick/module/spec/validation.h"
 
 #include <cmath>
 #include <map>
 
-#include "module/spec/crs.h"
-#include "module/spec/internal/fields.h"
-#include "module/spec/subsystem_id.h"
+#include "binpick/module/spec/crs.h"
+#include "binpick/module/spec/internal/fields.h"
+#include "binpick/module/spec/subsystem_id.h"
 
 namespace binpick::spec {
 namespace {

@@ -17,8 +17,8 @@
 #include <string>
 #include <vector>
 
-#include "module/spec/error.h"
-#include "module/spec/types.h"
+#include "binpick/module/spec/error.h"
+#include "binpick/module/spec/types.h"
 
 namespace binpick::spec {
 

@@ -5,7 +5,7 @@
 
 #include <octomap/OcTree.h>
 
-#include "perception/occupancy_map.h"
+#include "binpick/perception/occupancy_map.h"
 
 namespace binpick::perception::internal {
 

@@ -11,9 +11,9 @@
 
 #include <Eigen/Geometry>
 
-#include "geometry/depth_image.h"
-#include "perception/internal/spatial_hash.h"
-#include "perception/pose_estimation.h"
+#include "binpick/geometry/depth_image.h"
+#include "binpick/perception/internal/spatial_hash.h"
+#include "binpick/perception/pose_estimation.h"
 
 namespace binpick::perception {
 namespace internal {

@@ -1,4 +1,4 @@
-#include "perception/pose_estimation/detection_run.h"
+#include "binpick/perception/pose_estimation/detection_run.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include <limits>
 #include <numeric>
 
-#include "geometry/parallel.h"
+#include "binpick/geometry/parallel.h"
 
 namespace binpick::perception::internal {
 

@@ -13,8 +13,8 @@
 #include <optional>
 #include <vector>
 
-#include "module/spec/stop_condition.h"
-#include "perception/internal/pose_estimator.h"
+#include "binpick/module/spec/stop_condition.h"
+#include "binpick/perception/internal/pose_estimator.h"
 
 namespace binpick::perception::internal {
 

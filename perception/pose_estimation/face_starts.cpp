@@ -10,8 +10,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "geometry/parallel.h"
-#include "perception/pose_estimation/detection_run.h"
+#include "binpick/geometry/parallel.h"
+#include "binpick/perception/pose_estimation/detection_run.h"
 
 namespace binpick::perception::internal {
 

@@ -10,9 +10,9 @@
 #include <limits>
 #include <vector>
 
-#include "geometry/errors.h"
-#include "perception/internal/pose_estimator.h"
-#include "perception/symmetry.h"
+#include "binpick/geometry/errors.h"
+#include "binpick/perception/internal/pose_estimator.h"
+#include "binpick/perception/symmetry.h"
 
 namespace binpick::perception {
 

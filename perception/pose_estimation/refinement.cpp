@@ -5,8 +5,8 @@
 #include <limits>
 #include <vector>
 
-#include "geometry/errors.h"
-#include "perception/internal/pose_estimator.h"
+#include "binpick/geometry/errors.h"
+#include "binpick/perception/internal/pose_estimator.h"
 
 namespace binpick::perception {
 

@@ -7,9 +7,9 @@
 
 #include <Eigen/Eigenvalues>
 
-#include "geometry/errors.h"
-#include "geometry/parallel.h"
-#include "perception/internal/pose_estimator.h"
+#include "binpick/geometry/errors.h"
+#include "binpick/geometry/parallel.h"
+#include "binpick/perception/internal/pose_estimator.h"
 
 namespace binpick::perception {
 

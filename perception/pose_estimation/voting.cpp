@@ -6,8 +6,8 @@
 #include <mutex>
 #include <numeric>
 
-#include "geometry/parallel.h"
-#include "perception/pose_estimation/detection_run.h"
+#include "binpick/geometry/parallel.h"
+#include "binpick/perception/pose_estimation/detection_run.h"
 
 namespace binpick::perception::internal {
 

@@ -11,8 +11,8 @@
 #include <utility>
 #include <vector>
 
-#include "module/spec/error.h"
-#include "module/spec/interfaces.h"
+#include "binpick/module/spec/error.h"
+#include "binpick/module/spec/interfaces.h"
 
 namespace binpick::subsystems::internal {
 

@@ -1,4 +1,4 @@
-#include "cell/cell_file.h"
+#include "binpick/cell/cell_file.h"
 
 #include <fstream>
 #include <functional>
@@ -6,7 +6,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "module/spec/error.h"
+#include "binpick/module/spec/error.h"
 #include "tests/support/scratch_dir.h"
 
 namespace binpick::cell {

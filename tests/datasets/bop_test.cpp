@@ -1,4 +1,4 @@
-#include "datasets/bop.h"
+#include "binpick/datasets/bop.h"
 
 #include <gtest/gtest.h>
 
@@ -6,8 +6,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "datasets/generate.h"
-#include "geometry/errors.h"
+#include "binpick/datasets/generate.h"
+#include "binpick/geometry/errors.h"
 
 namespace binpick::datasets {
 namespace {

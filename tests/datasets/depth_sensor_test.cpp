@@ -1,13 +1,13 @@
-#include "datasets/depth_sensor.h"
+#include "binpick/datasets/depth_sensor.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "datasets/generate.h"
-#include "datasets/scenes.h"
-#include "geometry/errors.h"
-#include "geometry/parallel.h"
+#include "binpick/datasets/generate.h"
+#include "binpick/datasets/scenes.h"
+#include "binpick/geometry/errors.h"
+#include "binpick/geometry/parallel.h"
 
 namespace binpick::datasets {
 namespace {

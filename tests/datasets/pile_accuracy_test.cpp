@@ -5,7 +5,7 @@
 #include <mutex>
 #include <thread>
 
-#include "datasets/scenes.h"
+#include "binpick/datasets/scenes.h"
 
 namespace binpick::datasets {
 namespace {

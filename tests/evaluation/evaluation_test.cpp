@@ -1,8 +1,8 @@
-#include "evaluation/evaluation.h"
+#include "binpick/evaluation/evaluation.h"
 
 #include <gtest/gtest.h>
 
-#include "datasets/scenes.h"
+#include "binpick/datasets/scenes.h"
 
 namespace binpick::evaluation {
 namespace {

@@ -1,11 +1,11 @@
-#include "evaluation/grasp_evaluation.h"
+#include "binpick/evaluation/grasp_evaluation.h"
 
 #include <cmath>
 
 #include <gtest/gtest.h>
 
-#include "datasets/scenes.h"
-#include "module/spec/error.h"
+#include "binpick/datasets/scenes.h"
+#include "binpick/module/spec/error.h"
 
 namespace binpick::evaluation {
 namespace {

@@ -1,10 +1,10 @@
-#include "evaluation/metrics.h"
+#include "binpick/evaluation/metrics.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "datasets/scenes.h"
+#include "binpick/datasets/scenes.h"
 
 namespace binpick::evaluation {
 namespace {

@@ -12,11 +12,11 @@
 #include <pcl/io/ply_io.h>
 #include <pcl/point_types.h>
 
-#include "module/spec/crs.h"
-#include "geometry/depth_image.h"
-#include "geometry/errors.h"
-#include "geometry/mesh.h"
-#include "geometry/point_cloud.h"
+#include "binpick/module/spec/crs.h"
+#include "binpick/geometry/depth_image.h"
+#include "binpick/geometry/errors.h"
+#include "binpick/geometry/mesh.h"
+#include "binpick/geometry/point_cloud.h"
 
 namespace binpick::geometry {
 namespace {

@@ -1,4 +1,4 @@
-#include "geometry/parallel.h"
+#include "binpick/geometry/parallel.h"
 
 #include <gtest/gtest.h>
 

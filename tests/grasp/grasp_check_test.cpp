@@ -1,12 +1,12 @@
-#include "grasp/grasp_check.h"
+#include "binpick/grasp/grasp_check.h"
 
 #include <cmath>
 #include <limits>
 
 #include <gtest/gtest.h>
 
-#include "module/spec/error.h"
-#include "geometry/parallel.h"
+#include "binpick/module/spec/error.h"
+#include "binpick/geometry/parallel.h"
 #include "tests/grasp/test_meshes.h"
 
 namespace binpick::grasp {

@@ -1,4 +1,4 @@
-#include "grasp/grasp_generation.h"
+#include "binpick/grasp/grasp_generation.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "module/spec/error.h"
+#include "binpick/module/spec/error.h"
 #include "tests/grasp/test_meshes.h"
 
 namespace binpick::grasp {

@@ -1,4 +1,4 @@
-#include "grasp/graspability.h"
+#include "binpick/grasp/graspability.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,8 +6,8 @@
 
 #include <gtest/gtest.h>
 
-#include "module/spec/error.h"
-#include "geometry/parallel.h"
+#include "binpick/module/spec/error.h"
+#include "binpick/geometry/parallel.h"
 #include "tests/grasp/test_meshes.h"
 
 namespace binpick::grasp {

@@ -3,8 +3,8 @@
 
 #include <cmath>
 
-#include "geometry/depth_image.h"
-#include "geometry/mesh.h"
+#include "binpick/geometry/depth_image.h"
+#include "binpick/geometry/mesh.h"
 
 namespace binpick::grasp::test {
 

@@ -1,6 +1,7 @@
 # The installed library as a user gets it: installs this build into a prefix of its own,
 # configures and builds examples/consumer against that prefix alone, checks that none of the
-# heavy libraries' headers reach the consumer's compile, and runs it on the shipped cell.
+# heavy libraries' headers reach the consumer's compile and that binpick's folders reach it
+# only under binpick/, and runs it on the shipped cell.
 #   cmake -DBUILD_DIR=... -DSOURCE_DIR=... -DWORK_DIR=... -P tests/install/consumer_test.cmake
 cmake_minimum_required(VERSION 3.25)
 foreach(v BUILD_DIR SOURCE_DIR WORK_DIR)
@@ -44,6 +45,12 @@ foreach(heavy pcl opencv ompl fcl octomap embree bullet assimp urdf vtk boost)
     message(FATAL_ERROR "the consumer's compile includes ${heavy}'s headers:\n${commands}")
   endif()
 endforeach()
+
+# binpick's folders reach the consumer only under binpick/: the include path is the prefix's
+# include/, never include/binpick/ (where "geometry/..." or "cell/..." would shadow its own).
+if(commands MATCHES "${prefix}/include/binpick")
+  message(FATAL_ERROR "the consumer's compile has binpick's own folders on its include path:\n${commands}")
+endif()
 
 run(${WORK_DIR}/build/consumer ${SOURCE_DIR}/data/cells/tless_bin.json ${SOURCE_DIR}/examples/work_commands.json)
 message(STATUS "consumer ran:\n${last_output}")

@@ -14,10 +14,10 @@
 
 #include <algorithm>
 
-#include "evaluation/evaluation.h"
-#include "datasets/generate.h"
-#include "perception/pose_estimation.h"
-#include "perception/symmetry.h"
+#include "binpick/evaluation/evaluation.h"
+#include "binpick/datasets/generate.h"
+#include "binpick/perception/pose_estimation.h"
+#include "binpick/perception/symmetry.h"
 
 namespace binpick::perception {
 namespace {

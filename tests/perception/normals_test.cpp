@@ -1,10 +1,10 @@
-#include "perception/normals.h"
+#include "binpick/perception/normals.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "geometry/errors.h"
+#include "binpick/geometry/errors.h"
 
 namespace binpick::perception {
 namespace {

@@ -1,15 +1,15 @@
 // The occupancy map (OctoMap behind binpick's own insertion), against OctoMap's own insertion.
-#include "perception/occupancy_map.h"
+#include "binpick/perception/occupancy_map.h"
 
 #include <gtest/gtest.h>
 
 #include <cstdio>
 #include <fstream>
 
-#include "geometry/errors.h"
-#include "geometry/parallel.h"
-#include "module/spec/error.h"
-#include "perception/internal/octree.h"
+#include "binpick/geometry/errors.h"
+#include "binpick/geometry/parallel.h"
+#include "binpick/module/spec/error.h"
+#include "binpick/perception/internal/octree.h"
 #include "tests/support/box_scene.h"
 #include "tests/support/scratch_dir.h"
 

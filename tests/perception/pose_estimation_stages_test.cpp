@@ -5,12 +5,12 @@
 #include <memory>
 #include <vector>
 
-#include "datasets/depth_sensor.h"
-#include "datasets/generate.h"
-#include "datasets/scenes.h"
-#include "perception/internal/pose_estimator.h"
-#include "perception/pose_estimation.h"
-#include "perception/pose_estimation/detection_run.h"
+#include "binpick/datasets/depth_sensor.h"
+#include "binpick/datasets/generate.h"
+#include "binpick/datasets/scenes.h"
+#include "binpick/perception/internal/pose_estimator.h"
+#include "binpick/perception/pose_estimation.h"
+#include "binpick/perception/pose_estimation/detection_run.h"
 
 namespace binpick::perception::internal {
 namespace {

@@ -1,4 +1,4 @@
-#include "perception/pose_estimation.h"
+#include "binpick/perception/pose_estimation.h"
 
 #include <gtest/gtest.h>
 
@@ -8,11 +8,11 @@
 #include <limits>
 #include <vector>
 
-#include "datasets/generate.h"
-#include "evaluation/metrics.h"
-#include "datasets/scenes.h"
-#include "geometry/errors.h"
-#include "geometry/parallel.h"
+#include "binpick/datasets/generate.h"
+#include "binpick/evaluation/metrics.h"
+#include "binpick/datasets/scenes.h"
+#include "binpick/geometry/errors.h"
+#include "binpick/geometry/parallel.h"
 
 namespace binpick::perception {
 namespace {

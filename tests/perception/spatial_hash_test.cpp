@@ -1,7 +1,7 @@
 // SpatialHash's nearest-point query against brute force: its dense grid prunes rows of cells by
 // the nearest point found so far, which must not lose the nearest.
 
-#include "perception/internal/spatial_hash.h"
+#include "binpick/perception/internal/spatial_hash.h"
 
 #include <cmath>
 #include <limits>

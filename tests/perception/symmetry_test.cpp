@@ -1,11 +1,11 @@
-#include "perception/symmetry.h"
+#include "binpick/perception/symmetry.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "datasets/scenes.h"
-#include "geometry/errors.h"
+#include "binpick/datasets/scenes.h"
+#include "binpick/geometry/errors.h"
 
 namespace binpick::perception {
 namespace {

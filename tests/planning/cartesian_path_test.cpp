@@ -1,10 +1,10 @@
-#include "planning/cartesian_path.h"
+#include "binpick/planning/cartesian_path.h"
 
 #include <gtest/gtest.h>
 
 #include <cstdio>
 
-#include "module/spec/error.h"
+#include "binpick/module/spec/error.h"
 #include "tests/planning/ur5e.h"
 
 namespace binpick::planning {

@@ -1,15 +1,15 @@
-#include "planning/cell.h"
+#include "binpick/planning/cell.h"
 
 #include <gtest/gtest.h>
 
-#include "cell/cell_file.h"
+#include "binpick/cell/cell_file.h"
 
 #include <fstream>
 
 #include <nlohmann/json.hpp>
 
-#include "module/spec/error.h"
-#include "planning/ur_kinematics.h"
+#include "binpick/module/spec/error.h"
+#include "binpick/planning/ur_kinematics.h"
 #include "tests/support/scratch_dir.h"
 
 namespace binpick::planning {

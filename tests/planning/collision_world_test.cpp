@@ -1,8 +1,8 @@
-#include "planning/collision_world.h"
+#include "binpick/planning/collision_world.h"
 
 #include <gtest/gtest.h>
 
-#include "module/spec/error.h"
+#include "binpick/module/spec/error.h"
 #include "tests/planning/ur5e.h"
 
 namespace binpick::planning {

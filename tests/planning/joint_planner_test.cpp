@@ -1,4 +1,4 @@
-#include "planning/joint_planner.h"
+#include "binpick/planning/joint_planner.h"
 
 #include <gtest/gtest.h>
 
@@ -6,8 +6,8 @@
 #include <cstdio>
 #include <random>
 
-#include "module/spec/error.h"
-#include "planning/ur_kinematics.h"
+#include "binpick/module/spec/error.h"
+#include "binpick/planning/ur_kinematics.h"
 #include "tests/planning/ur5e.h"
 
 namespace binpick::planning {

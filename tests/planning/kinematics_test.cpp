@@ -4,10 +4,10 @@
 #include <cstdio>
 #include <random>
 
-#include "module/spec/error.h"
-#include "geometry/errors.h"
-#include "planning/robot_model.h"
-#include "planning/ur_kinematics.h"
+#include "binpick/module/spec/error.h"
+#include "binpick/geometry/errors.h"
+#include "binpick/planning/robot_model.h"
+#include "binpick/planning/ur_kinematics.h"
 #include "tests/planning/ur5e.h"
 
 namespace binpick::planning {

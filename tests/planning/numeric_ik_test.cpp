@@ -1,4 +1,4 @@
-#include "planning/inverse_kinematics.h"
+#include "binpick/planning/inverse_kinematics.h"
 
 #include <gtest/gtest.h>
 
@@ -6,9 +6,9 @@
 #include <cstdio>
 #include <random>
 
-#include "module/spec/error.h"
-#include "planning/robot_model.h"
-#include "planning/ur_kinematics.h"
+#include "binpick/module/spec/error.h"
+#include "binpick/planning/robot_model.h"
+#include "binpick/planning/ur_kinematics.h"
 #include "tests/planning/ur5e.h"
 
 namespace binpick::planning {

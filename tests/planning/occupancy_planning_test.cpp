@@ -4,15 +4,15 @@
 // check against the voxels and against the box's true shape.
 #include <gtest/gtest.h>
 
-#include "cell/cell_file.h"
+#include "binpick/cell/cell_file.h"
 
 #include <cstdio>
 
-#include "datasets/depth_sensor.h"
-#include "datasets/scenes.h"
-#include "subsystems/ws_recognition.h"
-#include "planning/cell.h"
-#include "planning/joint_planner.h"
+#include "binpick/datasets/depth_sensor.h"
+#include "binpick/datasets/scenes.h"
+#include "binpick/subsystems/ws_recognition.h"
+#include "binpick/planning/cell.h"
+#include "binpick/planning/joint_planner.h"
 
 namespace binpick::planning {
 namespace {

@@ -4,15 +4,15 @@
 // 1 mm dense check. Planning times are printed, not asserted.
 #include <gtest/gtest.h>
 
-#include "cell/cell_file.h"
+#include "binpick/cell/cell_file.h"
 
 #include <algorithm>
 #include <cstdio>
 
-#include "evaluation/pick_problems.h"
-#include "grasp/grasp_generation.h"
-#include "module/spec/error.h"
-#include "planning/cell.h"
+#include "binpick/evaluation/pick_problems.h"
+#include "binpick/grasp/grasp_generation.h"
+#include "binpick/module/spec/error.h"
+#include "binpick/planning/cell.h"
 
 namespace binpick::evaluation {
 namespace {

@@ -1,11 +1,11 @@
-#include "planning/pick_place.h"
+#include "binpick/planning/pick_place.h"
 
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <cstdio>
 
-#include "module/spec/error.h"
+#include "binpick/module/spec/error.h"
 #include "tests/planning/ur5e.h"
 
 namespace binpick::planning {

@@ -1,8 +1,8 @@
-#include "planning/time_parameterization.h"
+#include "binpick/planning/time_parameterization.h"
 
 #include <gtest/gtest.h>
 
-#include "module/spec/error.h"
+#include "binpick/module/spec/error.h"
 #include "tests/planning/ur5e.h"
 
 namespace binpick::planning {

@@ -5,10 +5,10 @@
 #include <random>
 #include <string>
 
-#include "geometry/mesh.h"
-#include "planning/collision_world.h"
-#include "planning/robot_model.h"
-#include "planning/ur_kinematics.h"
+#include "binpick/geometry/mesh.h"
+#include "binpick/planning/collision_world.h"
+#include "binpick/planning/robot_model.h"
+#include "binpick/planning/ur_kinematics.h"
 
 namespace binpick::testing {
 

@@ -8,7 +8,7 @@
 #include <chrono>
 #include <cstdio>
 
-#include "subsystems/discharge_detection.h"
+#include "binpick/subsystems/discharge_detection.h"
 #include "tests/subsystems/discharge_trays.h"
 
 namespace binpick::subsystems {

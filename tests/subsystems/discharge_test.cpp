@@ -1,11 +1,11 @@
-#include "subsystems/discharge_detection.h"
+#include "binpick/subsystems/discharge_detection.h"
 
 #include <cmath>
 #include <vector>
 
 #include <gtest/gtest.h>
 
-#include "module/spec/error.h"
+#include "binpick/module/spec/error.h"
 #include "tests/subsystems/discharge_trays.h"
 
 namespace binpick::subsystems {

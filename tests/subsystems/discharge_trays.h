@@ -9,9 +9,9 @@
 #include <random>
 #include <vector>
 
-#include "datasets/depth_sensor.h"
-#include "datasets/scenes.h"
-#include "subsystems/discharge_detection.h"
+#include "binpick/datasets/depth_sensor.h"
+#include "binpick/datasets/scenes.h"
+#include "binpick/subsystems/discharge_detection.h"
 
 namespace binpick::testing {
 

@@ -11,10 +11,10 @@
 
 #include <gtest/gtest.h>
 
-#include "datasets/generate.h"
-#include "evaluation/grasp_evaluation.h"
-#include "grasp/gripper.h"
-#include "subsystems/work_detector.h"
+#include "binpick/datasets/generate.h"
+#include "binpick/evaluation/grasp_evaluation.h"
+#include "binpick/grasp/gripper.h"
+#include "binpick/subsystems/work_detector.h"
 
 namespace binpick::subsystems {
 namespace {

@@ -1,11 +1,11 @@
 // Real data: the PCL Kinect scene with a milk carton cut out of it (true pose: identity).
 #include <gtest/gtest.h>
 
-#include "geometry/depth_image.h"
-#include "geometry/point_cloud.h"
-#include "perception/normals.h"
-#include "perception/pose_estimation.h"
-#include "subsystems/work_types.h"
+#include "binpick/geometry/depth_image.h"
+#include "binpick/geometry/point_cloud.h"
+#include "binpick/perception/normals.h"
+#include "binpick/perception/pose_estimation.h"
+#include "binpick/subsystems/work_types.h"
 
 namespace binpick::subsystems {
 namespace {

@@ -7,8 +7,8 @@
 
 #include <cstdio>
 
-#include "datasets/person.h"
-#include "subsystems/surroundings_recognition.h"
+#include "binpick/datasets/person.h"
+#include "binpick/subsystems/surroundings_recognition.h"
 #include "tests/subsystems/surroundings_cell.h"
 
 namespace binpick::subsystems {

@@ -5,10 +5,10 @@
 
 #include <vector>
 
-#include "datasets/depth_sensor.h"
-#include "datasets/person.h"
-#include "datasets/scenes.h"
-#include "sensor/fixed_sensor.h"
+#include "binpick/datasets/depth_sensor.h"
+#include "binpick/datasets/person.h"
+#include "binpick/datasets/scenes.h"
+#include "binpick/sensor/fixed_sensor.h"
 
 namespace binpick::testing {
 

@@ -1,4 +1,4 @@
-#include "subsystems/surroundings_recognition.h"
+#include "binpick/subsystems/surroundings_recognition.h"
 
 #include <gtest/gtest.h>
 
@@ -7,7 +7,7 @@
 #include <cstdio>
 #include <stdexcept>
 
-#include "module/spec/error.h"
+#include "binpick/module/spec/error.h"
 #include "tests/subsystems/surroundings_cell.h"
 
 namespace binpick::subsystems {

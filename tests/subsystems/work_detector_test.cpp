@@ -1,11 +1,11 @@
-#include "subsystems/work_detector.h"
+#include "binpick/subsystems/work_detector.h"
 
 #include <gtest/gtest.h>
 
-#include "datasets/generate.h"
-#include "evaluation/metrics.h"
-#include "datasets/scenes.h"
-#include "module/spec/error.h"
+#include "binpick/datasets/generate.h"
+#include "binpick/evaluation/metrics.h"
+#include "binpick/datasets/scenes.h"
+#include "binpick/module/spec/error.h"
 
 namespace binpick::subsystems {
 namespace {

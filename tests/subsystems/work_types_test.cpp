@@ -1,4 +1,4 @@
-#include "subsystems/work_types.h"
+#include "binpick/subsystems/work_types.h"
 
 #include <gtest/gtest.h>
 
@@ -6,7 +6,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "module/spec/error.h"
+#include "binpick/module/spec/error.h"
 #include "tests/support/scratch_dir.h"
 
 namespace binpick::subsystems {

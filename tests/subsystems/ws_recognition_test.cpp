@@ -1,12 +1,12 @@
-#include "subsystems/ws_recognition.h"
+#include "binpick/subsystems/ws_recognition.h"
 
 #include <gtest/gtest.h>
 
 #include <cstdio>
 #include <fstream>
 
-#include "geometry/errors.h"
-#include "module/spec/error.h"
+#include "binpick/geometry/errors.h"
+#include "binpick/module/spec/error.h"
 #include "tests/support/box_scene.h"
 #include "tests/support/scratch_dir.h"
 

@@ -8,9 +8,9 @@
 
 #include <Eigen/Geometry>
 
-#include "datasets/depth_sensor.h"
-#include "datasets/scenes.h"
-#include "geometry/depth_image.h"
+#include "binpick/datasets/depth_sensor.h"
+#include "binpick/datasets/scenes.h"
+#include "binpick/geometry/depth_image.h"
 
 namespace binpick::testing {
 

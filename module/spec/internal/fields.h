@@ -13,7 +13,7 @@
 #include <type_traits>
 #include <vector>
 
-#include "module/spec/types.h"
+#include "binpick/module/spec/types.h"
 
 namespace binpick::spec::internal {
 

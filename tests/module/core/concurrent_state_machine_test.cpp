@@ -6,7 +6,7 @@
 #include <thread>
 #include <vector>
 
-#include "module/core/state_machine.h"
+#include "binpick/module/core/state_machine.h"
 #include "tests/module/core/expected_transitions.h"
 
 namespace binpick::module {

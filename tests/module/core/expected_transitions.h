@@ -8,7 +8,7 @@
 #include <utility>
 #include <vector>
 
-#include "module/spec/module_state.h"
+#include "binpick/module/spec/module_state.h"
 
 namespace binpick::module::testing {
 

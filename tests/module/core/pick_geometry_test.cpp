@@ -1,5 +1,5 @@
 // Where the module sets a held part down: the footprint it asks discharge detection for.
-#include "module/core/pick_geometry.h"
+#include "binpick/module/core/pick_geometry.h"
 
 #include <cmath>
 

@@ -1,6 +1,6 @@
 #include <gtest/gtest.h>
 
-#include "module/core/state_machine.h"
+#include "binpick/module/core/state_machine.h"
 #include "tests/support/doc_section.h"
 
 namespace binpick::module {

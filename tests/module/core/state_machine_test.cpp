@@ -1,4 +1,4 @@
-#include "module/core/state_machine.h"
+#include "binpick/module/core/state_machine.h"
 
 #include <gtest/gtest.h>
 

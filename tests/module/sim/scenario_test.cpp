@@ -8,8 +8,8 @@
 #include <filesystem>
 #include <thread>
 
-#include "module/sim/sim_run.h"
-#include "module/spec/subsystem_id.h"
+#include "binpick/module/sim/sim_run.h"
+#include "binpick/module/spec/subsystem_id.h"
 
 namespace binpick::sim {
 namespace {

@@ -1,4 +1,4 @@
-#include "module/spec/crs.h"
+#include "binpick/module/spec/crs.h"
 
 #include <gtest/gtest.h>
 

@@ -1,13 +1,13 @@
 // The small pieces of module/spec that the interfaces stand on: subscriptions, stop conditions,
 // operation results, the subsystem table and the state/trigger names.
-#include "module/spec/interfaces.h"
+#include "binpick/module/spec/interfaces.h"
 
 #include <gtest/gtest.h>
 
 #include <set>
 #include <thread>
 
-#include "module/spec/subsystem_id.h"
+#include "binpick/module/spec/subsystem_id.h"
 
 namespace binpick::spec {
 namespace {

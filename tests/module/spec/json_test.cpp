@@ -1,4 +1,4 @@
-#include "module/spec/json.h"
+#include "binpick/module/spec/json.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -6,9 +6,9 @@
 #include <fstream>
 #include <sstream>
 
-#include "module/spec/crs.h"
-#include "module/spec/error.h"
-#include "module/spec/internal/fields.h"
+#include "binpick/module/spec/crs.h"
+#include "binpick/module/spec/error.h"
+#include "binpick/module/spec/internal/fields.h"
 
 namespace binpick::spec {
 namespace {

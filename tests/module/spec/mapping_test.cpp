@@ -1,4 +1,4 @@
-#include "module/spec/mapping.h"
+#include "binpick/module/spec/mapping.h"
 
 #include <gtest/gtest.h>
 

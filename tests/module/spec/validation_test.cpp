@@ -1,12 +1,12 @@
-#include "module/spec/validation.h"
+#include "binpick/module/spec/validation.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <limits>
 
-#include "module/spec/crs.h"
-#include "module/spec/json.h"
+#include "binpick/module/spec/crs.h"
+#include "binpick/module/spec/json.h"
 
 namespace binpick::spec {
 namespace {

@@ -1,2 +1,2 @@
 // A perception source reaching up into grasp/: the include check must refuse it.
-#include "grasp/gripper.h"
+#include "binpick/grasp/gripper.h"

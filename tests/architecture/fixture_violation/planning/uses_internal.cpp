@@ -1,2 +1,2 @@
 // planning may use grasp, but not grasp's internal headers: the include check must refuse it.
-#include "grasp/internal/detail.h"
+#include "binpick/grasp/internal/detail.h"
