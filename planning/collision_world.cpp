@@ -551,6 +551,13 @@ bool CollisionWorld::HasObject(const std::string& name) const {
   return std::any_of(impl_->fixed.begin(), impl_->fixed.end(), [&](const Impl::Fixed& f) { return f.name == name; });
 }
 
+std::optional<Eigen::AlignedBox3d> CollisionWorld::ObjectBox(const std::string& name) const {
+  for (const auto& f : impl_->fixed) {
+    if (f.name == name) return Eigen::AlignedBox3d(f.object->getAABB().min_, f.object->getAABB().max_);
+  }
+  return std::nullopt;
+}
+
 std::vector<std::string> CollisionWorld::link_names() const {
   std::vector<std::string> out;
   for (const auto& l : impl_->links) out.push_back(l.name);

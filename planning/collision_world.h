@@ -106,6 +106,8 @@ class CollisionWorld {
   [[nodiscard]] const std::vector<ToolBox>& tool() const;
   /// Whether the world has a fixed object of this name.
   [[nodiscard]] bool HasObject(const std::string& name) const;
+  /// A fixed object's axis-aligned bounding box in the world (nullopt: no such object).
+  [[nodiscard]] std::optional<Eigen::AlignedBox3d> ObjectBox(const std::string& name) const;
   /// Names of the links with geometry, in chain order.
   [[nodiscard]] std::vector<std::string> link_names() const;
   [[nodiscard]] const KinematicChain& chain() const;

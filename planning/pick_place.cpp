@@ -93,6 +93,13 @@ PickPlacePlan PickPlacePlanner::Plan(const PickPlaceRequest& request, const spec
     world_.Allow(a, b);
     restore.allowed.emplace_back(a, b);
   };
+  // Takes back a pair this plan allowed (one the world allowed itself stays).
+  auto disallow = [&](const std::string& a, const std::string& b) {
+    const auto it = std::find(restore.allowed.begin(), restore.allowed.end(), std::make_pair(a, b));
+    if (it == restore.allowed.end()) return;
+    world_.Forbid(a, b);
+    restore.allowed.erase(it);
+  };
   auto forbid_stage = [&]() {
     for (const auto& [a, b] : restore.allowed) world_.Forbid(a, b);
     restore.allowed.clear();
@@ -229,9 +236,19 @@ PickPlacePlan PickPlacePlanner::Plan(const PickPlaceRequest& request, const spec
   if (!request.target_object.empty()) world_.SetEnabled(request.target_object, false);
   target_held = !request.target_object.empty();
   part_padding = request.lift_part_padding_m;
+  // What the part lies against, each with the way from it to the part (from the nearest point
+  // of its box to the part's centre): the lift may draw the part along it or away from it,
+  // never into it (a wall the part leans on is no reason to let a sideways lift go through it).
+  std::vector<std::pair<std::string, Eigen::Vector3d>> touching;
   if (request.part) {
     world_.SetAttachedPart(request.part, request.lift_touch_margin_m);
-    for (const auto& name : world_.TouchingObjects(q, "attached_part")) allow("attached_part", name);
+    Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+    for (const auto& v : request.part->first.vertices) centre += v;
+    centre = request.X_WG * request.part->second * (centre / std::max<std::size_t>(1, request.part->first.vertices.size()));
+    for (const auto& name : world_.TouchingObjects(q, "attached_part")) {
+      const std::optional<Eigen::AlignedBox3d> box = world_.ObjectBox(name);
+      touching.emplace_back(name, box ? Eigen::Vector3d(centre - centre.cwiseMax(box->min()).cwiseMin(box->max())) : Eigen::Vector3d::Zero());
+    }
   }
   world_.SetAttachedPart(request.part, part_padding);
   // Straight up; where that drags the part or the fingers into a neighbour, back out along the
@@ -249,6 +266,12 @@ PickPlacePlan PickPlacePlanner::Plan(const PickPlaceRequest& request, const spec
     } else {
       const double azimuth = (attempt - 2) * M_PI / 2, tilt = attempt == 0 ? 0.0 : M_PI / 6;
       X_WLift.translation() += request.lift_m * Eigen::Vector3d(std::tan(tilt) * std::cos(azimuth), std::tan(tilt) * std::sin(azimuth), 1);
+    }
+    const Eigen::Vector3d dir = (X_WLift.translation() - request.X_WG.translation()).normalized();
+    for (const auto& [name, away] : touching) {
+      // 0.05: a lift that follows a face within 3 degrees still counts as along it.
+      if (away.norm() > 1e-9 && dir.dot(away.normalized()) < -0.05) disallow("attached_part", name);
+      else allow("attached_part", name);
     }
     lift = straight(q, X_WLift);
     if (!lift.ok) {

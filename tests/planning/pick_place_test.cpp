@@ -160,5 +160,42 @@ TEST(PickPlacePlanner, FailuresNameTheStageAndTheCause) {
   EXPECT_THROW((void)planner.Plan(request), spec::SpecError);
 }
 
+// A part against the bin's +x wall, under a ledge that leaves it only one way out: up and
+// toward +x, through the wall. The wall the part leans on is no reason to let the lift go
+// through it: the lift either finds a way that the dense check passes with the wall counted,
+// or fails. Without the wall the same way is open and taken.
+TEST(PickPlacePlanner, ALiftNeverDrawsThePartIntoWhatItLeansOn) {
+  for (const bool wall : {true, false}) {
+    Cell cell;
+    const Eigen::Vector3d part = cell.bin + Eigen::Vector3d(0.14 - 0.015 - 0.001, 0, 0.02);  // 1 mm off the wall.
+    cell.world.AddBox("ledge", Eigen::Isometry3d(Eigen::Translation3d(part + Eigen::Vector3d(-0.02, 0, 0.06))), {0.04, 0.10, 0.01});
+    if (!wall) cell.world.SetEnabled("bin_px", false);
+    PickPlacePlanner planner(cell.world, cell.ik);
+    PickPlaceRequest request;
+    request.q_current = testing::Ur5eHome();
+    request.X_WG = Cell::ToolDown(part + Eigen::Vector3d(0, 0, 0.15));
+    request.X_WP = Cell::ToolDown(cell.tray + Eigen::Vector3d(0, 0.02, 0.20));
+    request.part = std::make_pair(testing::CubeMesh(0.03), Eigen::Isometry3d(Eigen::Translation3d(0, 0, 0.15)));
+    request.lift_m = 0.20;
+    const PickPlacePlan plan = planner.Plan(request);
+    if (!wall) {
+      ASSERT_TRUE(plan.ok) << StageName(plan.failed_stage) << ": " << plan.cause;
+      const Eigen::Vector3d moved = cell.chain.Forward(plan.segments[2].path.back()).translation() -
+                                    cell.chain.Forward(plan.segments[2].path.front()).translation();
+      EXPECT_GT(moved.x(), 0.05) << "the only way out is up and toward +x";
+      continue;
+    }
+    if (!plan.ok) {
+      EXPECT_EQ(plan.failed_stage, PickPlaceStage::kLift) << plan.cause;
+      continue;
+    }
+    ASSERT_GE(plan.segments.size(), 3u);
+    ASSERT_EQ(plan.segments[2].stage, PickPlaceStage::kLift);
+    cell.world.SetAttachedPart(request.part, 0.0);
+    std::string failure;
+    EXPECT_GT(DenseCheck(cell.world, plan.segments[2].path, 0.001, &failure), 0) << failure;
+  }
+}
+
 }  // namespace
 }  // namespace binpick::planning
