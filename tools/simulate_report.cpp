@@ -83,13 +83,9 @@ const char* kStyle =
     ".picks{display:flex;flex-wrap:wrap;gap:10px}.pick{width:330px;font-size:12px}.pick img{width:320px}"
     ".ok{color:#1a7f37}.bad{color:#b00020}code{font-size:11px;word-break:break-all}</style>\n";
 
-const std::vector<sim::SimCollision>& run_cell_collisions(const sim::SimulatedRun& run) {
-  return const_cast<sim::SimulatedRun&>(run).cell().collisions();
-}
-
 }  // namespace
 
-BinReport WriteRunFolder(const std::string& dir_text, const sim::SimulatedRun& run, const sim::RunSummary& summary,
+BinReport WriteRunFolder(const std::string& dir_text, sim::SimulatedRun& run, const sim::RunSummary& summary,
                          const sim::SimRunConfig& config) {
   const fs::path dir(dir_text);
   std::error_code ec;
@@ -148,10 +144,10 @@ BinReport WriteRunFolder(const std::string& dir_text, const sim::SimulatedRun& r
     j["left_why"] = summary.left_why;
     j["sim_time_s"] = summary.sim_time_s;
     nlohmann::ordered_json contacts = nlohmann::ordered_json::array();
-    for (const auto& c : run_cell_collisions(run)) contacts.push_back({{"t", c.t}, {"a", c.a}, {"b", c.b}, {"graze", c.graze}});
+    for (const auto& c : run.cell().collisions()) contacts.push_back({{"t", c.t}, {"a", c.a}, {"b", c.b}, {"graze", c.graze}});
     j["contacts"] = contacts;
     nlohmann::ordered_json people = nlohmann::ordered_json::array();
-    for (const auto& f : const_cast<sim::SimulatedRun&>(run).cell().person_frames()) {
+    for (const auto& f : run.cell().person_frames()) {
       people.push_back({{"t", f.t}, {"inside_non_collaborative", f.inside_non_collaborative}, {"inside_collaborative", f.inside_collaborative}});
     }
     j["person_frames"] = people;
@@ -172,6 +168,15 @@ BinReport WriteRunFolder(const std::string& dir_text, const sim::SimulatedRun& r
     std::snprintf(name, sizeof name, "pick_%03zu.png", i + 1);
     datasets::WriteDetectionOverlay((dir / "picks" / name).string(), f.depth, f.K, run.part(), items);
     images[i] = std::string("picks/") + name;
+  }
+  // The cell at the end, as its cameras see it: the bin with what is left, the tray with what
+  // was placed.
+  std::vector<std::pair<std::string, std::string>> end_views;
+  for (const auto& [name, camera] : {std::pair<const char*, sensor::DepthSource*>{"bin_end.png", &run.cell().bin_camera()},
+                                     std::pair<const char*, sensor::DepthSource*>{"tray_end.png", &run.cell().tray_camera()}}) {
+    const sensor::StampedDepthFrame f = camera->Capture({});
+    datasets::WriteDetectionOverlay((dir / name).string(), f.depth, f.K, run.part(), {});
+    end_views.emplace_back(name, std::string(name) == "bin_end.png" ? "the bin" : "the tray");
   }
   // The timeline: state bands and pick marks.
   double end = std::max(summary.sim_time_s, 1e-3);
@@ -204,7 +209,11 @@ BinReport WriteRunFolder(const std::string& dir_text, const sim::SimulatedRun& r
        << kStyle << "</head><body>\n<h1>binpick simulate</h1>\n<p>Cell " << Escape(config.cell_file) << ", seed " << config.sim.seed
        << ", " << summary.parts << " parts. Every spec message: <a href=\"messages.jsonl\">messages.jsonl</a>.</p>\n"
        << "<h2>Summary</h2>\n" << SummaryTable(summary) << "<h2>Timeline</h2>\n<p>" << legend.str()
-       << " green marks: picks that succeeded, red: failed.</p>\n" << svg.str() << "<h2>Picks</h2>\n<div class=\"picks\">\n";
+       << " green marks: picks that succeeded, red: failed.</p>\n" << svg.str() << "<h2>The cell at the end</h2>\n<div class=\"picks\">\n";
+  for (const auto& [file, what] : end_views) {
+    html << "<div class=\"pick\"><img src=\"" << file << "\" alt=\"" << what << " at the end\"><div>" << what << ", seen by its camera after the last pick</div></div>\n";
+  }
+  html << "</div>\n<h2>Picks</h2>\n<div class=\"picks\">\n";
   for (std::size_t i = 0; i < picks.size(); ++i) {
     const auto& p = picks[i];
     char caption[160];

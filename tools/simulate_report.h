@@ -16,9 +16,10 @@ struct BinReport {
   sim::RunSummary summary;
 };
 
-/// Writes DIR/messages.jsonl, DIR/summary.json, DIR/picks/pick_NNN.png and DIR/report.html.
+/// Writes DIR/messages.jsonl, DIR/summary.json, DIR/picks/pick_NNN.png, DIR/bin_end.png and
+/// DIR/tray_end.png (the cell at the end, as its cameras see it: captured now) and DIR/report.html.
 /// Throws geometry::GeometryError when a file cannot be written.
-BinReport WriteRunFolder(const std::string& dir, const sim::SimulatedRun& run, const sim::RunSummary& summary,
+BinReport WriteRunFolder(const std::string& dir, sim::SimulatedRun& run, const sim::RunSummary& summary,
                          const sim::SimRunConfig& config);
 
 /// OUT/report.html linking each bin's report, with the totals.
