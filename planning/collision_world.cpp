@@ -553,7 +553,9 @@ bool CollisionWorld::HasObject(const std::string& name) const {
 
 std::optional<Eigen::AlignedBox3d> CollisionWorld::ObjectBox(const std::string& name) const {
   for (const auto& f : impl_->fixed) {
-    if (f.name == name) return Eigen::AlignedBox3d(f.object->getAABB().min_, f.object->getAABB().max_);
+    if (f.name != name) continue;
+    if (f.object->collisionGeometry()->getNodeType() != fcl::GEOM_BOX) return std::nullopt;
+    return Eigen::AlignedBox3d(f.object->getAABB().min_, f.object->getAABB().max_);
   }
   return std::nullopt;
 }

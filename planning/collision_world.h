@@ -106,7 +106,7 @@ class CollisionWorld {
   [[nodiscard]] const std::vector<ToolBox>& tool() const;
   /// Whether the world has a fixed object of this name.
   [[nodiscard]] bool HasObject(const std::string& name) const;
-  /// A fixed object's axis-aligned bounding box in the world (nullopt: no such object).
+  /// A fixed box's axis-aligned bounding box in the world (nullopt: no such object, or a mesh).
   [[nodiscard]] std::optional<Eigen::AlignedBox3d> ObjectBox(const std::string& name) const;
   /// Names of the links with geometry, in chain order.
   [[nodiscard]] std::vector<std::string> link_names() const;

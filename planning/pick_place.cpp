@@ -236,9 +236,10 @@ PickPlacePlan PickPlacePlanner::Plan(const PickPlaceRequest& request, const spec
   if (!request.target_object.empty()) world_.SetEnabled(request.target_object, false);
   target_held = !request.target_object.empty();
   part_padding = request.lift_part_padding_m;
-  // What the part lies against, each with the way from it to the part (from the nearest point
-  // of its box to the part's centre): the lift may draw the part along it or away from it,
-  // never into it (a wall the part leans on is no reason to let a sideways lift go through it).
+  // What the part lies against: it may graze the parts (meshes) as it is drawn out; a fixed box
+  // (a wall, a floor) only along it or away from it, never into it (a wall the part leans on is
+  // no reason to let a sideways lift go through it). Each box with the way from it to the part:
+  // from its nearest point to the part's centre.
   std::vector<std::pair<std::string, Eigen::Vector3d>> touching;
   if (request.part) {
     world_.SetAttachedPart(request.part, request.lift_touch_margin_m);
