@@ -45,8 +45,10 @@ void ModuleOptions::Validate() const {
   if (!(std::isfinite(resume_hold_s) && resume_hold_s >= 0)) throw spec::SpecError("resume_hold_s", "must be finite and >= 0");
   if (max_candidates < 1) throw spec::SpecError("max_candidates", "must be at least 1");
   if (max_failures_per_place < 1) throw spec::SpecError("max_failures_per_place", "must be at least 1");
-  for (double v : {gripper_close_s, gripper_open_s, place_drop_m, ws_exclude_margin_m}) {
-    if (!(std::isfinite(v) && v >= 0)) throw spec::SpecError("gripper_close_s/gripper_open_s/place_drop_m/ws_exclude_margin_m", "must be finite and >= 0");
+  for (double v : {gripper_close_s, gripper_open_s, place_drop_m, ws_exclude_margin_m, work_zone_margin_m}) {
+    if (!(std::isfinite(v) && v >= 0)) {
+      throw spec::SpecError("gripper_close_s/gripper_open_s/place_drop_m/ws_exclude_margin_m/work_zone_margin_m", "must be finite and >= 0");
+    }
   }
   planner.Validate();
 }
@@ -147,6 +149,10 @@ struct Module::Impl {
   std::optional<spec::WsRecognitionResult> ws_latest;
   std::uint64_t ws_sequence = 0;
   std::uint64_t ws_applied = 0;
+  // The WS result in the planning world, and the work zones of the pick at hand (where the
+  // gripper goes in to grasp and to set down: the containers' contents there are no obstacles).
+  std::optional<spec::WsRecognitionResult> ws_current;
+  std::vector<Eigen::AlignedBox3d> work_zones;
 
   // The worker and the list it runs.
   std::mutex run_mutex;
@@ -218,8 +224,15 @@ struct Module::Impl {
       ws_applied = ws_sequence;
       r = ws_latest;
     }
-    world.world.SetOccupancy(ObstacleVoxels(*r, cell, options.ws_exclude_margin_m, options.ws_voxel_m));
+    ws_current = std::move(r);
+    SetObstacles();
     return true;
+  }
+
+  // The planning world's measured obstacles: the WS result in it, less the work zones.
+  void SetObstacles() {
+    if (!ws_current) return;
+    world.world.SetOccupancy(ObstacleVoxels(*ws_current, cell, options.ws_exclude_margin_m, options.ws_voxel_m, work_zones));
   }
 
   // ---------------------------------------------------------------------------------------
@@ -578,14 +591,22 @@ bool Module::Impl::Attempt(const spec::WorkCommand& command, spec::Natural picku
       place_boxes.clear();
       for (const auto& pl : places.value->candidates) place_boxes.push_back(CandidateBoxWorld(pl, cell.X_W_discharge_sensor));
     }
-    // The first place, in discharge detection's order, that fits and has IK.
+    // The first place, in discharge detection's order, that fits and has IK; the places
+    // discharge detection found free are work zones.
     const auto t_plan = std::chrono::steady_clock::now();
+    work_zones.clear();
+    for (const Eigen::AlignedBox3d& box : place_boxes) work_zones.push_back(PlaceZone(pc, box, options.work_zone_margin_m));
+    SetObstacles();
     PickRequestOutcome request_for;
     for (const Eigen::AlignedBox3d& box : place_boxes) {
       if (!fits(box)) continue;
       request_for = PickRequestFor(pc, type.mesh, X_WO, X_OG, opening, box, placed.yaw, options.place_drop_m,
                                    robot.JointPositions(), *ik, world.world);
       if (request_for.request) break;
+    }
+    if (request_for.request) {
+      work_zones.push_back(GraspZone(pc, type.mesh, X_WO, X_OG, opening, request_for.request->approach_m, options.work_zone_margin_m));
+      SetObstacles();
     }
     if (!request_for.request) {
       why_not += (why_not.empty() ? "" : "; ") + ("part " + std::to_string(c + 1) + ": " + request_for.why);

@@ -91,9 +91,12 @@ struct ModuleOptions {
   double implausible_depth_m = 0.01;
   double gripper_close_s = 0.4, gripper_open_s = 0.3;  ///< Actuation, s.
   double place_drop_m = 0.005;       ///< The part's lowest point above the place's floor, m.
-  /// Obstacle points inside these world boxes grown by this are left out (the bin and tray:
-  /// their contents are the detections' business), m.
+  /// Obstacle points on the bin's and the tray's walls and floors, within this of their outer
+  /// boxes, are left out (the cell model has them), m.
   double ws_exclude_margin_m = 0.02;
+  /// The work zones (the part and the gripper at the grasp and its pre-grasp; each free place)
+  /// grown by this: the containers' contents inside them are no obstacles to the pick, m.
+  double work_zone_margin_m = 0.015;
   double ws_voxel_m = 0.01;          ///< Each obstacle point becomes a box of this edge, m.
   double ws_check_step_m = 0.005;    ///< TCP step of the re-check of the rest of a plan, m.
   planning::JointPlannerOptions planner;

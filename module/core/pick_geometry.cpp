@@ -8,6 +8,7 @@
 #include <tuple>
 
 #include "binpick/module/spec/crs.h"
+#include "binpick/planning/cell.h"
 #include "binpick/planning/joint_planner.h"
 
 namespace binpick::module {
@@ -25,39 +26,101 @@ Eigen::AlignedBox3d OuterBox(const planning::OpenBox& box, double margin) {
   return out;
 }
 
+// Where a container's contents are: inside its walls by `inset` (a measured wall is the wall),
+// from `inset` above its floor up to `top`.
+Eigen::AlignedBox3d Inside(const planning::OpenBox& box, double inset, double top) {
+  const Eigen::Vector3d half(box.outer_size_m.x() / 2 - box.wall_m - inset, box.outer_size_m.y() / 2 - box.wall_m - inset, 0);
+  Eigen::AlignedBox3d out(box.center - half, box.center + half);
+  out.min().z() = box.center.z() + box.floor_m + inset;
+  out.max().z() = top;
+  return out;
+}
+
+// A work zone inside the container's outer box (outside it obstacles are what they are),
+// reaching from below its floor to the top of what may stand in it.
+Eigen::AlignedBox3d ContainerColumn(Eigen::AlignedBox3d zone, const planning::OpenBox& box, double margin) {
+  const Eigen::AlignedBox3d outer = OuterBox(box, margin);
+  zone.min().z() = outer.min().z();
+  zone.max().z() = outer.max().z();
+  return zone.intersection(outer);
+}
+
 }  // namespace
 
 std::vector<std::pair<Eigen::Vector3d, double>> ObstacleVoxels(const spec::WsRecognitionResult& result,
-                                                               const ModuleCell& cell, double margin_m, double voxel_m) {
+                                                               const ModuleCell& cell, double margin_m, double voxel_m,
+                                                               const std::vector<Eigen::AlignedBox3d>& work_zones) {
   const planning::PlanningCell& pc = cell.cell;
   const Eigen::AlignedBox3d bin = OuterBox(pc.bin, margin_m), tray = OuterBox(pc.tray, margin_m);
+  const Eigen::AlignedBox3d bin_inside = Inside(pc.bin, voxel_m, bin.max().z());
+  const Eigen::AlignedBox3d tray_inside = Inside(pc.tray, voxel_m, tray.max().z());
   const double table_top = pc.table.center.z() + pc.table.size.z() / 2;
   const Eigen::Vector2d table_lo = pc.table.center.head<2>() - pc.table.size.head<2>() / 2;
   const Eigen::Vector2d table_hi = pc.table.center.head<2>() + pc.table.size.head<2>() / 2;
+  const auto in_zone = [&](const Eigen::Vector3d& x) {
+    return std::any_of(work_zones.begin(), work_zones.end(), [&](const Eigen::AlignedBox3d& z) { return z.contains(x); });
+  };
   std::set<std::tuple<long, long, long>> seen;
   std::vector<std::pair<Eigen::Vector3d, double>> out;
+  const auto add = [&](const Eigen::Vector3d& x) {
+    if (in_zone(x)) return;
+    const auto key = std::make_tuple(static_cast<long>(std::floor(x.x() / voxel_m)), static_cast<long>(std::floor(x.y() / voxel_m)),
+                                     static_cast<long>(std::floor(x.z() / voxel_m)));
+    if (seen.insert(key).second) {
+      out.emplace_back((Eigen::Vector3d(std::get<0>(key), std::get<1>(key), std::get<2>(key)) + Eigen::Vector3d::Constant(0.5)) * voxel_m,
+                       voxel_m);
+    }
+  };
   for (const auto& info : result.obstacles) {
     const auto* point = std::get_if<spec::PointInfo>(&info);
     if (point == nullptr) continue;
     const Eigen::Vector3d p = cell.X_W_ws_sensor * spec::ToVector3(point->position);
-    if (!p.allFinite() || bin.contains(p) || tray.contains(p)) continue;
+    if (!p.allFinite() || in_zone(p)) continue;
+    // In a container: its contents are obstacles (the parts around the one being picked, those
+    // already set down), its own walls and floor are not (the cell model has them exactly).
+    const bool in_bin = bin.contains(p), in_tray = tray.contains(p);
+    if (in_bin || in_tray) {
+      if ((in_bin && bin_inside.contains(p)) || (in_tray && tray_inside.contains(p))) add(p);
+      continue;
+    }
     const bool over_table = (p.head<2>().array() >= table_lo.array()).all() && (p.head<2>().array() <= table_hi.array()).all();
     if (over_table && p.z() < table_top + margin_m) continue;
     // What lies behind a measured surface, seen from the sensor, is unknown: it counts as
     // occupied along the ray, down to the table top (a pillar seen from above is all pillar).
     const Eigen::Vector3d ray = (p - cell.X_W_ws_sensor.translation()).normalized();
     for (Eigen::Vector3d x = p;; x += voxel_m * ray) {
-      const auto key = std::make_tuple(static_cast<long>(std::floor(x.x() / voxel_m)), static_cast<long>(std::floor(x.y() / voxel_m)),
-                                       static_cast<long>(std::floor(x.z() / voxel_m)));
-      if (seen.insert(key).second) {
-        out.emplace_back((Eigen::Vector3d(std::get<0>(key), std::get<1>(key), std::get<2>(key)) + Eigen::Vector3d::Constant(0.5)) * voxel_m,
-                         voxel_m);
-      }
+      add(x);
       const bool on_table = (x.head<2>().array() >= table_lo.array()).all() && (x.head<2>().array() <= table_hi.array()).all();
       if (!over_table || !on_table || ray.z() >= 0 || x.z() < table_top + voxel_m || bin.contains(x) || tray.contains(x)) break;
     }
   }
   return out;
+}
+
+Eigen::AlignedBox3d GraspZone(const planning::PlanningCell& cell, const geometry::TriangleMesh& mesh, const Eigen::Isometry3d& X_WO,
+                              const Eigen::Isometry3d& X_OG, double opening_m, double approach_m, double margin_m) {
+  Eigen::AlignedBox3d zone;
+  for (const auto& v : mesh.vertices) zone.extend(X_WO * v);
+  const Eigen::Isometry3d X_WT = X_WO * X_OG * TcpOffset(cell.gripper).inverse();
+  const std::vector<planning::ToolBox> tool =
+      planning::GripperTool(cell.gripper, cell.gripper.kind == grasp::GripperKind::kParallel ? opening_m : 0.0);
+  for (const Eigen::Isometry3d& X : {X_WT, planning::AlongToolZ(X_WT, -approach_m)}) {
+    for (const auto& b : tool) {
+      for (int i = 0; i < 8; ++i) {
+        zone.extend(X * b.X_TB * (0.5 * Eigen::Vector3d(i & 1 ? 1 : -1, i & 2 ? 1 : -1, i & 4 ? 1 : -1).cwiseProduct(b.size)));
+      }
+    }
+  }
+  zone.min().array() -= margin_m;
+  zone.max().array() += margin_m;
+  return ContainerColumn(zone, cell.bin, margin_m);
+}
+
+Eigen::AlignedBox3d PlaceZone(const planning::PlanningCell& cell, const Eigen::AlignedBox3d& place_box, double margin_m) {
+  Eigen::AlignedBox3d zone = place_box;
+  zone.min().array() -= margin_m;
+  zone.max().array() += margin_m;
+  return ContainerColumn(zone, cell.tray, margin_m);
 }
 
 Eigen::AlignedBox3d CandidateBoxWorld(const spec::DischargeCandidate& candidate, const Eigen::Isometry3d& X_WS) {

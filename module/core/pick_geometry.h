@@ -17,12 +17,28 @@
 
 namespace binpick::module {
 
-/// The obstacle points of a WS result (in the WS sensor's frame) as world boxes of `voxel_m`,
-/// leaving out those inside the bin and tray (grown by `margin_m`: their contents are the
-/// detections' business) and on the table top. Over the table, the space behind each point
-/// along the sensor's ray, down to the table top, is unknown and counts as occupied.
+/// The obstacle points of a WS result (in the WS sensor's frame) as world boxes of `voxel_m`.
+/// Left out: the table top; the bin's and the tray's own walls and floors (points in their
+/// outer boxes grown by `margin_m` but not `voxel_m` inside their walls and above their floors:
+/// the cell model has them exactly); and everything in `work_zones` (world boxes: where the
+/// gripper goes in to grasp and to set down, which the grasp check and discharge detection
+/// vouch for). A container's contents are obstacles everywhere else: the parts around the one
+/// being picked, those already set down. Over the table, outside the containers, the space
+/// behind each point along the sensor's ray, down to the table top, is unknown and counts as
+/// occupied.
 std::vector<std::pair<Eigen::Vector3d, double>> ObstacleVoxels(const spec::WsRecognitionResult& result,
-                                                               const ModuleCell& cell, double margin_m, double voxel_m);
+                                                               const ModuleCell& cell, double margin_m, double voxel_m,
+                                                               const std::vector<Eigen::AlignedBox3d>& work_zones = {});
+
+/// The work zone of a grasp: the part at X_WO, the gripper (opened to `opening_m`) at the grasp
+/// X_WO * X_OG and `approach_m` back along its axis, grown by `margin_m`, as a column from the
+/// bin's floor to the top of what may stand in it.
+Eigen::AlignedBox3d GraspZone(const planning::PlanningCell& cell, const geometry::TriangleMesh& mesh, const Eigen::Isometry3d& X_WO,
+                              const Eigen::Isometry3d& X_OG, double opening_m, double approach_m, double margin_m);
+
+/// The work zone of a place (a world box discharge detection found free), grown by `margin_m`,
+/// as a column from the tray's floor up.
+Eigen::AlignedBox3d PlaceZone(const planning::PlanningCell& cell, const Eigen::AlignedBox3d& place_box, double margin_m);
 
 /// A discharge candidate's area (in the discharge sensor's frame) as a world box.
 Eigen::AlignedBox3d CandidateBoxWorld(const spec::DischargeCandidate& candidate, const Eigen::Isometry3d& X_WS);

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "binpick/module/spec/crs.h"
 #include "tests/grasp/test_meshes.h"
 
 namespace binpick::module {
@@ -40,6 +41,64 @@ TEST(SmallestFootprint, APartGraspedAcrossItsWidthIsSetDownSquareToTheWorld) {
   const PlacedPart sucked = SmallestFootprint(block, X_WO, X_OG, cup, 0);
   EXPECT_NEAR(std::min(sucked.extent.x(), sucked.extent.y()), 0.04, 1e-3);
   EXPECT_NEAR(std::max(sucked.extent.x(), sucked.extent.y()), 0.08, 1e-3);
+}
+
+// The shipped cell's layout: a 40 x 30 cm bin at the origin, a 56 x 40 cm tray beside it, the
+// WS sensor at the world origin (points are given in the world).
+ModuleCell TwoContainerCell() {
+  ModuleCell cell;
+  cell.cell.table = {"table", {-0.225, -0.2, -0.025}, {1.15, 1.0, 0.05}};
+  cell.cell.bin.center = Eigen::Vector3d::Zero();
+  cell.cell.bin.outer_size_m = {0.4, 0.3, 0.147};
+  cell.cell.tray.center = {-0.4, -0.48, 0};
+  cell.cell.tray.outer_size_m = {0.56, 0.4, 0.03};
+  cell.cell.gripper.kind = grasp::GripperKind::kParallel;
+  return cell;
+}
+
+bool Covered(const std::vector<std::pair<Eigen::Vector3d, double>>& voxels, const Eigen::Vector3d& p) {
+  for (const auto& [c, edge] : voxels) {
+    if (((p - c).cwiseAbs().array() <= edge / 2 + 1e-9).all()) return true;
+  }
+  return false;
+}
+
+TEST(ObstacleVoxels, ContainersContentsAreObstaclesTheirWallsAndFloorsAndTheWorkZonesAreNot) {
+  const ModuleCell cell = TwoContainerCell();
+  const Eigen::Vector3d pile(0.05, 0.02, 0.06), by_wall(0.19, 0.0, 0.08), bin_floor(0.0, 0.0, 0.0052),
+      bin_wall_top(0.0, 0.148, 0.147), tray_part(-0.3, -0.45, 0.04), tray_floor(-0.4, -0.48, 0.0052), aside(0.5, 0.25, 0.1);
+  spec::WsRecognitionResult ws;
+  for (const Eigen::Vector3d& p : {pile, by_wall, bin_floor, bin_wall_top, tray_part, tray_floor, aside}) {
+    ws.obstacles.emplace_back(spec::PointInfo{spec::FromVector3As<spec::SensorPosition>(p)});
+  }
+  const auto voxels = ObstacleVoxels(ws, cell, 0.02, 0.01);
+  EXPECT_TRUE(Covered(voxels, pile)) << "a part in the bin";
+  EXPECT_TRUE(Covered(voxels, tray_part)) << "a part set down on the tray";
+  EXPECT_TRUE(Covered(voxels, aside)) << "something beside the bin, over the table";
+  EXPECT_FALSE(Covered(voxels, by_wall)) << "the bin's wall as measured (within a voxel of its inner face)";
+  EXPECT_FALSE(Covered(voxels, bin_floor));
+  EXPECT_FALSE(Covered(voxels, bin_wall_top));
+  EXPECT_FALSE(Covered(voxels, tray_floor));
+
+  // A part grasped at the pile point, a place at the tray point: both are work zones, columns
+  // through their containers; what stands elsewhere stays.
+  Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();
+  X_WO.translation() = pile;
+  Eigen::Isometry3d X_OG = Eigen::Isometry3d::Identity();
+  X_OG.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();  // From above.
+  const geometry::TriangleMesh block = grasp::test::Box({0.04, 0.04, 0.03});
+  const Eigen::AlignedBox3d grasp_zone = GraspZone(cell.cell, block, X_WO, X_OG, 0.05, 0.1, 0.015);
+  const Eigen::AlignedBox3d place_zone =
+      PlaceZone(cell.cell, Eigen::AlignedBox3d(tray_part - Eigen::Vector3d(0.04, 0.04, 0.035), tray_part + Eigen::Vector3d(0.04, 0.04, 0.0)), 0.015);
+  EXPECT_TRUE(grasp_zone.contains(pile + Eigen::Vector3d(0, 0, 0.2))) << "the column over the part, above the rim";
+  EXPECT_LE(grasp_zone.max().x(), 0.2 + 0.02 + 1e-9) << "inside the bin's outer box";
+  const auto zoned = ObstacleVoxels(ws, cell, 0.02, 0.01, {grasp_zone, place_zone});
+  EXPECT_FALSE(Covered(zoned, pile));
+  EXPECT_FALSE(Covered(zoned, tray_part));
+  EXPECT_TRUE(Covered(zoned, aside));
+  // A neighbour 12 cm from the grasped part is outside the zone: still an obstacle.
+  ws.obstacles.emplace_back(spec::PointInfo{spec::FromVector3As<spec::SensorPosition>(pile + Eigen::Vector3d(-0.12, 0, 0))});
+  EXPECT_TRUE(Covered(ObstacleVoxels(ws, cell, 0.02, 0.01, {grasp_zone, place_zone}), pile + Eigen::Vector3d(-0.12, 0, 0)));
 }
 
 }  // namespace
