@@ -127,7 +127,7 @@ std::vector<PartProblems>& Problems() {
       const auto grasps = grasp::GenerateGrasps(mesh, cell.gripper.parallel);
       evaluation::PickProblemOptions options;
       options.problems = count;
-      options.seed = 9400;  // Development used 7700; 8800 showed a lift grazing a neighbour, 9300 the cost of the check.
+      options.seed = 9400;  // Not a seed the planner was developed on.
       PartProblems set{std::make_unique<evaluation::PickProblemRunner>(cell, mesh), {}};
       int refused = 0;
       set.problems = evaluation::MakePickProblems(

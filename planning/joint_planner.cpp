@@ -2,12 +2,14 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <functional>
 #include <memory>
 
 #include <ompl/base/MotionValidator.h>
 #include <ompl/base/SpaceInformation.h>
 #include <ompl/base/spaces/RealVectorStateSpace.h>
-#include <ompl/geometric/PathSimplifier.h>
 #include <ompl/geometric/SimpleSetup.h>
 #include <ompl/geometric/planners/kpiece/KPIECE1.h>
 #include <ompl/geometric/planners/prm/PRM.h>
@@ -62,10 +64,11 @@ Eigen::VectorXd ToVector(const ob::State* s, int n) {
 // Checks a motion at states no farther apart than the motion bound allows.
 class BoundedMotionValidator final : public ob::MotionValidator {
  public:
-  BoundedMotionValidator(const ob::SpaceInformationPtr& si, const JointPlanner& planner) : ob::MotionValidator(si), planner_(planner) {}
+  using Free = std::function<bool(const Eigen::VectorXd&, const Eigen::VectorXd&)>;
+  BoundedMotionValidator(const ob::SpaceInformationPtr& si, Free free) : ob::MotionValidator(si), free_(std::move(free)) {}
   bool checkMotion(const ob::State* s1, const ob::State* s2) const override {
     const int n = static_cast<int>(si_->getStateDimension());
-    const bool ok = planner_.MotionFree(ToVector(s1, n), ToVector(s2, n));
+    const bool ok = free_(ToVector(s1, n), ToVector(s2, n));
     if (ok) {
       ++valid_;
     } else {
@@ -77,11 +80,11 @@ class BoundedMotionValidator final : public ob::MotionValidator {
     // Bisect for the last valid fraction (used by some planners); coarse is fine here.
     const int n = static_cast<int>(si_->getStateDimension());
     const Eigen::VectorXd a = ToVector(s1, n), b = ToVector(s2, n);
-    if (planner_.MotionFree(a, b)) return true;
+    if (free_(a, b)) return true;
     double lo = 0, hi = 1;
     for (int it = 0; it < 10; ++it) {
       const double mid = 0.5 * (lo + hi);
-      (planner_.MotionFree(a, a + mid * (b - a)) ? lo : hi) = mid;
+      (free_(a, a + mid * (b - a)) ? lo : hi) = mid;
     }
     if (last_valid.first != nullptr) si_->getStateSpace()->interpolate(s1, s2, lo, last_valid.first);
     last_valid.second = lo;
@@ -89,8 +92,82 @@ class BoundedMotionValidator final : public ob::MotionValidator {
   }
 
  private:
-  const JointPlanner& planner_;
+  Free free_;
 };
+
+// Uniform samples from a stream of its own, so that a search does not depend on what other
+// searches drew before it.
+class SeededSampler final : public ob::RealVectorStateSampler {
+ public:
+  SeededSampler(const ob::StateSpace* space, std::uint_fast32_t seed) : ob::RealVectorStateSampler(space) { rng_.setLocalSeed(seed); }
+};
+
+// A seed from the options' seed and the query (splitmix64 over the bits of every value).
+std::uint_fast32_t QuerySeed(unsigned seed, const Eigen::VectorXd& start, const Eigen::VectorXd& goal) {
+  std::uint64_t h = seed;
+  auto mix = [&h](std::uint64_t v) {
+    h += 0x9e3779b97f4a7c15ULL + v;
+    std::uint64_t z = h;
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    h = z ^ (z >> 31);
+  };
+  for (const Eigen::VectorXd* q : {&start, &goal}) {
+    for (int i = 0; i < q->size(); ++i) {
+      std::uint64_t bits = 0;
+      const double v = (*q)[i] == 0 ? 0.0 : (*q)[i];  // -0 and +0 alike.
+      std::memcpy(&bits, &v, sizeof bits);
+      mix(bits);
+    }
+  }
+  const auto s = static_cast<std::uint_fast32_t>(h & 0xffffffffULL);
+  return s == 0 ? 1 : s;  // OMPL reads 0 as "no seed".
+}
+
+// Shortens a free path with a motion test: from each waypoint, the farthest later one it
+// reaches directly (a few tries, farthest first); then each corner cut between points on its
+// two edges, halfway and then a quarter of the way from the corner, where the cut is free; then
+// the first step again, to drop what the cuts made redundant.
+std::vector<Eigen::VectorXd> Shorten(std::vector<Eigen::VectorXd> path,
+                                     const std::function<bool(const Eigen::VectorXd&, const Eigen::VectorXd&)>& free) {
+  constexpr int kTries = 6;
+  auto pull = [&free](const std::vector<Eigen::VectorXd>& p) {
+    std::vector<Eigen::VectorXd> out = {p.front()};
+    std::size_t i = 0;
+    while (i + 1 < p.size()) {
+      std::size_t next = i + 1;
+      int tries = 0;
+      for (std::size_t j = p.size() - 1; j > i + 1 && tries < kTries; --j, ++tries) {
+        if (free(p[i], p[j])) {
+          next = j;
+          break;
+        }
+      }
+      out.push_back(p[next]);
+      i = next;
+    }
+    return out;
+  };
+  if (path.size() < 3) return path;
+  path = pull(path);
+  for (double f : {0.5, 0.25}) {
+    if (path.size() < 3) break;
+    std::vector<Eigen::VectorXd> cut = {path.front()};
+    for (std::size_t k = 1; k + 1 < path.size(); ++k) {
+      const Eigen::VectorXd a = path[k] + f * (cut.back() - path[k]);
+      const Eigen::VectorXd b = path[k] + f * (path[k + 1] - path[k]);
+      if (free(a, b)) {
+        cut.push_back(a);
+        cut.push_back(b);
+      } else {
+        cut.push_back(path[k]);
+      }
+    }
+    cut.push_back(path.back());
+    path = pull(cut);
+  }
+  return path;
+}
 
 }  // namespace
 
@@ -132,6 +209,7 @@ void JointPlannerOptions::Validate() const {
     throw spec::SpecError("max_point_travel_m", "must be positive");
   }
   if (!(std::isfinite(timeout_s) && timeout_s > 0)) throw spec::SpecError("timeout_s", "must be positive");
+  if (max_collision_checks < 1) throw spec::SpecError("max_collision_checks", "must be at least 1");
 }
 
 JointPlanner::JointPlanner(const CollisionWorld& world, JointPlannerOptions options) : world_(world), options_(options) {
@@ -152,16 +230,23 @@ const Eigen::VectorXd& JointPlanner::reach() const {
 JointPlanner::~JointPlanner() = default;
 
 bool JointPlanner::MotionFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b, Contact* contact) const {
+  int checks = 0;
+  return MotionFree(a, b, contact, checks);
+}
+
+bool JointPlanner::MotionFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b, Contact* contact, int& checks) const {
   const double travel = reach().dot((b - a).cwiseAbs());
   const int steps = std::max(1, static_cast<int>(std::ceil(travel / options_.max_point_travel_m)));
   // The end first, then the states in bisection order (coarse to fine), as OMPL's discrete
   // validator does: a blocked motion is usually found after a few checks.
+  ++checks;
   if (world_.InCollision(b, contact)) return false;
   std::vector<std::pair<int, int>> intervals = {{0, steps}};
   for (std::size_t head = 0; head < intervals.size(); ++head) {
     const auto [lo, hi] = intervals[head];
     if (hi - lo < 2) continue;
     const int mid = (lo + hi) / 2;
+    ++checks;
     if (world_.InCollision(a + (b - a) * (static_cast<double>(mid) / steps), contact)) return false;
     intervals.emplace_back(lo, mid);
     intervals.emplace_back(mid, hi);
@@ -177,7 +262,9 @@ JointPath JointPlanner::Plan(const Eigen::VectorXd& start, const Eigen::VectorXd
     throw spec::SpecError("start/goal", "need " + std::to_string(n) + " finite joint values each");
   }
   JointPath result;
+  int checks = 0;
   auto done = [&](PlanStatus status, std::string detail) {
+    result.collision_checks = checks;
     result.status = status;
     result.detail = std::move(detail);
     result.planning_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -189,7 +276,8 @@ JointPath JointPlanner::Plan(const Eigen::VectorXd& start, const Eigen::VectorXd
   if (world_.InCollision(start, &contact)) return done(PlanStatus::kStartInCollision, contact.a + " touches " + contact.b);
   if (world_.InCollision(goal, &contact)) return done(PlanStatus::kGoalInCollision, contact.a + " touches " + contact.b);
   // The direct motion first: most short moves need no search.
-  if (!options_.ompl_defaults && MotionFree(start, goal)) {
+  const auto free = [this, &checks](const Eigen::VectorXd& a, const Eigen::VectorXd& b) { return MotionFree(a, b, nullptr, checks); };
+  if (!options_.ompl_defaults && free(start, goal)) {
     result.waypoints = {start, goal};
     return done(PlanStatus::kSuccess, "direct");
   }
@@ -203,15 +291,14 @@ JointPath JointPlanner::Plan(const Eigen::VectorXd& start, const Eigen::VectorXd
   space->setBounds(bounds);
   og::SimpleSetup setup(space);
   const ob::SpaceInformationPtr si = setup.getSpaceInformation();
-  setup.setStateValidityChecker([this, n](const ob::State* s) { return !world_.InCollision(ToVector(s, n)); });
-  if (!options_.ompl_defaults) si->setMotionValidator(std::make_shared<BoundedMotionValidator>(si, *this));
+  setup.setStateValidityChecker([this, n, &checks](const ob::State* s) {
+    ++checks;
+    return !world_.InCollision(ToVector(s, n));
+  });
+  if (!options_.ompl_defaults) si->setMotionValidator(std::make_shared<BoundedMotionValidator>(si, free));
   if (options_.seed != 0) {
-    // OMPL takes one seed per process, before its first random number.
-    static const bool seeded = [seed = options_.seed] {
-      ompl::RNG::setSeed(seed);
-      return true;
-    }();
-    (void)seeded;
+    const std::uint_fast32_t seed = QuerySeed(options_.seed, start, goal);
+    space->setStateSamplerAllocator([seed](const ob::StateSpace* sp) { return std::make_shared<SeededSampler>(sp, seed); });
   }
   switch (options_.planner) {
     case PlannerKind::kRRTConnect: setup.setPlanner(std::make_shared<og::RRTConnect>(si)); break;
@@ -228,25 +315,22 @@ JointPath JointPlanner::Plan(const Eigen::VectorXd& start, const Eigen::VectorXd
   setup.setStartAndGoalStates(s, g);
   setup.setup();
   const auto deadline = t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(options_.timeout_s));
-  const ob::PlannerTerminationCondition ptc([&] { return stop.ShouldStop() || std::chrono::steady_clock::now() >= deadline; });
+  const auto late = [&] { return std::chrono::steady_clock::now() >= deadline; };
+  const ob::PlannerTerminationCondition ptc([&] { return stop.ShouldStop() || checks >= options_.max_collision_checks || late(); });
   const ob::PlannerStatus status = setup.getPlanner()->solve(ptc);
   if (status != ob::PlannerStatus::EXACT_SOLUTION) {
     if (stop.ShouldStop()) return done(PlanStatus::kCancelled, "stopped by the caller");
-    return done(std::chrono::steady_clock::now() >= deadline ? PlanStatus::kTimeout : PlanStatus::kNoPath,
+    if (checks >= options_.max_collision_checks) {
+      return done(PlanStatus::kTimeout, "no collision-free path found in " + std::to_string(checks) + " collision checks");
+    }
+    return done(late() ? PlanStatus::kTimeout : PlanStatus::kNoPath,
                 "no collision-free path found in " + std::to_string(options_.timeout_s) + " s");
   }
   og::PathGeometric& path = setup.getSolutionPath();
-  if (options_.ompl_defaults) {
-    setup.simplifySolution(ptc);
-  } else if (options_.simplify) {
-    // Shortcutting only: B-spline smoothing inserted dozens of states, each motion between them
-    // checked, and cost two to three times the search itself (time parameterisation smooths).
-    // Each try checks a long motion (a few hundred states when it is free): bounded effort.
-    og::PathSimplifier simplifier(si);
-    simplifier.reduceVertices(path, 10, 5);
-    simplifier.shortcutPath(path, 10, 5);
-  }
+  if (options_.ompl_defaults) setup.simplifySolution(ptc);
   for (std::size_t k = 0; k < path.getStateCount(); ++k) result.waypoints.push_back(ToVector(path.getState(k), n));
+  // Shortcuts only, no smoothing (time parameterisation smooths); each try checks one motion.
+  if (!options_.ompl_defaults && options_.simplify) result.waypoints = Shorten(std::move(result.waypoints), free);
   return done(PlanStatus::kSuccess, PlannerName(options_.planner));
 }
 

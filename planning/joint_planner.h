@@ -9,6 +9,13 @@
 /// being the chain's length from joint i to the tip plus the farthest geometry from the tip (the
 /// held part included), so a joint step dq moves every point by at most sum_i r_i |dq_i|; a
 /// motion is checked at states no farther apart than `max_point_travel_m` by that bound.
+///
+/// Repeatable: a plan is a function of the world, the start, the goal and the options. The
+/// search draws its samples from a random stream seeded by `seed`, the start and the goal (not
+/// from OMPL's process-wide stream, which every earlier plan would have advanced); its effort is
+/// bounded by a count of collision checks, not by the clock, so a loaded machine plans the same
+/// paths as an idle one, only later; the shortening is deterministic. `timeout_s` stays as a
+/// wall-clock safety for a cell that must not wait.
 
 #include <atomic>
 #include <string>
@@ -29,15 +36,22 @@ std::string PlannerName(PlannerKind kind);
 struct JointPlannerOptions {
   PlannerKind planner = PlannerKind::kRRTConnect;
   double max_point_travel_m = 0.005;  ///< Between two collision checks along a motion.
-  double timeout_s = 1.0;             ///< Per Plan call (the stop condition may end it sooner).
-  bool simplify = true;               ///< Shortcut the path (vertex reduction, random shortcuts).
+  /// The search's effort per Plan call: it gives up after this many collision checks (states
+  /// and motion samples). About a second of search on a 2-core PC in a full cell.
+  int max_collision_checks = 40000;
+  /// Wall-clock safety per Plan call, s (the stop condition may end it sooner). Reached only on
+  /// a machine far slower than the effort bound assumes; a plan it ends is not repeatable.
+  double timeout_s = 10.0;
+  /// Shorten the path: the farthest directly reachable waypoint from each one, then corners cut
+  /// where the cut is free (deterministic).
+  bool simplify = true;
   /// For comparison only (the benchmark's baseline): OMPL as its documentation sets it up, with
   /// its own discrete motion validator at its default resolution (1% of the state space's
   /// extent), its default simplifySolution, no direct motion tried first.
   bool ompl_defaults = false;
-  /// OMPL's random seed (0: OMPL's own). OMPL takes one seed per process: the first planner
-  /// that plans with a seed sets it.
-  unsigned seed = 0;
+  /// With the start and the goal, seeds each search's random stream. 0: OMPL's process-wide
+  /// stream instead (plans then depend on what was planned before).
+  unsigned seed = 1;
   void Validate() const;
 };
 
@@ -49,7 +63,7 @@ struct JointPath {
   std::string detail;                   ///< What collided, which joint, ...
   std::vector<Eigen::VectorXd> waypoints;  ///< Start first, goal last (on success).
   double planning_ms = 0;
-  int collision_checks = 0;
+  int collision_checks = 0;  ///< Done by this call (search and shortening).
 };
 
 class JointPlanner {
@@ -71,6 +85,9 @@ class JointPlanner {
   [[nodiscard]] const Eigen::VectorXd& reach() const;
 
  private:
+  // MotionFree, adding the collision checks it made to `checks`.
+  bool MotionFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b, Contact* contact, int& checks) const;
+
   const CollisionWorld& world_;
   JointPlannerOptions options_;
   mutable std::vector<std::pair<std::size_t, double>> radii_;  // What reach_ was computed for.

@@ -292,7 +292,6 @@ SimulatedRun::SimulatedRun(SimRunConfig config) : impl_(std::make_unique<Impl>()
   mc.X_W_ws_sensor = s.cell->X_W_ws_camera();
   mc.monitoring_areas = s.cell->MonitoringAreas();
   module::ModuleOptions mo = c.module;
-  if (mo.planner.seed == 0) mo.planner.seed = static_cast<unsigned>(c.sim.seed) + 1;  // Repeatable plans.
   s.module = std::make_unique<module::Module>(std::move(mc), *s.logged_detector, *s.logged_discharge, s.logged_surroundings.get(),
                                               s.logged_ws.get(), s.cell->robot(), s.cell->gripper(), *s.cell, mo);
   s.listening = s.module->AddListener(&s);

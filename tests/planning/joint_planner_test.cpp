@@ -121,10 +121,52 @@ TEST(JointPlanner, FailuresAreStatusesThatNameTheCause) {
   JointPlannerOptions bad;
   bad.max_point_travel_m = 0;
   EXPECT_THROW(JointPlanner(cell.world, bad), spec::SpecError);
+  bad = {};
+  bad.max_collision_checks = 0;
+  EXPECT_THROW(JointPlanner(cell.world, bad), spec::SpecError);
   // The dense check catches a path through the wall.
   std::string failure;
   EXPECT_EQ(DenseCheck(cell.world, {kLeft, kRight}, 0.001, &failure), -1);
   EXPECT_NE(failure.find("wall"), std::string::npos) << failure;
+}
+
+TEST(JointPlanner, APlanIsAFunctionOfTheWorldTheQueryAndTheOptions) {
+  const Cell cell;
+  const Eigen::VectorXd kLeft = cell.ToolDownAt({0.45, 0.3, 0.25}), kRight = cell.ToolDownAt({0.45, -0.3, 0.25});
+  const Eigen::VectorXd kLow = cell.ToolDownAt({0.4, -0.3, 0.1});
+  JointPlannerOptions options;
+  options.seed = 7;
+  const JointPath first = JointPlanner(cell.world, options).Plan(kLeft, kRight);
+  ASSERT_EQ(first.status, PlanStatus::kSuccess) << first.detail;
+  ASSERT_GE(first.waypoints.size(), 3u) << "the search, not the direct motion, must be tested";
+  EXPECT_GT(first.collision_checks, 0);
+  // Other searches in between (OMPL's process-wide stream advances) change nothing.
+  const JointPlanner planner(cell.world, options);
+  ASSERT_EQ(planner.Plan(kRight, kLeft).status, PlanStatus::kSuccess);
+  ASSERT_EQ(planner.Plan(kLow, kLeft).status, PlanStatus::kSuccess);
+  const JointPath again = planner.Plan(kLeft, kRight);
+  ASSERT_EQ(again.status, PlanStatus::kSuccess) << again.detail;
+  ASSERT_EQ(again.waypoints.size(), first.waypoints.size());
+  for (std::size_t k = 0; k < first.waypoints.size(); ++k) EXPECT_EQ(again.waypoints[k], first.waypoints[k]) << "waypoint " << k;
+  EXPECT_EQ(again.collision_checks, first.collision_checks);
+  // The shortened path still passes the dense check.
+  EXPECT_GT(DenseCheck(cell.world, again.waypoints, 0.001), 0);
+}
+
+TEST(JointPlanner, TheSearchEndsAfterItsCollisionChecksNotOnTheClock) {
+  const Cell cell;
+  const Eigen::VectorXd kLeft = cell.ToolDownAt({0.45, 0.3, 0.25}), kRight = cell.ToolDownAt({0.45, -0.3, 0.25});
+  JointPlannerOptions options;
+  options.max_collision_checks = 30;  // Far too few to get around the wall.
+  options.timeout_s = 1000;
+  const JointPlanner planner(cell.world, options);
+  const JointPath p = planner.Plan(kLeft, kRight);
+  EXPECT_EQ(p.status, PlanStatus::kTimeout);
+  EXPECT_NE(p.detail.find("collision checks"), std::string::npos) << p.detail;
+  EXPECT_GE(p.collision_checks, 30);
+  EXPECT_LT(p.collision_checks, 2000) << "the bound ends the search within one of its steps";
+  const JointPath q = planner.Plan(kLeft, kRight);
+  EXPECT_EQ(q.collision_checks, p.collision_checks);
 }
 
 }  // namespace
