@@ -6,6 +6,7 @@
 #include <cstring>
 #include <functional>
 #include <memory>
+#include <type_traits>
 
 #include <ompl/base/MotionValidator.h>
 #include <ompl/base/SpaceInformation.h>
@@ -100,6 +101,14 @@ class BoundedMotionValidator final : public ob::MotionValidator {
 class SeededSampler final : public ob::RealVectorStateSampler {
  public:
   SeededSampler(const ob::StateSpace* space, std::uint_fast32_t seed) : ob::RealVectorStateSampler(space) { rng_.setLocalSeed(seed); }
+};
+
+// A planner whose own random numbers (RRT's goal bias, KPIECE1's and PRM's choices) come from
+// the query's stream too.
+template <class Planner>
+class SeededPlanner final : public Planner {
+ public:
+  SeededPlanner(const ob::SpaceInformationPtr& si, std::uint_fast32_t seed) : Planner(si) { this->rng_.setLocalSeed(seed); }
 };
 
 // A seed from the options' seed and the query (splitmix64 over the bits of every value).
@@ -296,16 +305,21 @@ JointPath JointPlanner::Plan(const Eigen::VectorXd& start, const Eigen::VectorXd
     return !world_.InCollision(ToVector(s, n));
   });
   if (!options_.ompl_defaults) si->setMotionValidator(std::make_shared<BoundedMotionValidator>(si, free));
-  if (options_.seed != 0) {
-    const std::uint_fast32_t seed = QuerySeed(options_.seed, start, goal);
+  const std::uint_fast32_t seed = options_.seed != 0 ? QuerySeed(options_.seed, start, goal) : 0;
+  if (seed != 0) {
     space->setStateSamplerAllocator([seed](const ob::StateSpace* sp) { return std::make_shared<SeededSampler>(sp, seed); });
   }
+  const auto make = [&](auto* tag) -> ob::PlannerPtr {
+    using P = std::remove_pointer_t<decltype(tag)>;
+    if (seed != 0) return std::make_shared<SeededPlanner<P>>(si, seed ^ 0x5bd1e995U);
+    return std::make_shared<P>(si);
+  };
   switch (options_.planner) {
-    case PlannerKind::kRRTConnect: setup.setPlanner(std::make_shared<og::RRTConnect>(si)); break;
-    case PlannerKind::kRRT: setup.setPlanner(std::make_shared<og::RRT>(si)); break;
-    case PlannerKind::kKPIECE1: setup.setPlanner(std::make_shared<og::KPIECE1>(si)); break;
-    case PlannerKind::kBiTRRT: setup.setPlanner(std::make_shared<og::BiTRRT>(si)); break;
-    case PlannerKind::kPRM: setup.setPlanner(std::make_shared<og::PRM>(si)); break;
+    case PlannerKind::kRRTConnect: setup.setPlanner(make(static_cast<og::RRTConnect*>(nullptr))); break;
+    case PlannerKind::kRRT: setup.setPlanner(make(static_cast<og::RRT*>(nullptr))); break;
+    case PlannerKind::kKPIECE1: setup.setPlanner(make(static_cast<og::KPIECE1*>(nullptr))); break;
+    case PlannerKind::kBiTRRT: setup.setPlanner(std::make_shared<og::BiTRRT>(si)); break;  // No generator of its own.
+    case PlannerKind::kPRM: setup.setPlanner(make(static_cast<og::PRM*>(nullptr))); break;
   }
   ob::ScopedState<> s(space), g(space);
   for (int i = 0; i < n; ++i) {

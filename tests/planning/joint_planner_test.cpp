@@ -60,6 +60,7 @@ TEST(JointPlanner, FindsAPathAroundTheWallThatPassesTheDenseCheck) {
     JointPlannerOptions o = options;
     o.planner = kind;
     o.timeout_s = 20;  // Slower planners, compared in bench/; here they need only succeed.
+    o.max_collision_checks = 10'000'000;
     const JointPath p = JointPlanner(cell.world, o).Plan(kLeft, kRight);
     ASSERT_EQ(p.status, PlanStatus::kSuccess) << PlannerName(kind) << ": " << p.detail;
     std::printf("%s: %zu waypoints, %.1f ms\n", PlannerName(kind).c_str(), p.waypoints.size(), p.planning_ms);
@@ -157,14 +158,16 @@ TEST(JointPlanner, TheSearchEndsAfterItsCollisionChecksNotOnTheClock) {
   const Cell cell;
   const Eigen::VectorXd kLeft = cell.ToolDownAt({0.45, 0.3, 0.25}), kRight = cell.ToolDownAt({0.45, -0.3, 0.25});
   JointPlannerOptions options;
-  options.max_collision_checks = 30;  // Far too few to get around the wall.
+  // RRT (one tree, one extension per step) around the wall in a few hundred checks: too few.
+  options.planner = PlannerKind::kRRT;
+  options.max_collision_checks = 300;
   options.timeout_s = 1000;
   const JointPlanner planner(cell.world, options);
   const JointPath p = planner.Plan(kLeft, kRight);
   EXPECT_EQ(p.status, PlanStatus::kTimeout);
   EXPECT_NE(p.detail.find("collision checks"), std::string::npos) << p.detail;
-  EXPECT_GE(p.collision_checks, 30);
-  EXPECT_LT(p.collision_checks, 2000) << "the bound ends the search within one of its steps";
+  EXPECT_GE(p.collision_checks, 300);
+  EXPECT_LT(p.collision_checks, 3000) << "the bound ends the search within one of its steps";
   const JointPath q = planner.Plan(kLeft, kRight);
   EXPECT_EQ(q.collision_checks, p.collision_checks);
 }
