@@ -855,6 +855,8 @@ void Module::WaitIdle() {
   impl_->sm.Flush();
 }
 
+void Module::FlushStateChanges() { impl_->sm.Flush(); }
+
 std::vector<PickReport> Module::picks() const {
   std::lock_guard<std::mutex> lock(impl_->picks_mutex);
   return impl_->picks;

@@ -152,6 +152,11 @@ class Module final : public spec::ManipulationModule {
   /// Waits (on the wall clock, the module's clock running meanwhile in its own thread) until no
   /// list is running. For tools and tests.
   void WaitIdle();
+  /// Returns once every state change so far has been delivered to the listeners (they are
+  /// delivered from a thread of their own). Not from a listener's callback. A simulated cell
+  /// calls it before each step of its time, so that listeners see each change at the simulated
+  /// moment it happened, whatever the threads' timing.
+  void FlushStateChanges();
   /// Every pick so far, in order (copies).
   [[nodiscard]] std::vector<PickReport> picks() const;
   /// Receives each pick's report as it is made (called on the worker thread).

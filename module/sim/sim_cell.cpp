@@ -106,6 +106,7 @@ struct SimCell::Impl {
 
   // Events.
   std::mutex events_mutex;  // At() may be called from any thread.
+  std::function<void()> sync;
   std::multimap<double, std::function<void()>> events;
   struct Person {
     datasets::WalkingPerson walk;
@@ -401,6 +402,7 @@ void SimCell::Impl::Classify(std::size_t i) {
 }
 
 void SimCell::Impl::Step(double dt) {
+  if (sync) sync();
   const auto w0 = std::chrono::steady_clock::now();
   t += dt;
   // The robot along its trajectory, the time scale ramped towards its target.
@@ -422,6 +424,7 @@ void SimCell::Impl::Step(double dt) {
       events.erase(events.begin());
     }
     action();
+    if (sync) sync();
   }
   const std::vector<datasets::Capsule> body = Body();
   audit.SetPerson(body);
@@ -607,6 +610,8 @@ SimCell::SimCell(planning::PlanningCell cell, geometry::TriangleMesh part, SimOp
 SimCell::~SimCell() = default;
 
 double SimCell::Now() const { return impl_->t; }
+
+void SimCell::SetSync(std::function<void()> hook) { impl_->sync = std::move(hook); }
 
 void SimCell::Sleep(double seconds) {
   const double until = impl_->t + seconds;

@@ -120,6 +120,12 @@ class SimCell final : public module::Clock {
   [[nodiscard]] const planning::PlanningCell& cell() const;
   [[nodiscard]] const geometry::TriangleMesh& part() const;
 
+  /// Called on the stepping thread before each step of simulated time and after the scripted
+  /// actions a step ran (nullptr: none). The run delivers the module's pending state changes
+  /// there, so that listeners see each change at the simulated time it happened, in the same
+  /// order among the other messages, in every run.
+  void SetSync(std::function<void()> hook);
+
   // Scripted events (simulated time).
   /// Runs `action` on the module's thread once simulated time reaches `t`.
   void At(double t, std::function<void()> action);

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <functional>
 #include <mutex>
 #include <sstream>
 
@@ -26,19 +27,32 @@ namespace {
 
 using json = nlohmann::ordered_json;
 
+// Every message in the order it happened: before a message from any thread but the module's
+// state-change notifier, the state changes already made are delivered (`sync`), so a change is
+// logged before what the module did after it.
 class MessageLog {
  public:
   explicit MessageLog(const module::Clock& clock) : clock_(clock) {}
-  void Add(std::string kind, json body) {
+  void SetSync(std::function<void()> sync) { sync_ = std::move(sync); }
+  void Add(std::string kind, json body) { Add(std::move(kind), std::move(body), true); }
+  // From the state-change notifier's callback (which must not wait for itself).
+  void AddStateChange(json body) { Add("state_change", std::move(body), false); }
+
+ private:
+  void Add(std::string kind, json body, bool sync) {
+    if (sync && sync_) sync_();
     std::lock_guard<std::mutex> lock(mutex_);
     messages_.push_back({clock_.Now(), std::move(kind), std::move(body)});
   }
+
+ public:
   std::vector<LoggedMessage> All() const {
     std::lock_guard<std::mutex> lock(mutex_);
     return messages_;
   }
 
  private:
+  std::function<void()> sync_;
   const module::Clock& clock_;
   mutable std::mutex mutex_;
   std::vector<LoggedMessage> messages_;
@@ -185,7 +199,7 @@ struct SimulatedRun::Impl : spec::ModuleListener {
     body["from"] = spec::StateName(change.from);
     body["trigger"] = spec::TriggerName(change.trigger);
     body["to"] = spec::StateName(change.to);
-    log->Add("state_change", body);
+    log->AddStateChange(body);
     {
       std::lock_guard<std::mutex> lock(mutex);
       states.emplace_back(cell->Now(), change.to);
@@ -295,6 +309,8 @@ SimulatedRun::SimulatedRun(SimRunConfig config) : impl_(std::make_unique<Impl>()
   s.module = std::make_unique<module::Module>(std::move(mc), *s.logged_detector, *s.logged_discharge, s.logged_surroundings.get(),
                                               s.logged_ws.get(), s.cell->robot(), s.cell->gripper(), *s.cell, mo);
   s.listening = s.module->AddListener(&s);
+  s.cell->SetSync([m = s.module.get()] { m->FlushStateChanges(); });
+  s.log->SetSync([m = s.module.get()] { m->FlushStateChanges(); });
   s.module->SetPickObserver([this](const module::PickReport& r) {
     std::function<void(const module::PickReport&, double)> cb;
     double ms = 0;
@@ -313,6 +329,8 @@ SimulatedRun::SimulatedRun(SimRunConfig config) : impl_(std::make_unique<Impl>()
 SimulatedRun::~SimulatedRun() {
   impl_->listening.Reset();
   impl_->module.reset();
+  impl_->cell->SetSync(nullptr);
+  impl_->log->SetSync(nullptr);
 }
 
 SimCell& SimulatedRun::cell() { return *impl_->cell; }

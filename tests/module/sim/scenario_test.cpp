@@ -3,11 +3,14 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cstdio>
 #include <chrono>
 #include <filesystem>
+#include <functional>
 #include <thread>
 
+#include "binpick/geometry/parallel.h"
 #include "binpick/module/sim/sim_run.h"
 #include "binpick/module/spec/subsystem_id.h"
 
@@ -90,6 +93,57 @@ TEST(Scenario, SmallBinIsEmptiedAndEveryResultMatchesTheTruth) {
   std::map<spec::Natural, int> ok;
   for (const auto& p : run.picks()) ok[p.result.pickup_number] += p.result.result;
   for (const auto& [n, count] : ok) EXPECT_LE(count, 1) << "pickup " << n;
+}
+
+// Every message of a run, with its simulated time, the wall-clock stamps left out. Those of
+// time 0 sorted: there the upper app's thread and the module's start together, in either order.
+std::vector<std::string> Transcript(const std::vector<LoggedMessage>& all) {
+  std::function<void(nlohmann::ordered_json&)> strip = [&strip](nlohmann::ordered_json& j) {
+    if (j.is_object()) {
+      j.erase("measurement_time");
+      for (auto& [key, value] : j.items()) strip(value);
+    } else if (j.is_array()) {
+      for (auto& value : j) strip(value);
+    }
+  };
+  std::vector<std::string> out;
+  for (const auto& m : all) {
+    nlohmann::ordered_json body = m.body;
+    strip(body);
+    char t[32];
+    std::snprintf(t, sizeof t, "%.6f ", m.t);
+    out.push_back(t + m.kind + " " + body.dump());
+  }
+  const auto later = std::find_if(all.begin(), all.end(), [](const LoggedMessage& m) { return m.t > 0; });
+  std::sort(out.begin(), out.begin() + (later - all.begin()));
+  return out;
+}
+
+TEST(Scenario, ARunIsTheSameForAnyThreadCountAndMachineLoad) {
+  // To its end: the bin emptied, recognition failing, the upper app's releases and the end.
+  const auto run_once = [](int threads, int hogs) {
+    SetThreadCount(threads);
+    std::atomic<bool> stop{false};
+    std::vector<std::thread> load;
+    for (int i = 0; i < hogs; ++i) {
+      load.emplace_back([&stop] {
+        volatile double x = 0;
+        while (!stop) x = x + 1;
+      });
+    }
+    SimulatedRun run(Config(3, 8103));
+    run.Run(run.DefaultCommands());
+    stop = true;
+    for (auto& t : load) t.join();
+    return Transcript(run.messages());
+  };
+  const std::vector<std::string> a = run_once(1, 0), b = run_once(3, 2);
+  SetThreadCount(0);
+  ASSERT_GT(a.size(), 10u);
+  EXPECT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i) {
+    ASSERT_EQ(a[i], b[i]) << "message " << i;
+  }
 }
 
 TEST(Scenario, PauseMidMotionStopsAndReleaseContinuesTheSamePick) {
