@@ -55,7 +55,7 @@ PickPlacePlan PickPlacePlanner::Plan(const PickPlaceRequest& request, const spec
   if (!request.X_WG.matrix().allFinite()) throw spec::SpecError("X_WG", "grasp pose is not finite");
   if (!request.X_WP.matrix().allFinite()) throw spec::SpecError("X_WP", "place pose is not finite");
   for (double d : {request.approach_m, request.min_approach_m, request.lift_m, request.place_approach_m, request.retreat_m,
-                   request.lift_touch_margin_m}) {
+                   request.lift_touch_margin_m, request.lift_keep_clear_m}) {
     if (!(std::isfinite(d) && d >= 0)) throw spec::SpecError("approach/lift/retreat", "distances must be finite and >= 0");
   }
   if (request.min_approach_m > request.approach_m) throw spec::SpecError("min_approach_m", "must not exceed approach_m");
@@ -70,6 +70,12 @@ PickPlacePlan PickPlacePlanner::Plan(const PickPlaceRequest& request, const spec
   }
   for (const auto& name : request.place_support) {
     if (!world_.HasObject(name)) throw spec::SpecError("place_support", "no object \"" + name + "\" in the world");
+  }
+  std::vector<std::pair<std::string, Eigen::AlignedBox3d>> keep_clear;
+  for (const auto& name : request.lift_keep_clear) {
+    const std::optional<Eigen::AlignedBox3d> box = world_.HasObject(name) ? world_.ObjectBox(name) : std::nullopt;
+    if (!box) throw spec::SpecError("lift_keep_clear", "no box \"" + name + "\" in the world");
+    keep_clear.emplace_back(name, *box);
   }
   // Whatever happens, the world is left as it was: nothing held, its own tool, the target back,
   // no stage's allowances.
@@ -259,9 +265,58 @@ PickPlacePlan PickPlacePlanner::Plan(const PickPlaceRequest& request, const spec
   CartesianPath lift;
   std::string lift_why;
   const double up = -request.X_WG.linear().col(2).z();  // Height gained per metre back along the approach.
-  for (int attempt = 0; attempt < 6 && !lift.ok; ++attempt) {
+  // The way from each box the part lies against: along it or away from it only.
+  const auto set_allowances = [&](const Eigen::Vector3d& dir) {
+    for (const auto& [name, away] : touching) {
+      // 0.05: a lift that follows a face within 3 degrees still counts as along it.
+      if (away.norm() > 1e-9 && dir.dot(away.normalized()) < -0.05) disallow("attached_part", name);
+      else allow("attached_part", name);
+    }
+  };
+  // The keep-clear boxes the part does not lie against, and the part's points (at most about
+  // 2,000 of its vertices) to measure from; those it lies against, with the way from them.
+  std::vector<std::pair<std::string, Eigen::AlignedBox3d>> clear_of;
+  std::vector<std::pair<std::string, Eigen::Vector3d>> lean_on;
+  std::vector<Eigen::Vector3d> part_points;
+  if (request.part && request.lift_keep_clear_m > 0) {
+    for (const auto& kc : keep_clear) {
+      const auto t = std::find_if(touching.begin(), touching.end(), [&](const auto& x) { return x.first == kc.first; });
+      if (t == touching.end()) clear_of.push_back(kc);
+      else if (t->second.norm() > 1e-9) lean_on.emplace_back(t->first, t->second.normalized());
+    }
+    const auto& vertices = request.part->first.vertices;
+    const std::size_t stride = std::max<std::size_t>(1, vertices.size() / 2000);
+    for (std::size_t i = 0; i < vertices.size(); i += stride) part_points.push_back(request.part->second * vertices[i]);
+  }
+  // Why a free lift is not the one preferred ("" when it is): it does not lead away (by 15
+  // degrees or more) from a keep-clear box the part lies against, since a part leaning on a
+  // wall may truly touch it, or it passes another nearer than lift_keep_clear_m.
+  const auto not_preferred = [&](const std::vector<Eigen::VectorXd>& path, const Eigen::Vector3d& dir) -> std::string {
+    for (const auto& [name, away] : lean_on) {
+      if (dir.dot(away) < std::sin(15 * M_PI / 180)) return "the part leans on " + name + " and does not lead away from it";
+    }
+    for (const Eigen::VectorXd& q_k : path) {
+      const Eigen::Isometry3d X_WT = world_.X_WB() * chain.Forward(q_k);
+      for (const auto& [name, box] : clear_of) {
+        for (const Eigen::Vector3d& p : part_points) {
+          if (box.exteriorDistance(X_WT * p) < request.lift_keep_clear_m) {
+            return "the part passes within " + std::to_string(static_cast<int>(std::lround(request.lift_keep_clear_m * 1000))) + " mm of " + name;
+          }
+        }
+      }
+    }
+    return "";
+  };
+  std::optional<std::pair<CartesianPath, Eigen::Vector3d>> fallback;  // The first free lift.
+  // First, when the part leans on keep-clear boxes: up and 30 degrees away from them all.
+  Eigen::Vector3d away_all = Eigen::Vector3d::Zero();
+  for (const auto& [name, away] : lean_on) away_all += Eigen::Vector3d(away.x(), away.y(), 0);
+  static const char* kNames[] = {"up and away from the walls", "up", "back along the approach", "up and +x", "up and +y", "up and -x", "up and -y"};
+  for (int attempt = away_all.norm() > 1e-6 ? -1 : 0; attempt < 6 && !lift.ok; ++attempt) {
     Eigen::Isometry3d X_WLift = request.X_WG;
-    if (attempt == 1) {
+    if (attempt == -1) {
+      X_WLift.translation() += request.lift_m * (std::tan(M_PI / 6) * away_all.normalized() + Eigen::Vector3d::UnitZ());
+    } else if (attempt == 1) {
       if (up <= 0.2) continue;
       X_WLift = AlongToolZ(request.X_WG, -request.lift_m / up);
     } else {
@@ -269,16 +324,21 @@ PickPlacePlan PickPlacePlanner::Plan(const PickPlaceRequest& request, const spec
       X_WLift.translation() += request.lift_m * Eigen::Vector3d(std::tan(tilt) * std::cos(azimuth), std::tan(tilt) * std::sin(azimuth), 1);
     }
     const Eigen::Vector3d dir = (X_WLift.translation() - request.X_WG.translation()).normalized();
-    for (const auto& [name, away] : touching) {
-      // 0.05: a lift that follows a face within 3 degrees still counts as along it.
-      if (away.norm() > 1e-9 && dir.dot(away.normalized()) < -0.05) disallow("attached_part", name);
-      else allow("attached_part", name);
-    }
+    set_allowances(dir);
     lift = straight(q, X_WLift);
-    if (!lift.ok) {
-      static const char* kNames[] = {"up", "back along the approach", "up and +x", "up and +y", "up and -x", "up and -y"};
-      lift_why += (lift_why.empty() ? "" : "; ") + std::string(kNames[attempt]) + ": " + lift.reason;
+    if (lift.ok && (!clear_of.empty() || !lean_on.empty())) {
+      const std::string why_not = not_preferred(lift.waypoints, dir);
+      if (!why_not.empty()) {
+        if (!fallback) fallback = std::make_pair(lift, dir);
+        lift.ok = false;
+        lift.reason = why_not;
+      }
     }
+    if (!lift.ok) lift_why += (lift_why.empty() ? "" : "; ") + std::string(kNames[attempt + 1]) + ": " + lift.reason;
+  }
+  if (!lift.ok && fallback) {
+    lift = fallback->first;
+    set_allowances(fallback->second);
   }
   if (!lift.ok) lift.reason = lift_why;
   if (!lift.ok) return fail(PickPlaceStage::kLift, lift.reason);

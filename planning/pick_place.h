@@ -57,6 +57,13 @@ struct PickPlaceRequest {
   /// On the lift the held part may touch what lay within this of it at the grasp (the parts it
   /// rests on and leans against: drawing it out grazes them).
   double lift_touch_margin_m = 0.005;
+  /// Fixed boxes (the bin's walls, say) the held part keeps at least `lift_keep_clear_m` from
+  /// on the lift, unless it lies against them at the grasp: its estimated pose may be off by
+  /// about that much, and the part as the planner sees it passing a wall by 2 mm may truly touch
+  /// it. A lift direction that keeps clear is preferred; when none does, the first free one is
+  /// taken. Each name must be a box of the world.
+  std::vector<std::string> lift_keep_clear;
+  double lift_keep_clear_m = 0.0;
 };
 
 /// X moved `distance` along its own z (the tool's axis): the pre-grasp is AlongToolZ(X_WG, -d).

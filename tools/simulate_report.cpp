@@ -137,6 +137,7 @@ BinReport WriteRunFolder(const std::string& dir_text, sim::SimulatedRun& run, co
       nlohmann::ordered_json stages = nlohmann::ordered_json::object();
       for (const auto& [name, d] : p.stage_s) stages[name] = d;
       one["stage_s"] = stages;
+      one["detours"] = p.detours;
       one["failure"] = p.failure;
       per_pick.push_back(one);
     }

@@ -45,9 +45,9 @@ void ModuleOptions::Validate() const {
   if (!(std::isfinite(resume_hold_s) && resume_hold_s >= 0)) throw spec::SpecError("resume_hold_s", "must be finite and >= 0");
   if (max_candidates < 1) throw spec::SpecError("max_candidates", "must be at least 1");
   if (max_failures_per_place < 1) throw spec::SpecError("max_failures_per_place", "must be at least 1");
-  for (double v : {gripper_close_s, gripper_open_s, place_drop_m, ws_exclude_margin_m, work_zone_margin_m}) {
+  for (double v : {gripper_close_s, gripper_open_s, place_drop_m, ws_exclude_margin_m, work_zone_margin_m, lift_wall_clearance_m}) {
     if (!(std::isfinite(v) && v >= 0)) {
-      throw spec::SpecError("gripper_close_s/gripper_open_s/place_drop_m/ws_exclude_margin_m/work_zone_margin_m", "must be finite and >= 0");
+      throw spec::SpecError("gripper_close_s/gripper_open_s/place_drop_m/ws_exclude_margin_m/work_zone_margin_m/lift_wall_clearance_m", "must be finite and >= 0");
     }
   }
   planner.Validate();
@@ -605,6 +605,11 @@ bool Module::Impl::Attempt(const spec::WorkCommand& command, spec::Natural picku
       if (request_for.request) break;
     }
     if (request_for.request) {
+      // The bin's walls: a lift keeps the part clear of them by what its pose may be off.
+      for (const planning::CellBox& b : pc.AllBoxes()) {
+        if (b.name.rfind("bin_wall", 0) == 0) request_for.request->lift_keep_clear.push_back(b.name);
+      }
+      request_for.request->lift_keep_clear_m = options.lift_wall_clearance_m;
       work_zones.push_back(GraspZone(pc, type.mesh, X_WO, X_OG, opening, request_for.request->approach_m, options.work_zone_margin_m));
       SetObstacles();
     }
@@ -701,6 +706,7 @@ bool Module::Impl::Attempt(const spec::WorkCommand& command, spec::Natural picku
       if (!detour || (!after.segments.empty() && planning::CheckPlan(world.world, preq, after, options.ws_check_step_m, &why) < 0)) {
         return fail(SubsystemId::kWsRecognition, "blocked by an obstacle: " + blocked, true);
       }
+      report.detours.push_back(planning::StageName(seg.stage));
       run = Execute(*detour, nullptr, nullptr, 0, nullptr, report);
     }
     if (run == Run::kAbort) {

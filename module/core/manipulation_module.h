@@ -97,6 +97,9 @@ struct ModuleOptions {
   /// The work zones (the part and the gripper at the grasp and its pre-grasp; each free place)
   /// grown by this: the containers' contents inside them are no obstacles to the pick, m.
   double work_zone_margin_m = 0.015;
+  /// On the lift the held part keeps this far from the bin's walls it does not lean on, where a
+  /// lift direction allows (the pose estimate's error near a wall), m.
+  double lift_wall_clearance_m = 0.005;
   double ws_voxel_m = 0.01;          ///< Each obstacle point becomes a box of this edge, m.
   double ws_check_step_m = 0.005;    ///< TCP step of the re-check of the rest of a plan, m.
   planning::JointPlannerOptions planner;
@@ -120,6 +123,9 @@ struct PickReport {
   std::vector<planning::Trajectory> trajectories;  ///< As executed, in order.
   /// Each stage's timed duration as planned ("pre-grasp", "approach", ..., "close", "open"), s.
   std::vector<std::pair<std::string, double>> stage_s;
+  /// Stages whose rest was planned again from where the robot stood (a new obstacle on it),
+  /// by name, in order.
+  std::vector<std::string> detours;
 };
 
 class Module final : public spec::ManipulationModule {

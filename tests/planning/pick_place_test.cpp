@@ -164,6 +164,17 @@ TEST(PickPlacePlanner, FailuresNameTheStageAndTheCause) {
 // toward +x, through the wall. The wall the part leans on is no reason to let the lift go
 // through it: the lift either finds a way that the dense check passes with the wall counted,
 // or fails. Without the wall the same way is open and taken.
+// A 3 cm cube held 15 cm below the flange, picked tool down at `part`, set down on the tray.
+PickPlaceRequest CubeRequest(const Cell& cell, const Eigen::Vector3d& part) {
+  PickPlaceRequest request;
+  request.q_current = testing::Ur5eHome();
+  request.X_WG = Cell::ToolDown(part + Eigen::Vector3d(0, 0, 0.15));
+  request.X_WP = Cell::ToolDown(cell.tray + Eigen::Vector3d(0, 0.02, 0.20));
+  request.part = std::make_pair(testing::CubeMesh(0.03), Eigen::Isometry3d(Eigen::Translation3d(0, 0, 0.15)));
+  request.lift_m = 0.20;
+  return request;
+}
+
 TEST(PickPlacePlanner, ALiftNeverDrawsThePartIntoWhatItLeansOn) {
   for (const bool wall : {true, false}) {
     Cell cell;
@@ -171,12 +182,7 @@ TEST(PickPlacePlanner, ALiftNeverDrawsThePartIntoWhatItLeansOn) {
     cell.world.AddBox("ledge", Eigen::Isometry3d(Eigen::Translation3d(part + Eigen::Vector3d(-0.02, 0, 0.06))), {0.04, 0.10, 0.01});
     if (!wall) cell.world.SetEnabled("bin_px", false);
     PickPlacePlanner planner(cell.world, cell.ik);
-    PickPlaceRequest request;
-    request.q_current = testing::Ur5eHome();
-    request.X_WG = Cell::ToolDown(part + Eigen::Vector3d(0, 0, 0.15));
-    request.X_WP = Cell::ToolDown(cell.tray + Eigen::Vector3d(0, 0.02, 0.20));
-    request.part = std::make_pair(testing::CubeMesh(0.03), Eigen::Isometry3d(Eigen::Translation3d(0, 0, 0.15)));
-    request.lift_m = 0.20;
+    const PickPlaceRequest request = CubeRequest(cell, part);
     const PickPlacePlan plan = planner.Plan(request);
     if (!wall) {
       ASSERT_TRUE(plan.ok) << StageName(plan.failed_stage) << ": " << plan.cause;
@@ -195,6 +201,43 @@ TEST(PickPlacePlanner, ALiftNeverDrawsThePartIntoWhatItLeansOn) {
     std::string failure;
     EXPECT_GT(DenseCheck(cell.world, plan.segments[2].path, 0.001, &failure), 0) << failure;
   }
+}
+
+TEST(PickPlacePlanner, ALiftLeadsAwayFromTheWallsAPartLeansOnWhenAskedToKeepClearOfThem) {
+  // A 3 cm cube in the bin's +x/-y corner, 1 mm off both walls; then 8 mm off the +x wall only.
+  for (const bool corner : {true, false}) {
+    for (const bool keep_clear : {false, true}) {
+      Cell cell;
+      const Eigen::Vector3d part = corner ? cell.bin + Eigen::Vector3d(0.14 - 0.015 - 0.001, -0.09 + 0.015 + 0.001, 0.02)
+                                          : cell.bin + Eigen::Vector3d(0.14 - 0.015 - 0.008, 0, 0.02);
+      PickPlacePlanner planner(cell.world, cell.ik);
+      PickPlaceRequest request = CubeRequest(cell, part);
+      if (keep_clear) {
+        request.lift_keep_clear = {"bin_px", "bin_nx", "bin_py", "bin_ny"};
+        request.lift_keep_clear_m = 0.005;
+      }
+      const PickPlacePlan plan = planner.Plan(request);
+      ASSERT_TRUE(plan.ok) << StageName(plan.failed_stage) << ": " << plan.cause;
+      ASSERT_EQ(plan.segments[2].stage, PickPlaceStage::kLift);
+      const Eigen::Vector3d moved = cell.chain.Forward(plan.segments[2].path.back()).translation() -
+                                    cell.chain.Forward(plan.segments[2].path.front()).translation();
+      if (corner && keep_clear) {
+        EXPECT_LT(moved.x(), -0.05) << "away from the +x wall";
+        EXPECT_GT(moved.y(), 0.05) << "away from the -y wall";
+      } else {
+        // Straight up: along the walls the part leans on, or 8 mm from the wall all the way.
+        EXPECT_LT(moved.head<2>().norm(), 1e-3) << "corner " << corner << ", keep clear " << keep_clear;
+      }
+    }
+  }
+  Cell cell;
+  PickPlacePlanner planner(cell.world, cell.ik);
+  PickPlaceRequest request = CubeRequest(cell, cell.bin + Eigen::Vector3d(0, 0, 0.02));
+  request.lift_keep_clear = {"no_such_wall"};
+  EXPECT_THROW((void)planner.Plan(request), spec::SpecError);
+  request.lift_keep_clear = {};
+  request.lift_keep_clear_m = std::nan("");
+  EXPECT_THROW((void)planner.Plan(request), spec::SpecError);
 }
 
 }  // namespace
