@@ -6,7 +6,6 @@
 #include <cstring>
 #include <functional>
 #include <memory>
-#include <type_traits>
 
 #include <ompl/base/MotionValidator.h>
 #include <ompl/base/SpaceInformation.h>
@@ -110,6 +109,13 @@ class SeededPlanner final : public Planner {
  public:
   SeededPlanner(const ob::SpaceInformationPtr& si, std::uint_fast32_t seed) : Planner(si) { this->rng_.setLocalSeed(seed); }
 };
+
+// The planner, its own generator seeded when `seed` is not 0.
+template <class Planner>
+ob::PlannerPtr MakePlanner(const ob::SpaceInformationPtr& si, std::uint_fast32_t seed) {
+  if (seed != 0) return std::make_shared<SeededPlanner<Planner>>(si, seed);
+  return std::make_shared<Planner>(si);
+}
 
 // A seed from the options' seed and the query (splitmix64 over the bits of every value).
 std::uint_fast32_t QuerySeed(unsigned seed, const Eigen::VectorXd& start, const Eigen::VectorXd& goal) {
@@ -309,17 +315,13 @@ JointPath JointPlanner::Plan(const Eigen::VectorXd& start, const Eigen::VectorXd
   if (seed != 0) {
     space->setStateSamplerAllocator([seed](const ob::StateSpace* sp) { return std::make_shared<SeededSampler>(sp, seed); });
   }
-  const auto make = [&](auto* tag) -> ob::PlannerPtr {
-    using P = std::remove_pointer_t<decltype(tag)>;
-    if (seed != 0) return std::make_shared<SeededPlanner<P>>(si, seed ^ 0x5bd1e995U);
-    return std::make_shared<P>(si);
-  };
+  const std::uint_fast32_t planner_seed = seed != 0 ? seed ^ 0x5bd1e995U : 0;
   switch (options_.planner) {
-    case PlannerKind::kRRTConnect: setup.setPlanner(make(static_cast<og::RRTConnect*>(nullptr))); break;
-    case PlannerKind::kRRT: setup.setPlanner(make(static_cast<og::RRT*>(nullptr))); break;
-    case PlannerKind::kKPIECE1: setup.setPlanner(make(static_cast<og::KPIECE1*>(nullptr))); break;
+    case PlannerKind::kRRTConnect: setup.setPlanner(MakePlanner<og::RRTConnect>(si, planner_seed)); break;
+    case PlannerKind::kRRT: setup.setPlanner(MakePlanner<og::RRT>(si, planner_seed)); break;
+    case PlannerKind::kKPIECE1: setup.setPlanner(MakePlanner<og::KPIECE1>(si, planner_seed)); break;
     case PlannerKind::kBiTRRT: setup.setPlanner(std::make_shared<og::BiTRRT>(si)); break;  // No generator of its own.
-    case PlannerKind::kPRM: setup.setPlanner(make(static_cast<og::PRM*>(nullptr))); break;
+    case PlannerKind::kPRM: setup.setPlanner(MakePlanner<og::PRM>(si, planner_seed)); break;
   }
   ob::ScopedState<> s(space), g(space);
   for (int i = 0; i < n; ++i) {

@@ -605,10 +605,7 @@ bool Module::Impl::Attempt(const spec::WorkCommand& command, spec::Natural picku
       if (request_for.request) break;
     }
     if (request_for.request) {
-      // The bin's walls: a lift keeps the part clear of them by what its pose may be off.
-      for (const planning::CellBox& b : pc.AllBoxes()) {
-        if (b.name.rfind("bin_wall", 0) == 0) request_for.request->lift_keep_clear.push_back(b.name);
-      }
+      // A lift keeps the part clear of the bin's walls by what its pose may be off.
       request_for.request->lift_keep_clear_m = options.lift_wall_clearance_m;
       work_zones.push_back(GraspZone(pc, type.mesh, X_WO, X_OG, opening, request_for.request->approach_m, options.work_zone_margin_m));
       SetObstacles();

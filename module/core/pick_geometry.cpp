@@ -245,6 +245,9 @@ PickRequestOutcome PickRequestFor(const planning::PlanningCell& cell, const geom
   r.part = std::make_pair(mesh, X_TO);
   r.tool = planning::GripperTool(cell.gripper, cell.gripper.kind == grasp::GripperKind::kParallel ? opening_m : 0.0);
   if (world.HasObject("tray_floor")) r.place_support = {"tray_floor"};
+  for (const planning::CellBox& b : cell.AllBoxes()) {
+    if (b.name.rfind("bin_wall", 0) == 0 && world.HasObject(b.name)) r.lift_keep_clear.push_back(b.name);
+  }
   const double rim = cell.bin.center.z() + cell.bin.outer_size_m.z();
   const double down = std::max(0.2, -X_WG.linear().col(2).z());
   r.approach_m = std::clamp((rim + 0.03 - X_WG.translation().z()) / down, 0.05, 0.30);

@@ -79,7 +79,8 @@ PlacedPart SmallestFootprint(const geometry::TriangleMesh& mesh, const Eigen::Is
 /// straight down, turned about the vertical to the first of four quarter turns (starting from
 /// the grasp's own) with collision-free IK at the place and above it; the part's lowest point
 /// `drop_m` above the floor, its footprint centred in the box. The approach from 3 cm above
-/// the bin's rim (5 to 30 cm back), a lift that takes the part 8 cm above the rim.
+/// the bin's rim (5 to 30 cm back), a lift that takes the part 8 cm above the rim; the bin's
+/// walls named in `lift_keep_clear` (the caller sets how far, `lift_keep_clear_m`).
 PickRequestOutcome PickRequestFor(const planning::PlanningCell& cell, const geometry::TriangleMesh& mesh,
                                   const Eigen::Isometry3d& X_WO, const Eigen::Isometry3d& X_OG, double opening_m,
                                   const Eigen::AlignedBox3d& place_box, double place_yaw, double drop_m,
