@@ -424,7 +424,6 @@ void SimCell::Impl::Step(double dt) {
       events.erase(events.begin());
     }
     action();
-    if (sync) sync();
   }
   const std::vector<datasets::Capsule> body = Body();
   audit.SetPerson(body);

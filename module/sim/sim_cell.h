@@ -120,10 +120,9 @@ class SimCell final : public module::Clock {
   [[nodiscard]] const planning::PlanningCell& cell() const;
   [[nodiscard]] const geometry::TriangleMesh& part() const;
 
-  /// Called on the stepping thread before each step of simulated time and after the scripted
-  /// actions a step ran (nullptr: none). The run delivers the module's pending state changes
-  /// there, so that listeners see each change at the simulated time it happened, in the same
-  /// order among the other messages, in every run.
+  /// Called on the stepping thread before each step of simulated time (nullptr: none). The run
+  /// delivers the module's pending state changes there, so that listeners see each change at
+  /// the simulated time it happened, in every run.
   void SetSync(std::function<void()> hook);
 
   // Scripted events (simulated time).

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <condition_variable>
 #include <cstdlib>
 #include <fstream>
 #include <functional>
@@ -37,6 +38,10 @@ class MessageLog {
   void Add(std::string kind, json body) { Add(std::move(kind), std::move(body), true); }
   // From the state-change notifier's callback (which must not wait for itself).
   void AddStateChange(json body) { Add("state_change", std::move(body), false); }
+  std::vector<LoggedMessage> All() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return messages_;
+  }
 
  private:
   void Add(std::string kind, json body, bool sync) {
@@ -45,13 +50,6 @@ class MessageLog {
     messages_.push_back({clock_.Now(), std::move(kind), std::move(body)});
   }
 
- public:
-  std::vector<LoggedMessage> All() const {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return messages_;
-  }
-
- private:
   std::function<void()> sync_;
   const module::Clock& clock_;
   mutable std::mutex mutex_;
@@ -172,6 +170,11 @@ struct SimulatedRun::Impl : spec::ModuleListener {
   std::unique_ptr<module::Module> module;
   spec::Subscription listening;
   std::mutex mutex;
+  // Closed while the upper app sends a list and logs the response: the module's first step of
+  // simulated time waits for it, so the response is logged at the time the list was sent.
+  std::mutex gate_mutex;
+  std::condition_variable gate_cv;
+  bool gate_closed = false;
   std::vector<sensor::StampedDepthFrame> frames;
   std::function<void(const module::PickReport&, double)> on_result;
   std::vector<double> compute;         // Per pick, in order.
@@ -309,7 +312,11 @@ SimulatedRun::SimulatedRun(SimRunConfig config) : impl_(std::make_unique<Impl>()
   s.module = std::make_unique<module::Module>(std::move(mc), *s.logged_detector, *s.logged_discharge, s.logged_surroundings.get(),
                                               s.logged_ws.get(), s.cell->robot(), s.cell->gripper(), *s.cell, mo);
   s.listening = s.module->AddListener(&s);
-  s.cell->SetSync([m = s.module.get()] { m->FlushStateChanges(); });
+  s.cell->SetSync([&s, m = s.module.get()] {
+    m->FlushStateChanges();
+    std::unique_lock<std::mutex> lock(s.gate_mutex);
+    s.gate_cv.wait(lock, [&s] { return !s.gate_closed; });
+  });
   s.log->SetSync([m = s.module.get()] { m->FlushStateChanges(); });
   s.module->SetPickObserver([this](const module::PickReport& r) {
     std::function<void(const module::PickReport&, double)> cb;
@@ -437,10 +444,19 @@ void SimulatedRun::ScheduleEvents(const nlohmann::json& events, const std::strin
 
 spec::WorkCommandResponse SimulatedRun::Run(const spec::WorkCommandList& list) {
   impl_->log->Add("work_command_list", spec::ToJson(list));
+  {
+    std::lock_guard<std::mutex> lock(impl_->gate_mutex);
+    impl_->gate_closed = true;
+  }
   const spec::WorkCommandResponse r = impl_->module->SendWorkCommandList(list);
   nlohmann::ordered_json body;
   body["response"] = r == spec::WorkCommandResponse::kReceived ? "received" : r == spec::WorkCommandResponse::kBusy ? "busy" : "fatal_error";
   impl_->log->Add("work_command_response", body);
+  {
+    std::lock_guard<std::mutex> lock(impl_->gate_mutex);
+    impl_->gate_closed = false;
+  }
+  impl_->gate_cv.notify_all();
   if (r == spec::WorkCommandResponse::kReceived) impl_->module->WaitIdle();
   return r;
 }
