@@ -5,7 +5,7 @@ find_package(urdfdom REQUIRED)
 find_package(fcl REQUIRED)
 find_package(ompl REQUIRED)
 binpick_library(NAME planning
-  SOURCES robot_model.cpp ur_kinematics.cpp collision_world.cpp joint_planner.cpp time_parameterization.cpp
+  SOURCES robot_model.cpp ur_kinematics.cpp collision_world.cpp joint_planner.cpp time_parameterization.cpp path_blending.cpp
           cartesian_path.cpp pick_place.cpp cell.cpp inverse_kinematics.cpp
   PUBLIC_DEPS binpick::spec binpick::geometry binpick::grasp
   PRIVATE_DEPS ${urdfdom_LIBRARIES} fcl ${OMPL_LIBRARIES})

@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "binpick/module/spec/error.h"
+#include "binpick/planning/path_blending.h"
 
 namespace binpick::planning {
 
@@ -148,6 +149,28 @@ PickPlacePlan PickPlacePlanner::Plan(const PickPlaceRequest& request, const spec
   auto dense_ok = [&](const std::vector<Eigen::VectorXd>& path, std::string& why) {
     return !check_.enabled || path.size() < 2 || DenseCheck(world_, path, check_.tcp_step_m, &why) >= 0;
   };
+  // A joint path with its corners rounded (timing_.blend_deviation_rad; chords turning 2 deg at
+  // most, so that a 20 ms average of the acceleration stays within the limits), each arc passing
+  // the dense check; an arc that fails is tried at a quarter of the deviation, then left a corner.
+  auto Rounded = [&](std::vector<Eigen::VectorXd> path) {
+    if (timing_.blend_deviation_rad <= 0 || timing_.pass_corner_deg <= 0 || path.size() < 3) return path;
+    std::vector<double> deviation(path.size(), timing_.blend_deviation_rad);
+    for (int attempt = 0; attempt < 3; ++attempt) {
+      BlendedPath blended = BlendCorners(path, deviation, std::min(2.0, 0.5 * timing_.pass_corner_deg));
+      bool all_ok = true;
+      for (const BlendArc& arc : blended.arcs) {
+        const std::vector<Eigen::VectorXd> piece(blended.waypoints.begin() + static_cast<std::ptrdiff_t>(arc.first),
+                                                 blended.waypoints.begin() + static_cast<std::ptrdiff_t>(arc.last) + 1);
+        std::string why;
+        if (!dense_ok(piece, why)) {
+          deviation[arc.corner] = attempt == 0 ? 0.25 * deviation[arc.corner] : 0.0;
+          all_ok = false;
+        }
+      }
+      if (all_ok) return std::move(blended.waypoints);
+    }
+    return path;
+  };
   auto joint_move = [&](PickPlaceStage stage, const Eigen::VectorXd& from, const Eigen::VectorXd& to) -> bool {
     JointPath p = planner.Plan(from, to, stop);
     std::string why;
@@ -165,7 +188,7 @@ PickPlacePlan PickPlacePlanner::Plan(const PickPlaceRequest& request, const spec
       fail(stage, PlanStatusName(p.status) + (p.detail.empty() ? "" : ": " + p.detail));
       return false;
     }
-    add(stage, p.waypoints);
+    add(stage, Rounded(p.waypoints));
     return true;
   };
   // A straight tool line whose free part passes the dense check: planned again at the fine
@@ -194,7 +217,7 @@ PickPlacePlan PickPlacePlanner::Plan(const PickPlaceRequest& request, const spec
       return false;
     }
     end = p.waypoints.back();
-    add(stage, p.waypoints);
+    add(stage, Rounded(p.waypoints));
     return true;
   };
 

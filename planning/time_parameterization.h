@@ -1,14 +1,18 @@
 #pragma once
 /// @file
-/// Timing for a joint path: the path is cut at its corners into runs, and each run is one
-/// trapezoidal speed profile along its length (accelerate, cruise, decelerate; or a triangle
-/// when short), all joints in step, starting and ending at rest, within each joint's velocity
-/// and acceleration limits and a limit on the tool centre point's speed (the module lowers it in
-/// collaborative work; default 250 mm/s, ISO 10218-1's reduced speed). A waypoint where the
-/// joint-space direction turns by more than `pass_corner_deg` is a corner (by default every
-/// waypoint is: each segment starts and ends at rest); below it, the run passes through at
-/// speed (a straight tool line's many nearly collinear waypoints). Either way the executed
-/// motion stays on the checked path exactly; it is not time-optimal.
+/// Timing for a joint path: the robot moves along the straight joint segments between the
+/// waypoints, each segment one speed profile (accelerate, cruise, decelerate, with any speed at
+/// either end), all joints in step, within each joint's velocity and acceleration limits and a
+/// limit on the tool centre point's speed (the module lowers it in collaborative work; default
+/// 250 mm/s, ISO 10218-1's reduced speed). A waypoint where the joint-space direction turns by
+/// more than `pass_corner_deg` is a corner, passed at rest (by default every waypoint is); below
+/// it the waypoint is passed at the highest speed whose turn keeps each joint within half its
+/// acceleration (the turn's change of velocity spread over the time to cross half of each
+/// neighbouring segment), and the segments beside it accelerate with what that turn leaves. The
+/// speeds at the waypoints come from a forward and a backward pass (each segment can reach its
+/// end speed from its start speed). The executed motion stays on the checked path exactly; it
+/// is not time-optimal: a path rounded by `BlendCorners` (path_blending.h) passes its corners at
+/// speed.
 
 #include <vector>
 
@@ -27,8 +31,14 @@ struct TimingLimits {
   double default_acceleration = 2.5;
   double max_tcp_speed_mps = 0.25;  ///< The tool's point (the chain's tip), m/s.
   /// Waypoints where the path turns by less than this are passed at speed, deg (0: stop at
-  /// every waypoint). The joint velocity's direction changes there by that angle at once.
+  /// every waypoint). The joint velocity's direction changes there at once, by that angle at
+  /// most, at a speed that keeps the change within half the joints' acceleration over the
+  /// time to cross the neighbouring half-segments.
   double pass_corner_deg = 0;
+  /// Joint-planned motions (not straight tool lines) have their corners rounded by arcs that
+  /// deviate at most this from the corner (joint-space length, rad; 0: none), each arc checked
+  /// before it is used (path_blending.h). Needs pass_corner_deg > 0.
+  double blend_deviation_rad = 0;
   /// Throws spec::SpecError naming the bad field.
   void Validate(int dof) const;
 };
@@ -45,25 +55,24 @@ class Trajectory {
 
  private:
   friend Trajectory TimeParameterize(const KinematicChain&, const std::vector<Eigen::VectorXd>&, const TimingLimits&);
-  // One run between two corners: a profile of s in [0, 1] over waypoints [first, last], the
-  // waypoint k at s = cum[k - first].
-  struct Segment {
-    double t0 = 0, duration = 0;
-    double accel_time = 0, s_ddot = 0;
-    std::size_t first = 0, last = 1;
-    std::vector<double> cum;
+  // The profile on waypoint segment k (waypoints k, k + 1): from speed `start` accelerate at
+  // `accel` for `t_accel`, cruise at `peak` for `t_cruise`, decelerate at `accel` to `end`;
+  // speeds in joint-space length per second, over the segment's `length`.
+  struct Profile {
+    double length = 0, start = 0, peak = 0, end = 0, accel = 0;
+    double t_accel = 0, t_cruise = 0, t_decel = 0;
+    [[nodiscard]] double duration() const { return t_accel + t_cruise + t_decel; }
+    // Distance covered and speed at local time tau.
+    [[nodiscard]] std::pair<double, double> At(double tau) const;
   };
-  // s(t) and ds/dt on a run at local time tau.
-  [[nodiscard]] std::pair<double, double> Profile(const Segment& seg, double tau) const;
   // The waypoint segment k (waypoints k, k + 1) at time t.
   [[nodiscard]] std::size_t SegmentAt(double t) const;
-  // Position and velocity on waypoint segment k at time t.
+  // Position and velocity at time t.
   [[nodiscard]] std::pair<Eigen::VectorXd, Eigen::VectorXd> State(double t) const;
 
   std::vector<double> times_;
   std::vector<Eigen::VectorXd> waypoints_;
-  std::vector<Segment> segments_;     // Runs.
-  std::vector<std::size_t> run_of_;   // Waypoint segment -> run.
+  std::vector<Profile> profiles_;  // Per waypoint segment.
 };
 
 /// Times `path` (at least one waypoint, each of the chain's size, finite). Throws spec::SpecError

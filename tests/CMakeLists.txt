@@ -113,7 +113,7 @@ binpick_test(NAME grasp_test LABEL unit
 
 binpick_test(NAME planning_test LABEL unit
   SOURCES planning/kinematics_test.cpp planning/collision_world_test.cpp planning/joint_planner_test.cpp
-          planning/time_parameterization_test.cpp planning/cartesian_path_test.cpp
+          planning/time_parameterization_test.cpp planning/path_blending_test.cpp planning/cartesian_path_test.cpp
           planning/pick_place_test.cpp planning/numeric_ik_test.cpp planning/cell_test.cpp
   LIBS binpick::planning binpick::cell)
 binpick_test(NAME occupancy_planning_test LABEL integration
