@@ -654,12 +654,20 @@ bool Module::Impl::Attempt(const spec::WorkCommand& command, spec::Natural picku
     }
     failures.emplace_back(report.X_WO->translation(), 1);
   };
-  if (Actuate(false, opening) == Flow::kAbort) {
-    abort = true;
-    return false;
-  }
+  // The gripper opens to the grasp's width on the way to the part (the plan was checked with it
+  // open); the approach waits until it has.
+  gripper.Open(opening);
+  const double opened_at = clock.Now() + options.gripper_open_s;
   for (std::size_t k = 0; k < plan->segments.size(); ++k) {
     const planning::PickPlaceSegment& seg = plan->segments[k];
+    if (seg.stage == planning::PickPlaceStage::kApproach) {
+      while (clock.Now() < opened_at - 1e-9) {
+        if (Tick() == Flow::kAbort) {
+          abort = true;
+          return false;
+        }
+      }
+    }
     if (seg.stage == planning::PickPlaceStage::kLift) {
       if (Actuate(true, 0) == Flow::kAbort) {
         abort = true;

@@ -103,9 +103,10 @@ struct ModuleOptions {
   double ws_voxel_m = 0.01;          ///< Each obstacle point becomes a box of this edge, m.
   double ws_check_step_m = 0.005;    ///< TCP step of the re-check of the rest of a plan, m.
   planning::JointPlannerOptions planner;
-  /// Non-collaborative limits: the URDF's joint speeds, 5 rad/s^2, the flange at 1 m/s, straight
-  /// lines' waypoints passed at speed where they turn less than 10 degrees.
-  planning::TimingLimits timing{Eigen::VectorXd(), Eigen::VectorXd(), 5.0, 1.0, 10.0};
+  /// Non-collaborative limits: the URDF's joint speeds, 5 rad/s^2, the flange at 1 m/s,
+  /// waypoints passed at speed where the path turns less than 10 degrees, the joint planner's
+  /// corners rounded by arcs within 0.1 rad of them.
+  planning::TimingLimits timing{Eigen::VectorXd(), Eigen::VectorXd(), 5.0, 1.0, 10.0, 0.1};
   /// Throws spec::SpecError naming the bad field.
   void Validate() const;
 };

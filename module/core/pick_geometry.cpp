@@ -236,7 +236,23 @@ PickRequestOutcome PickRequestFor(const planning::PlanningCell& cell, const geom
                                   const planning::InverseKinematics& ik, planning::CollisionWorld& world) {
   PickRequestOutcome out;
   const Eigen::Isometry3d X_FG = TcpOffset(cell.gripper);
-  const Eigen::Isometry3d X_WG = X_WO * X_OG;         // TCP at the grasp.
+  const Eigen::Isometry3d X_BW = world.X_WB().inverse();
+  // The grasp turned about the tool's axis to where the gripper looks the same (a half turn
+  // for two fingers, quarter turns for a cup): the one the arm reaches from q_current with the
+  // least travel of its farthest-moving joint (a motion's time goes with that travel).
+  const auto travel = [](const Eigen::VectorXd& a, const Eigen::VectorXd& b) { return (a - b).cwiseAbs().maxCoeff(); };
+  const int turns = cell.gripper.kind == grasp::GripperKind::kParallel ? 2 : 4;
+  Eigen::Isometry3d X_WG = X_WO * X_OG;  // TCP at the grasp.
+  Eigen::VectorXd q_grasp = q_current;   // The nearest IK solution there (an estimate of where the arm picks).
+  double best_travel = std::numeric_limits<double>::infinity();
+  for (int turn = 0; turn < turns; ++turn) {
+    const Eigen::Isometry3d X = X_WO * X_OG * Eigen::AngleAxisd(2 * M_PI * turn / turns, Eigen::Vector3d::UnitZ());
+    const planning::IkResult s = ik.Solve(X_BW * X * X_FG.inverse(), &q_current);
+    if (s.solutions.empty() || travel(s.solutions.front(), q_current) >= best_travel - 1e-9) continue;
+    best_travel = travel(s.solutions.front(), q_current);
+    X_WG = X;
+    q_grasp = s.solutions.front();
+  }
   const Eigen::Isometry3d X_WT = X_WG * X_FG.inverse();  // Flange at the grasp.
   const Eigen::Isometry3d X_TO = X_WT.inverse() * X_WO;
   planning::PickPlaceRequest r;
@@ -258,16 +274,11 @@ PickRequestOutcome PickRequestFor(const planning::PlanningCell& cell, const geom
   for (const auto& v : mesh.vertices) lowest = std::min(lowest, (X_WO * v).z());
   r.lift_m = std::max(0.05, rim + 0.08 - lowest);
 
-  // The place: tool straight down at `place_yaw` or a quarter turn from it, the turns nearest
-  // the grasp's own yaw first (the least wrist motion); the first whose footprint fits the box
-  // and whose place and pre-place have collision-free IK.
-  const Eigen::Vector3d x_axis = X_WT.linear().col(0);
-  const double yaw0 = std::atan2(x_axis.y(), x_axis.x());
-  const Eigen::Isometry3d X_BW = world.X_WB().inverse();
+  // The place: tool straight down at `place_yaw` or a quarter turn from it, of those whose
+  // footprint fits the box and whose place and pre-place have collision-free IK the one the arm
+  // reaches from the grasp with the least travel of its farthest-moving joint.
   std::array<double, 4> yaws{};
   for (int turn = 0; turn < 4; ++turn) yaws[turn] = place_yaw + turn * M_PI / 2;
-  const auto off = [yaw0](double yaw) { return std::abs(std::remainder(yaw - yaw0, 2 * M_PI)); };
-  std::sort(yaws.begin(), yaws.end(), [&](double a, double b) { return off(a) < off(b); });
   const HeldShape held = HeldShapeOf(mesh, X_TO, cell.gripper, opening_m);
   // The IK states are checked with the gripper open as it will be when it lets go.
   const std::vector<planning::ToolBox> tool = world.tool();
@@ -278,6 +289,7 @@ PickRequestOutcome PickRequestFor(const planning::PlanningCell& cell, const geom
     ~RestoreTool() { world.SetTool(tool); }
   } restore{world, tool};
   std::string why = "no quarter turn of the part fits the free place";
+  double best_place = std::numeric_limits<double>::infinity();
   for (const double yaw : yaws) {
     const Eigen::Matrix3d R = ToolDown(yaw);
     const auto [part, all] = held.Boxes(R);
@@ -287,19 +299,23 @@ PickRequestOutcome PickRequestFor(const planning::PlanningCell& cell, const geom
     X_WP.translation() = Eigen::Vector3d(place_box.center().x() - all.center().x(), place_box.center().y() - all.center().y(),
                                          place_box.min().z() + drop_m - part.min().z());
     bool ok = true;
+    double place_travel = 0;
     for (const Eigen::Isometry3d& X : {X_WP, planning::AlongToolZ(X_WP, -r.place_approach_m)}) {
-      const planning::IkResult s = ik.Solve(X_BW * X, &q_current);
-      ok = ok && std::any_of(s.solutions.begin(), s.solutions.end(), [&](const Eigen::VectorXd& q) { return !world.InCollision(q); });
+      const planning::IkResult s = ik.Solve(X_BW * X, &q_grasp);
+      const auto free = std::find_if(s.solutions.begin(), s.solutions.end(), [&](const Eigen::VectorXd& q) { return !world.InCollision(q); });
+      ok = ok && free != s.solutions.end();
+      if (ok) place_travel = std::max(place_travel, travel(*free, q_grasp));
     }
     if (!ok) {
       why = "no collision-free IK at the place";
       continue;
     }
+    if (place_travel >= best_place - 1e-9) continue;
+    best_place = place_travel;
     r.X_WP = X_WP;
     out.request = r;
-    return out;
   }
-  out.why = why;
+  if (!out.request) out.why = why;
   return out;
 }
 

@@ -75,9 +75,12 @@ PlacedPart SmallestFootprint(const geometry::TriangleMesh& mesh, const Eigen::Is
                              const Eigen::Isometry3d& X_OG, const grasp::Gripper& gripper, double opening_m);
 
 /// The pick-and-place request for the part at X_WO grasped at X_OG (the TCP in the work frame),
-/// set down in `place_box` (a world box whose lower face is the floor): the tool pointing
-/// straight down, turned about the vertical to the first of four quarter turns (starting from
-/// the grasp's own) with collision-free IK at the place and above it; the part's lowest point
+/// set down in `place_box` (a world box whose lower face is the floor): the grasp turned about
+/// the tool's axis where the gripper looks the same (half turns for two fingers, quarter turns
+/// for a cup), and the tool pointing straight down at the place, turned about the vertical by
+/// one of four quarter turns of `place_yaw` with collision-free IK at the place and above it;
+/// of each, the one the arm reaches with the least travel of its farthest-moving joint (from
+/// q_current to the grasp, from the grasp to the place); the part's lowest point
 /// `drop_m` above the floor, its footprint centred in the box. The approach from 3 cm above
 /// the bin's rim (5 to 30 cm back), a lift that takes the part 8 cm above the rim; the bin's
 /// walls named in `lift_keep_clear` (the caller sets how far, `lift_keep_clear_m`).

@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 
 #include "binpick/module/spec/crs.h"
+#include "binpick/planning/cell.h"
+#include "binpick/planning/inverse_kinematics.h"
 #include "tests/grasp/test_meshes.h"
 
 namespace binpick::module {
@@ -61,6 +63,43 @@ bool Covered(const std::vector<std::pair<Eigen::Vector3d, double>>& voxels, cons
     if (((p - c).cwiseAbs().array() <= edge / 2 + 1e-9).all()) return true;
   }
   return false;
+}
+
+TEST(PickRequestFor, TheGraspOrItsHalfTurnWhicheverTheArmReachesWithLessTravel) {
+  // A two-finger gripper looks the same turned half a turn about its axis: a grasp and its
+  // half turn are one grasp, and the request takes the one whose farthest-moving joint
+  // travels less from where the arm stands; the place is the quarter turn nearest the grasp.
+  ModuleCell cell = TwoContainerCell();
+  cell.cell.urdf = std::string(BINPICK_SOURCE_DIR) + "/data/robots/ur5e/ur5e.urdf";
+  cell.cell.X_WB = Eigen::Isometry3d(Eigen::Translation3d(-0.5, 0, 0));
+  cell.cell.home = (Eigen::VectorXd(6) << 0, -1.5708, 1.5708, -1.5708, -1.5708, 0).finished();
+  planning::CellWorld world = planning::MakeCellWorld(cell.cell);
+  const auto ik = planning::MakeInverseKinematics(world.chain);
+  const geometry::TriangleMesh block = grasp::test::Box({0.06, 0.03, 0.03});
+  Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();
+  X_WO.translation() = Eigen::Vector3d(0.05, 0.02, 0.02);
+  const Eigen::AlignedBox3d place(Eigen::Vector3d(-0.5, -0.55, 0.005), Eigen::Vector3d(-0.4, -0.45, 0.05));
+  const auto travel = [](const Eigen::VectorXd& a, const Eigen::VectorXd& b) { return (a - b).cwiseAbs().maxCoeff(); };
+  for (const double yaw_deg : {0.0, 60.0, 120.0, 170.0}) {
+    Eigen::Isometry3d X_OG = Eigen::Isometry3d::Identity();
+    X_OG.linear() = (Eigen::AngleAxisd(yaw_deg * M_PI / 180, Eigen::Vector3d::UnitZ()) *
+                     Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX())).toRotationMatrix();  // From above.
+    const Eigen::Isometry3d X_OG_turned = X_OG * Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ());
+    const PickRequestOutcome a = PickRequestFor(cell.cell, block, X_WO, X_OG, 0.04, place, 0.0, 0.005, cell.cell.home, *ik, world.world);
+    const PickRequestOutcome b = PickRequestFor(cell.cell, block, X_WO, X_OG_turned, 0.04, place, 0.0, 0.005, cell.cell.home, *ik, world.world);
+    ASSERT_TRUE(a.request && b.request) << yaw_deg << ": " << a.why << b.why;
+    EXPECT_TRUE(a.request->X_WG.isApprox(b.request->X_WG, 1e-9)) << yaw_deg;
+    const Eigen::Isometry3d X_BW = world.world.X_WB().inverse();
+    const Eigen::Isometry3d X_FG = TcpOffset(cell.cell.gripper);
+    const double chosen = travel(ik->Solve(X_BW * a.request->X_WG, &cell.cell.home).solutions.front(), cell.cell.home);
+    for (const Eigen::Isometry3d& X : {X_OG, X_OG_turned}) {
+      const auto s = ik->Solve(X_BW * X_WO * X * X_FG.inverse(), &cell.cell.home);
+      ASSERT_FALSE(s.solutions.empty());
+      EXPECT_LE(chosen, travel(s.solutions.front(), cell.cell.home) + 1e-9) << yaw_deg;
+    }
+    // The place: tool straight down.
+    EXPECT_NEAR(a.request->X_WP.linear().col(2).z(), -1.0, 1e-9);
+  }
 }
 
 TEST(ObstacleVoxels, ContainersContentsAreObstaclesTheirWallsAndFloorsAndTheWorkZonesAreNot) {
