@@ -120,7 +120,9 @@ Eigen::AlignedBox3d PlaceZone(const planning::PlanningCell& cell, const Eigen::A
   Eigen::AlignedBox3d zone = place_box;
   zone.min().array() -= margin_m;
   zone.max().array() += margin_m;
-  return ContainerColumn(zone, cell.tray, margin_m);
+  Eigen::AlignedBox3d column = ContainerColumn(zone, cell.tray, margin_m);
+  column.max().z() = std::min(column.max().z(), zone.max().z());
+  return column;
 }
 
 Eigen::AlignedBox3d CandidateBoxWorld(const spec::DischargeCandidate& candidate, const Eigen::Isometry3d& X_WS) {

@@ -37,7 +37,9 @@ Eigen::AlignedBox3d GraspZone(const planning::PlanningCell& cell, const geometry
                               const Eigen::Isometry3d& X_OG, double opening_m, double approach_m, double margin_m);
 
 /// The work zone of a place (a world box discharge detection found free), grown by `margin_m`,
-/// as a column from the tray's floor up.
+/// from below the tray's floor up to the placed part's top (grown by the margin): discharge
+/// detection vouched for the floor, not for what appears above it later (an obstacle put over
+/// the tray while the part is on its way).
 Eigen::AlignedBox3d PlaceZone(const planning::PlanningCell& cell, const Eigen::AlignedBox3d& place_box, double margin_m);
 
 /// A discharge candidate's area (in the discharge sensor's frame) as a world box.

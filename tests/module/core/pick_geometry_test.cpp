@@ -134,6 +134,10 @@ TEST(ObstacleVoxels, ContainersContentsAreObstaclesTheirWallsAndFloorsAndTheWork
   const auto zoned = ObstacleVoxels(ws, cell, 0.02, 0.01, {grasp_zone, place_zone});
   EXPECT_FALSE(Covered(zoned, pile));
   EXPECT_FALSE(Covered(zoned, tray_part));
+  // Over the place, above the part's height: something put there later is an obstacle.
+  ws.obstacles.emplace_back(spec::PointInfo{spec::FromVector3As<spec::SensorPosition>(tray_part + Eigen::Vector3d(0, 0, 0.06))});
+  EXPECT_TRUE(Covered(ObstacleVoxels(ws, cell, 0.02, 0.01, {grasp_zone, place_zone}), tray_part + Eigen::Vector3d(0, 0, 0.06)));
+  ws.obstacles.pop_back();
   EXPECT_TRUE(Covered(zoned, aside));
   // A neighbour 12 cm from the grasped part is outside the zone: still an obstacle.
   ws.obstacles.emplace_back(spec::PointInfo{spec::FromVector3As<spec::SensorPosition>(pile + Eigen::Vector3d(-0.12, 0, 0))});
