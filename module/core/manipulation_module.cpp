@@ -385,6 +385,31 @@ struct Module::Impl {
   // One attempt at pick `pickup`: returns whether it succeeded; kAbort through `abort`.
   bool Attempt(const spec::WorkCommand& command, spec::Natural pickup, double command_start,
                std::vector<std::pair<Eigen::Vector3d, int>>& failures, bool& abort, bool& pause_after);
+  // Executes `plan` from segment `from` (from > 0: a pick resumed with its part held, planned
+  // again from where the robot stands to that segment's end); reports the pick.
+  bool RunPlan(const planning::PickPlacePlan& plan, const planning::PickPlaceRequest& preq, double opening,
+               std::size_t from, PickReport report, std::vector<std::pair<Eigen::Vector3d, int>>& failures,
+               double command_start, bool& abort, bool& pause_after);
+  // Reports `report` as failed (result false, the subsystem and why); returns false.
+  bool Fail(PickReport report, double command_start, SubsystemId id, const std::string& why, bool pause, bool& pause_after) {
+    report.result.result = false;
+    report.result.cycle_time = clock.Now() - command_start;
+    report.result.error_infos.push_back(Error(id, why));
+    report.failure = why;
+    report.finished_s = clock.Now();
+    pause_after = pause;
+    Report(std::move(report));
+    return false;
+  }
+  // A pick blocked while its part was in the gripper: the next attempt goes on with it.
+  struct HeldPick {
+    planning::PickPlacePlan plan;
+    planning::PickPlaceRequest preq;
+    double opening = 0;
+    std::size_t segment = 0;  // The one that was blocked.
+    Eigen::Isometry3d X_WO, X_WG;
+  };
+  std::optional<HeldPick> held;
   bool Prepare();
 };
 
@@ -479,15 +504,18 @@ bool Module::Impl::Attempt(const spec::WorkCommand& command, spec::Natural picku
   report.result.work_command_id = command.work_command_id;
   report.result.pickup_number = pickup;
   const auto fail = [&](SubsystemId id, const std::string& why, bool pause) {
-    report.result.result = false;
-    report.result.cycle_time = clock.Now() - command_start;
-    report.result.error_infos.push_back(Error(id, why));
-    report.failure = why;
-    report.finished_s = clock.Now();
-    pause_after = pause;
-    Report(std::move(report));
-    return false;
+    return Fail(std::move(report), command_start, id, why, pause, pause_after);
   };
+  // A part still in the gripper from a pick that was blocked: that pick goes on, from where
+  // the robot stands, against the map as it is now.
+  if (held && gripper.Holding()) {
+    const HeldPick h = *held;
+    report.X_WO = h.X_WO;
+    report.X_WG = h.X_WG;
+    ApplyWs();
+    return RunPlan(h.plan, h.preq, h.opening, h.segment, std::move(report), failures, command_start, abort, pause_after);
+  }
+  held.reset();
   const ModuleWorkType& type = cell.work_types.at(command.work_type_id);
   const planning::PlanningCell& pc = cell.cell;
 
@@ -644,7 +672,15 @@ bool Module::Impl::Attempt(const spec::WorkCommand& command, spec::Natural picku
     return fail(SubsystemId::kManipulationModule, "no grasp reachable: " + why_not, true);
   }
 
-  // Execute stage by stage.
+  return RunPlan(*plan, preq, opening, 0, std::move(report), failures, command_start, abort, pause_after);
+}
+
+bool Module::Impl::RunPlan(const planning::PickPlacePlan& plan, const planning::PickPlaceRequest& preq, double opening,
+                           std::size_t from, PickReport report, std::vector<std::pair<Eigen::Vector3d, int>>& failures,
+                           double command_start, bool& abort, bool& pause_after) {
+  const auto fail = [&](SubsystemId id, const std::string& why, bool pause) {
+    return Fail(std::move(report), command_start, id, why, pause, pause_after);
+  };
   const auto note_failure = [&] {
     for (auto& [p, n] : failures) {
       if ((p - report.X_WO->translation()).norm() < options.same_place_m) {
@@ -655,11 +691,12 @@ bool Module::Impl::Attempt(const spec::WorkCommand& command, spec::Natural picku
     failures.emplace_back(report.X_WO->translation(), 1);
   };
   // The gripper opens to the grasp's width on the way to the part (the plan was checked with it
-  // open); the approach waits until it has.
-  gripper.Open(opening);
-  const double opened_at = clock.Now() + options.gripper_open_s;
-  for (std::size_t k = 0; k < plan->segments.size(); ++k) {
-    const planning::PickPlaceSegment& seg = plan->segments[k];
+  // open); the approach waits until it has. A resumed pick holds its part.
+  if (from == 0) gripper.Open(opening);
+  const double opened_at = clock.Now() + (from == 0 ? options.gripper_open_s : 0.0);
+  held.reset();
+  for (std::size_t k = from; k < plan.segments.size(); ++k) {
+    const planning::PickPlaceSegment& seg = plan.segments[k];
     if (seg.stage == planning::PickPlaceStage::kApproach) {
       while (clock.Now() < opened_at - 1e-9) {
         if (Tick() == Flow::kAbort) {
@@ -676,7 +713,7 @@ bool Module::Impl::Attempt(const spec::WorkCommand& command, spec::Natural picku
       if (!gripper.Holding()) {
         // Back out the way the tool came in, open.
         const planning::Trajectory back = planning::TimeParameterize(
-            world.chain, std::vector<Eigen::VectorXd>(plan->segments[k - 1].path.rbegin(), plan->segments[k - 1].path.rend()),
+            world.chain, std::vector<Eigen::VectorXd>(plan.segments[k - 1].path.rbegin(), plan.segments[k - 1].path.rend()),
             options.timing);
         (void)Actuate(false, opening);
         if (Execute(back, nullptr, nullptr, 0, nullptr, report) == Run::kAbort) {
@@ -697,18 +734,21 @@ bool Module::Impl::Attempt(const spec::WorkCommand& command, spec::Natural picku
         return false;
       }
     }
-    std::string blocked;
-    Run run = Execute(seg.trajectory, &preq, &*plan, k, &blocked, report);
+    std::string blocked = "resumed where it was blocked";
+    // A resumed pick starts as a blocked one: planned again from where the robot stands.
+    Run run = from > 0 && k == from ? Run::kBlocked : Execute(seg.trajectory, &preq, &plan, k, &blocked, report);
     if (run == Run::kBlocked) {
       // Plan this stage again from where the robot stands, as a joint motion to its end.
-      const planning::PickPlacePlan rest = RestOf(*plan, k, 0, robot.JointPositions());
+      const planning::PickPlacePlan rest = RestOf(plan, k, 0, robot.JointPositions());
       const std::optional<planning::Trajectory> detour =
           Detour(world, preq, rest.segments.front(), robot.JointPositions(), options.planner, options.timing, spec::StopCondition::OnFlag(&cancel));
       std::string why;
-      planning::PickPlacePlan after = RestOf(*plan, k + 1 < plan->segments.size() ? k + 1 : k, 0,
-                                             k + 1 < plan->segments.size() ? plan->segments[k + 1].path.front() : seg.path.back());
-      if (k + 1 >= plan->segments.size()) after.segments.clear();
+      planning::PickPlacePlan after = RestOf(plan, k + 1 < plan.segments.size() ? k + 1 : k, 0,
+                                             k + 1 < plan.segments.size() ? plan.segments[k + 1].path.front() : seg.path.back());
+      if (k + 1 >= plan.segments.size()) after.segments.clear();
       if (!detour || (!after.segments.empty() && planning::CheckPlan(world.world, preq, after, options.ws_check_step_m, &why) < 0)) {
+        // A part in the gripper stays there: the next attempt resumes this pick.
+        if (gripper.Holding() && seg.holding) held = HeldPick{plan, preq, opening, k, *report.X_WO, *report.X_WG};
         return fail(SubsystemId::kWsRecognition, "blocked by an obstacle: " + blocked, true);
       }
       report.detours.push_back(planning::StageName(seg.stage));

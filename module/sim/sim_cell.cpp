@@ -652,11 +652,19 @@ std::size_t SimCell::scheduled() const {
 
 void SimCell::AddPerson(datasets::WalkingPerson person, double start_s) { impl_->people.push_back({std::move(person), start_s}); }
 
-void SimCell::AddObstacle(double t, const Eigen::Vector3d& center, const Eigen::Vector3d& size) {
+void SimCell::AddObstacle(double t, const Eigen::Vector3d& center, const Eigen::Vector3d& size, double until) {
   Impl* impl = impl_.get();
   At(t, [impl, center, size] {
     std::lock_guard<std::mutex> lock(impl->mutex);
     impl->obstacles.emplace_back(center, size);
+    impl->audit_dirty = true;
+  });
+  if (!std::isfinite(until)) return;
+  At(until, [impl, center, size] {
+    std::lock_guard<std::mutex> lock(impl->mutex);
+    const auto it = std::find(impl->obstacles.begin(), impl->obstacles.end(), std::make_pair(center, size));
+    if (it == impl->obstacles.end()) return;
+    impl->obstacles.erase(it);
     impl->audit_dirty = true;
   });
 }

@@ -24,6 +24,7 @@
 /// outside the arm's reach.
 
 #include <functional>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -132,8 +133,10 @@ class SimCell final : public module::Clock {
   [[nodiscard]] std::size_t scheduled() const;
   /// A person walking from simulated time `start_s`.
   void AddPerson(datasets::WalkingPerson person, double start_s);
-  /// A box dropped into the cell at `t` (centre and edge lengths, world, m).
-  void AddObstacle(double t, const Eigen::Vector3d& center, const Eigen::Vector3d& size);
+  /// A box dropped into the cell at `t` (centre and edge lengths, world, m), taken away at
+  /// `until` (never when infinite).
+  void AddObstacle(double t, const Eigen::Vector3d& center, const Eigen::Vector3d& size,
+                   double until = std::numeric_limits<double>::infinity());
   /// The area camera stops (from `t`): no more surroundings results.
   void StopSurroundings(double t);
   /// The robot stops following at `t` (an e-stop).

@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <mutex>
 #include <sstream>
 
@@ -426,7 +427,14 @@ void SimulatedRun::ScheduleEvents(const nlohmann::json& events, const std::strin
     } else if (action == "obstacle") {
       const Eigen::Vector3d c = vec3("center"), size = vec3("size");
       if (!(size.array() > 0).all()) throw spec::SpecError(path + ".size", "must be positive");
-      schedule.push_back([cell, t, c, size] { cell->AddObstacle(t, c, size); });
+      double until = std::numeric_limits<double>::infinity();
+      if (e.contains("until")) {
+        if (!e["until"].is_number() || !std::isfinite(e["until"].get<double>()) || e["until"].get<double>() <= t) {
+          throw spec::SpecError(path + ".until", "must be a time after t (s)");
+        }
+        until = e["until"].get<double>();
+      }
+      schedule.push_back([cell, t, c, size, until] { cell->AddObstacle(t, c, size, until); });
     } else if (action == "surroundings_off") {
       schedule.push_back([cell, t] { cell->StopSurroundings(t); });
     } else if (action == "estop") {

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <thread>
 
 #include "binpick/geometry/parallel.h"
@@ -252,6 +253,57 @@ TEST(Scenario, ObstacleDroppedOnThePathIsAvoidedOrReported) {
   EXPECT_GT(seen, 0);
 }
 
+TEST(Scenario, ATransferBlockedWithThePartHeldGoesOnOnceTheWayIsClear) {
+  SimRunConfig c = Config(2, 8131);
+  // The upper app releases the pause every second, a dozen times: the occupancy map forgets
+  // the slab over several frames once it has gone.
+  c.retries = 12;
+  c.retry_after_s = 1.0;
+  // When the first pick lifts its part: the lowest point of the TCP before it first heads for
+  // the tray (a run is repeatable: the same until the event).
+  double t_grasp = -1;
+  {
+    SimulatedRun probe(c);
+    probe.Run(probe.DefaultCommands());
+    double lowest = std::numeric_limits<double>::infinity();
+    for (const SimSample& s : probe.cell().samples()) {
+      if (s.p_WTcp.y() < -0.1) break;
+      if (s.p_WTcp.z() < lowest) {
+        lowest = s.p_WTcp.z();
+        t_grasp = s.t;
+      }
+    }
+  }
+  ASSERT_GT(t_grasp, 0);
+  // A slab over the tray from the lift on, for a second: the place cannot be reached while it
+  // lies there; the robot stops on its way with the part in the gripper.
+  SimulatedRun run(c);
+  char events[256];
+  std::snprintf(events, sizeof events, R"([{"t": %.3f, "action": "obstacle", "center": [-0.4, -0.48, 0.11], "size": [0.5, 0.34, 0.1], "until": %.3f}])",
+                t_grasp + 0.45, t_grasp + 1.45);
+  run.ScheduleEvents(nlohmann::json::parse(events));
+  run.Run(run.DefaultCommands());
+  const std::vector<module::PickReport> picks = run.picks();
+  std::size_t blocked = picks.size();
+  for (std::size_t i = 0; i < picks.size() && blocked == picks.size(); ++i) {
+    if (!picks[i].result.result && picks[i].failure.find("blocked") != std::string::npos) blocked = i;
+  }
+  ASSERT_LT(blocked + 1, picks.size()) << Failures(run);
+  EXPECT_EQ(picks[blocked].result.error_infos.front().subsystem_id, spec::ToValue(spec::SubsystemId::kWsRecognition));
+  // The next report is the same pick, done: the part went on from where the robot stood.
+  EXPECT_EQ(picks[blocked + 1].result.pickup_number, picks[blocked].result.pickup_number);
+  EXPECT_TRUE(picks[blocked + 1].result.result) << picks[blocked + 1].failure;
+  ASSERT_TRUE(picks[blocked].X_WO && picks[blocked + 1].X_WO);
+  EXPECT_TRUE(picks[blocked + 1].X_WO->isApprox(*picks[blocked].X_WO)) << "the same part, not a new recognition";
+  EXPECT_FALSE(picks[blocked + 1].detours.empty()) << "planned again from where the robot stood";
+  const RunSummary summary = run.Summary();
+  EXPECT_EQ(summary.outside, 0) << Contacts(run.cell());
+  EXPECT_EQ(summary.held, 0);
+  EXPECT_EQ(summary.result_mismatches, 0);
+  EXPECT_EQ(summary.on_tray, 2) << Failures(run);
+  for (const auto& col : run.cell().collisions()) EXPECT_EQ(col.b.rfind("obstacle", 0), std::string::npos) << col.a << " touches " << col.b;
+}
+
 TEST(Scenario, EmptyBinReportsRecognitionFailureAndPauses) {
   SimulatedRun run(Config(0, 8106));
   run.Run(run.DefaultCommands());
@@ -355,6 +407,9 @@ TEST(Scenario, BadEventsChangeNothing) {
   EXPECT_THROW(run.ScheduleEvents(nlohmann::json::parse(R"([{"t": 1.0, "action": "teleport"}])")), spec::SpecError);
   EXPECT_THROW(run.ScheduleEvents(nlohmann::json::parse(R"([{"t": 2, "action": "estop"}, {"t": 1.0, "action": "person", "path": [[0, 0]]}])")), spec::SpecError);
   EXPECT_THROW(run.ScheduleEvents(nlohmann::json::parse(R"({"t": 1.0})")), spec::SpecError);
+  EXPECT_THROW(run.ScheduleEvents(nlohmann::json::parse(
+                   R"([{"t": 1.0, "action": "pause"}, {"t": 2.0, "action": "obstacle", "center": [0, 0, 0.5], "size": [0.1, 0.1, 0.1], "until": 2.0}])")),
+               spec::SpecError);
   // Neither file's valid first event was scheduled.
   EXPECT_EQ(run.cell().scheduled(), before);
   // A good file schedules all of its events.
