@@ -232,8 +232,10 @@ struct Module::Impl {
   // The planning world's measured obstacles: the WS result in it, less the work zones.
   void SetObstacles() {
     if (!ws_current) return;
-    world.world.SetOccupancy(ObstacleVoxels(*ws_current, cell, options.ws_exclude_margin_m, options.ws_voxel_m, work_zones));
+    obstacle_voxels = ObstacleVoxels(*ws_current, cell, options.ws_exclude_margin_m, options.ws_voxel_m, work_zones);
+    world.world.SetOccupancy(obstacle_voxels);
   }
+  std::vector<std::pair<Eigen::Vector3d, double>> obstacle_voxels;  // As set last.
 
   // ---------------------------------------------------------------------------------------
   // Supervision, every tick while a list runs.
@@ -628,8 +630,10 @@ bool Module::Impl::Attempt(const spec::WorkCommand& command, spec::Natural picku
     PickRequestOutcome request_for;
     for (const Eigen::AlignedBox3d& box : place_boxes) {
       if (!fits(box)) continue;
+      // The transfer ends 1 cm above what lies within 10 cm of the place.
+      const double above = HighestAround(obstacle_voxels, box, 0.10) + 0.01;
       request_for = PickRequestFor(pc, type.mesh, X_WO, X_OG, opening, box, placed.yaw, options.place_drop_m,
-                                   robot.JointPositions(), *ik, world.world);
+                                   above, robot.JointPositions(), *ik, world.world);
       if (request_for.request) break;
     }
     if (request_for.request) {

@@ -234,7 +234,7 @@ PlacedPart SmallestFootprint(const geometry::TriangleMesh& mesh, const Eigen::Is
 PickRequestOutcome PickRequestFor(const planning::PlanningCell& cell, const geometry::TriangleMesh& mesh,
                                   const Eigen::Isometry3d& X_WO, const Eigen::Isometry3d& X_OG, double opening_m,
                                   const Eigen::AlignedBox3d& place_box, double place_yaw, double drop_m,
-                                  const Eigen::VectorXd& q_current,
+                                  double pre_place_above_z, const Eigen::VectorXd& q_current,
                                   const planning::InverseKinematics& ik, planning::CollisionWorld& world) {
   PickRequestOutcome out;
   const Eigen::Isometry3d X_FG = TcpOffset(cell.gripper);
@@ -270,7 +270,7 @@ PickRequestOutcome PickRequestFor(const planning::PlanningCell& cell, const geom
   const double down = std::max(0.2, -X_WG.linear().col(2).z());
   r.approach_m = std::clamp((rim + 0.03 - X_WG.translation().z()) / down, 0.05, 0.30);
   r.min_approach_m = 0.02;
-  r.place_approach_m = 0.05;
+  r.place_approach_m = std::max(0.05, pre_place_above_z - (place_box.min().z() + drop_m));
   r.retreat_m = 0.08;
   double lowest = std::numeric_limits<double>::infinity();
   for (const auto& v : mesh.vertices) lowest = std::min(lowest, (X_WO * v).z());
@@ -319,6 +319,17 @@ PickRequestOutcome PickRequestFor(const planning::PlanningCell& cell, const geom
   }
   if (!out.request) out.why = why;
   return out;
+}
+
+double HighestAround(const std::vector<std::pair<Eigen::Vector3d, double>>& voxels, const Eigen::AlignedBox3d& box,
+                     double reach_m) {
+  double top = -std::numeric_limits<double>::infinity();
+  for (const auto& [c, edge] : voxels) {
+    const bool over = c.x() >= box.min().x() - reach_m && c.x() <= box.max().x() + reach_m &&
+                      c.y() >= box.min().y() - reach_m && c.y() <= box.max().y() + reach_m;
+    if (over) top = std::max(top, c.z() + 0.5 * edge);
+  }
+  return top;
 }
 
 std::optional<planning::Trajectory> Detour(planning::CellWorld& world, const planning::PickPlaceRequest& request,

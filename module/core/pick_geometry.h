@@ -85,12 +85,20 @@ PlacedPart SmallestFootprint(const geometry::TriangleMesh& mesh, const Eigen::Is
 /// q_current to the grasp, from the grasp to the place); the part's lowest point
 /// `drop_m` above the floor, its footprint centred in the box. The approach from 3 cm above
 /// the bin's rim (5 to 30 cm back), a lift that takes the part 8 cm above the rim; the bin's
-/// walls named in `lift_keep_clear` (the caller sets how far, `lift_keep_clear_m`).
+/// walls named in `lift_keep_clear` (the caller sets how far, `lift_keep_clear_m`). The
+/// pre-place is 5 cm over the place, or higher so that the part's lowest point is at
+/// `pre_place_above_z` (world z): the transfer then ends above what lies around the place, and
+/// the place comes straight down.
 PickRequestOutcome PickRequestFor(const planning::PlanningCell& cell, const geometry::TriangleMesh& mesh,
                                   const Eigen::Isometry3d& X_WO, const Eigen::Isometry3d& X_OG, double opening_m,
                                   const Eigen::AlignedBox3d& place_box, double place_yaw, double drop_m,
-                                  const Eigen::VectorXd& q_current,
+                                  double pre_place_above_z, const Eigen::VectorXd& q_current,
                                   const planning::InverseKinematics& ik, planning::CollisionWorld& world);
+
+/// The highest top of the obstacle voxels (centre, edge) that lie over `box` grown by `reach_m`
+/// on the floor (x, y), world z; -infinity when none.
+double HighestAround(const std::vector<std::pair<Eigen::Vector3d, double>>& voxels, const Eigen::AlignedBox3d& box,
+                     double reach_m);
 
 /// A joint motion from `q_now` to the end of `segment`, in the world as that segment has it
 /// (the held part, the tool, its allowed pairs), passing the dense check; nullopt when none.

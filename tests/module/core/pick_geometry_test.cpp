@@ -2,6 +2,7 @@
 #include "binpick/module/core/pick_geometry.h"
 
 #include <cmath>
+#include <limits>
 
 #include <gtest/gtest.h>
 
@@ -85,8 +86,8 @@ TEST(PickRequestFor, TheGraspOrItsHalfTurnWhicheverTheArmReachesWithLessTravel) 
     X_OG.linear() = (Eigen::AngleAxisd(yaw_deg * M_PI / 180, Eigen::Vector3d::UnitZ()) *
                      Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX())).toRotationMatrix();  // From above.
     const Eigen::Isometry3d X_OG_turned = X_OG * Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ());
-    const PickRequestOutcome a = PickRequestFor(cell.cell, block, X_WO, X_OG, 0.04, place, 0.0, 0.005, cell.cell.home, *ik, world.world);
-    const PickRequestOutcome b = PickRequestFor(cell.cell, block, X_WO, X_OG_turned, 0.04, place, 0.0, 0.005, cell.cell.home, *ik, world.world);
+    const PickRequestOutcome a = PickRequestFor(cell.cell, block, X_WO, X_OG, 0.04, place, 0.0, 0.005, 0.0, cell.cell.home, *ik, world.world);
+    const PickRequestOutcome b = PickRequestFor(cell.cell, block, X_WO, X_OG_turned, 0.04, place, 0.0, 0.005, 0.0, cell.cell.home, *ik, world.world);
     ASSERT_TRUE(a.request && b.request) << yaw_deg << ": " << a.why << b.why;
     EXPECT_TRUE(a.request->X_WG.isApprox(b.request->X_WG, 1e-9)) << yaw_deg;
     const Eigen::Isometry3d X_BW = world.world.X_WB().inverse();
@@ -97,9 +98,20 @@ TEST(PickRequestFor, TheGraspOrItsHalfTurnWhicheverTheArmReachesWithLessTravel) 
       ASSERT_FALSE(s.solutions.empty());
       EXPECT_LE(chosen, travel(s.solutions.front(), cell.cell.home) + 1e-9) << yaw_deg;
     }
-    // The place: tool straight down.
+    // The place: tool straight down, approached 5 cm from above.
     EXPECT_NEAR(a.request->X_WP.linear().col(2).z(), -1.0, 1e-9);
+    EXPECT_NEAR(a.request->place_approach_m, 0.05, 1e-12);
   }
+  // With something 12 cm tall beside the place, the transfer ends above it.
+  Eigen::Isometry3d X_OG = Eigen::Isometry3d::Identity();
+  X_OG.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const std::vector<std::pair<Eigen::Vector3d, double>> voxels = {{{-0.38, -0.5, 0.115}, 0.01}, {{-0.1, -0.5, 0.3}, 0.01}};
+  const double above = HighestAround(voxels, place, 0.05);
+  EXPECT_NEAR(above, 0.12, 1e-12);  // The far one (28 cm off) does not count.
+  EXPECT_EQ(HighestAround({}, place, 0.05), -std::numeric_limits<double>::infinity());
+  const PickRequestOutcome high = PickRequestFor(cell.cell, block, X_WO, X_OG, 0.04, place, 0.0, 0.005, above + 0.01, cell.cell.home, *ik, world.world);
+  ASSERT_TRUE(high.request) << high.why;
+  EXPECT_NEAR(high.request->place_approach_m, 0.13 - (place.min().z() + 0.005), 1e-12);
 }
 
 TEST(ObstacleVoxels, ContainersContentsAreObstaclesTheirWallsAndFloorsAndTheWorkZonesAreNot) {
