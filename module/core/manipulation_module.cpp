@@ -11,6 +11,7 @@
 #include <sstream>
 #include <thread>
 
+#include "binpick/module/core/deadline_call.h"
 #include "binpick/module/core/pick_geometry.h"
 #include "binpick/module/core/state_machine.h"
 #include "binpick/module/spec/crs.h"
@@ -56,64 +57,6 @@ void ModuleOptions::Validate() const {
 namespace {
 
 spec::ErrorInfo Error(SubsystemId id, std::string message) { return {spec::ToValue(id), std::move(message)}; }
-
-// A subsystem call on its own thread, waited for until `timeout_s` (wall clock). A call that
-// misses its deadline is abandoned (kept in `abandoned`, waited for when the module goes).
-template <class T>
-struct Called {
-  std::optional<T> value;
-  std::string error;  // Empty when value is set.
-};
-
-template <class T, class Fn>
-Called<T> CallWithDeadline(Fn fn, double timeout_s, const char* what, std::vector<std::future<void>>& abandoned) {
-  auto result = std::make_shared<std::promise<T>>();
-  std::future<T> future = result->get_future();
-  std::future<void> runner = std::async(std::launch::async, [fn = std::move(fn), result]() mutable {
-    try {
-      result->set_value(fn());
-    } catch (...) {
-      result->set_exception(std::current_exception());
-    }
-  });
-  Called<T> out;
-  if (future.wait_for(std::chrono::duration<double>(timeout_s)) != std::future_status::ready) {
-    std::ostringstream m;
-    m << what << " missed its deadline of " << timeout_s << " s";
-    out.error = m.str();
-    abandoned.push_back(std::move(runner));
-    return out;
-  }
-  runner.wait();
-  try {
-    out.value = future.get();
-  } catch (const std::exception& e) {
-    out.error = std::string(what) + " failed: " + e.what();
-  } catch (...) {
-    out.error = std::string(what) + " failed with an unknown exception";
-  }
-  return out;
-}
-
-// The rest of a plan from segment `k` at trajectory time `t` (the robot at `q_now`).
-planning::PickPlacePlan RestOf(const planning::PickPlacePlan& plan, std::size_t k, double t, const Eigen::VectorXd& q_now) {
-  planning::PickPlacePlan rest;
-  rest.ok = true;
-  for (std::size_t i = k; i < plan.segments.size(); ++i) {
-    planning::PickPlaceSegment seg = plan.segments[i];
-    if (i == k) {
-      std::vector<Eigen::VectorXd> path{q_now};
-      const auto& times = seg.trajectory.times();
-      const auto& wps = seg.trajectory.waypoints();
-      for (std::size_t j = 0; j < wps.size(); ++j) {
-        if (times[j] > t) path.push_back(wps[j]);
-      }
-      seg.path = std::move(path);
-    }
-    rest.segments.push_back(std::move(seg));
-  }
-  return rest;
-}
 
 }  // namespace
 

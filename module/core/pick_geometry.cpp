@@ -332,6 +332,25 @@ double HighestAround(const std::vector<std::pair<Eigen::Vector3d, double>>& voxe
   return top;
 }
 
+planning::PickPlacePlan RestOf(const planning::PickPlacePlan& plan, std::size_t k, double t, const Eigen::VectorXd& q_now) {
+  planning::PickPlacePlan rest;
+  rest.ok = true;
+  for (std::size_t i = k; i < plan.segments.size(); ++i) {
+    planning::PickPlaceSegment seg = plan.segments[i];
+    if (i == k) {
+      std::vector<Eigen::VectorXd> path{q_now};
+      const auto& times = seg.trajectory.times();
+      const auto& wps = seg.trajectory.waypoints();
+      for (std::size_t j = 0; j < wps.size(); ++j) {
+        if (times[j] > t) path.push_back(wps[j]);
+      }
+      seg.path = std::move(path);
+    }
+    rest.segments.push_back(std::move(seg));
+  }
+  return rest;
+}
+
 std::optional<planning::Trajectory> Detour(planning::CellWorld& world, const planning::PickPlaceRequest& request,
                                            const planning::PickPlaceSegment& segment, const Eigen::VectorXd& q_now,
                                            const planning::JointPlannerOptions& planner,

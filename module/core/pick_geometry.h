@@ -100,6 +100,10 @@ PickRequestOutcome PickRequestFor(const planning::PlanningCell& cell, const geom
 double HighestAround(const std::vector<std::pair<Eigen::Vector3d, double>>& voxels, const Eigen::AlignedBox3d& box,
                      double reach_m);
 
+/// The rest of `plan` from segment `k` at that segment's trajectory time `t`, the robot at
+/// `q_now`: segment k's path from q_now through its waypoints after t, then the later segments.
+planning::PickPlacePlan RestOf(const planning::PickPlacePlan& plan, std::size_t k, double t, const Eigen::VectorXd& q_now);
+
 /// A joint motion from `q_now` to the end of `segment`, in the world as that segment has it
 /// (the held part, the tool, its allowed pairs), passing the dense check; nullopt when none.
 std::optional<planning::Trajectory> Detour(planning::CellWorld& world, const planning::PickPlaceRequest& request,
