@@ -217,7 +217,7 @@ PickPlacePlan PickPlacePlanner::Plan(const PickPlaceRequest& request, const spec
       return false;
     }
     end = p.waypoints.back();
-    add(stage, Rounded(p.waypoints));
+    add(stage, p.waypoints);
     return true;
   };
 

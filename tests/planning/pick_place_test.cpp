@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstdio>
 
@@ -79,6 +80,41 @@ TEST(PickPlacePlanner, PlansEveryStageAndEveryPathPassesTheDenseCheck) {
                 seg.trajectory.duration());
   }
   std::printf("\n");
+}
+
+// With the module's timing (shallow turns passed at speed, the joint planner's corners rounded)
+// only the joint motions are rounded: the waypoints of the approach, lift, place and retreat
+// stay what the straight-line solver made them, IK solutions of poses on the tool's line (an
+// arc through a line's corners would put them up to a millimetre off it).
+TEST(PickPlacePlanner, RoundedCornersLeaveTheStraightToolLinesStraight) {
+  Cell cell;
+  TimingLimits timing;
+  timing.default_acceleration = 5.0;
+  timing.max_tcp_speed_mps = 1.0;
+  timing.pass_corner_deg = 10;
+  timing.blend_deviation_rad = 0.1;
+  PickPlacePlanner planner(cell.world, cell.ik, {}, timing);
+  PickPlaceRequest request;
+  request.q_current = testing::Ur5eHome();
+  request.X_WG = Cell::ToolDown(cell.bin + Eigen::Vector3d(0.02, -0.01, 0.17));
+  request.X_WP = Cell::ToolDown(cell.tray + Eigen::Vector3d(0, 0.02, 0.20));
+  request.part = std::make_pair(testing::CubeMesh(0.03), Eigen::Isometry3d(Eigen::Translation3d(0, 0, 0.15)));
+  request.lift_m = 0.20;
+  request.place_approach_m = 0.15;
+  request.retreat_m = 0.15;
+  const PickPlacePlan plan = planner.Plan(request);
+  ASSERT_TRUE(plan.ok) << StageName(plan.failed_stage) << ": " << plan.cause;
+  for (const auto& seg : plan.segments) {
+    if (seg.stage == PickPlaceStage::kPreGrasp || seg.stage == PickPlaceStage::kTransfer) continue;
+    const Eigen::Vector3d a = cell.chain.Forward(seg.path.front()).translation(), b = cell.chain.Forward(seg.path.back()).translation();
+    double worst = 0;
+    for (const auto& q : seg.path) {
+      const Eigen::Vector3d p = cell.chain.Forward(q).translation();
+      const double t = std::clamp((p - a).dot(b - a) / (b - a).squaredNorm(), 0.0, 1.0);
+      worst = std::max(worst, (a + t * (b - a) - p).norm());
+    }
+    EXPECT_LT(worst, 1e-6) << StageName(seg.stage) << ": " << seg.path.size() << " waypoints";
+  }
 }
 
 // A motion validator far coarser than the held part's clearance steps over a thin plate between
