@@ -87,8 +87,8 @@ Trajectory TimeParameterize(const KinematicChain& chain, const std::vector<Eigen
   Trajectory traj;
   traj.waypoints_ = path;
   const std::size_t m = path.size() - 1;  // Segments.
-  // Per segment: length, unit direction, cruise speed bound (joints and tool) and acceleration.
-  std::vector<double> length(m), v_seg(m, kInf), a_seg(m, kInf);
+  // Per segment: length, unit direction, cruise speed bound (joints and tool).
+  std::vector<double> length(m), v_seg(m, kInf);
   std::vector<Eigen::VectorXd> dir(m);
   for (std::size_t k = 0; k < m; ++k) {
     const Eigen::VectorXd d = path[k + 1] - path[k];
@@ -101,7 +101,6 @@ Trajectory TimeParameterize(const KinematicChain& chain, const std::vector<Eigen
     for (int i = 0; i < n; ++i) {
       if (std::abs(dir[k][i]) < 1e-15) continue;
       v_seg[k] = std::min(v_seg[k], v_max[i] / std::abs(dir[k][i]));
-      a_seg[k] = std::min(a_seg[k], a_max[i] / std::abs(dir[k][i]));
     }
     // The tool's speed: |dp/ds| from fine chords (with 10% to spare: chords understate it).
     constexpr int kSamples = 64;
@@ -132,10 +131,10 @@ Trajectory TimeParameterize(const KinematicChain& chain, const std::vector<Eigen
     u[k] = bound;
     turn_accel[k] = change * (bound * bound / half);
   }
+  std::vector<double> a_seg(m, kInf);  // Per segment, along it.
   for (std::size_t k = 0; k < m; ++k) {
     if (length[k] == 0) continue;
     const Eigen::VectorXd left = a_max - turn_accel[k].cwiseMax(turn_accel[k + 1]);
-    a_seg[k] = kInf;
     for (int i = 0; i < n; ++i) {
       if (std::abs(dir[k][i]) >= 1e-15) a_seg[k] = std::min(a_seg[k], left[i] / std::abs(dir[k][i]));
     }

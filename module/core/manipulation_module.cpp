@@ -352,7 +352,7 @@ struct Module::Impl {
     planning::PickPlaceRequest preq;
     double opening = 0;
     std::size_t segment = 0;  // The one that was blocked.
-    Eigen::Isometry3d X_WO, X_WG;
+    Eigen::Isometry3d X_WO;   // The part as recognised.
   };
   std::optional<HeldPick> held;
   bool Prepare();
@@ -456,7 +456,7 @@ bool Module::Impl::Attempt(const spec::WorkCommand& command, spec::Natural picku
   if (held && gripper.Holding()) {
     const HeldPick h = *held;
     report.X_WO = h.X_WO;
-    report.X_WG = h.X_WG;
+    report.X_WG = h.preq.X_WG;
     ApplyWs();
     return RunPlan(h.plan, h.preq, h.opening, h.segment, std::move(report), failures, command_start, abort, pause_after);
   }
@@ -695,7 +695,7 @@ bool Module::Impl::RunPlan(const planning::PickPlacePlan& plan, const planning::
       if (k + 1 >= plan.segments.size()) after.segments.clear();
       if (!detour || (!after.segments.empty() && planning::CheckPlan(world.world, preq, after, options.ws_check_step_m, &why) < 0)) {
         // A part in the gripper stays there: the next attempt resumes this pick.
-        if (gripper.Holding() && seg.holding) held = HeldPick{plan, preq, opening, k, *report.X_WO, *report.X_WG};
+        if (gripper.Holding() && seg.holding) held = HeldPick{plan, preq, opening, k, *report.X_WO};
         return fail(SubsystemId::kWsRecognition, "blocked by an obstacle: " + blocked, true);
       }
       report.detours.push_back(planning::StageName(seg.stage));
