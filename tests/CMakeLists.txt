@@ -46,7 +46,7 @@ add_dependencies(cli_test binpick)
 
 find_package(assimp REQUIRED)
 binpick_test(NAME geometry_test LABEL unit
-  SOURCES geometry/geometry_test.cpp geometry/parallel_test.cpp
+  SOURCES geometry/geometry_test.cpp geometry/parallel_test.cpp geometry/resting_faces_test.cpp
   LIBS binpick::geometry assimp::assimp binpick_pcl::io binpick_pcl::common)
 
 binpick_test(NAME datasets_test LABEL unit
