@@ -145,9 +145,10 @@ class World {
         for (const auto& p : hull) piece->addPoint(ToBt(p), false);
         piece->recalcLocalAabb();
         piece->setMargin(static_cast<btScalar>(model.margin_m * kScale));
-        btTransform identity;
-        identity.setIdentity();
-        part_->addChildShape(identity, piece.get());
+        btTransform offset;  // The body's frame is at the centre of mass.
+        offset.setIdentity();
+        offset.setOrigin(ToBt(Eigen::Vector3d(-model.centre_of_mass_m)));
+        part_->addChildShape(offset, piece.get());
         pieces_.push_back(std::move(piece));
       }
     }
@@ -177,8 +178,9 @@ bool AtRest(const std::vector<btRigidBody*>& bodies, double linear, double angul
 }
 
 // Steps until every body has been at rest for 0.25 s or time runs out.
+// Poses are read back for the part frame, `com` (the centre of mass in it) from the body's.
 void Settle(World& world, std::vector<btRigidBody*> bodies, double dt, double max_time,
-            double linear, double angular, PileResult& result) {
+            double linear, double angular, const Eigen::Vector3d& com, PileResult& result) {
   double rest_since = -1.0;
   bool calmed = false;
   for (double t = 0.0; t < max_time; t += dt) {
@@ -205,7 +207,7 @@ void Settle(World& world, std::vector<btRigidBody*> bodies, double dt, double ma
   for (const btRigidBody* b : bodies) {
     btTransform t;
     b->getMotionState()->getWorldTransform(t);
-    result.X_WO.push_back(FromBt(t));
+    result.X_WO.push_back(FromBt(t) * Eigen::Translation3d(-com));
   }
 }
 
@@ -417,14 +419,14 @@ PileResult SettlePile(const TriangleMesh& part, const PartCollisionModel& model,
     }
     layer_xy.push_back(xy);
     const double z = inner.max().z() + d * (0.6 + 1.05 * layer);
-    btRigidBody* body = world.AddBody(shape, model.mass_kg, RandomPose(rng, {xy.x(), xy.y(), z}));
+    btRigidBody* body = world.AddBody(shape, model.mass_kg, RandomPose(rng, {xy.x(), xy.y(), z}) * Eigen::Translation3d(model.centre_of_mass_m));
     body->setCcdMotionThreshold(static_cast<btScalar>(0.1 * d * kScale));
     body->setCcdSweptSphereRadius(static_cast<btScalar>(0.2 * d * kScale));
     bodies.push_back(body);
   }
   PileResult result;
   Settle(world, bodies, options.time_step_s, options.max_sim_time_s, options.rest_linear_mps,
-         options.rest_angular_rps, result);
+         options.rest_angular_rps, model.centre_of_mass_m, result);
   return result;
 }
 
@@ -448,12 +450,13 @@ PileResult SettleParts(const TriangleMesh& part, const PartCollisionModel& model
   std::vector<btRigidBody*> bodies;
   for (const auto& X : X_WO_start) {
     if (!X.matrix().allFinite()) throw GeometryError("settle: a part's start pose is not finite");
-    btRigidBody* body = world.AddBody(shape, model.mass_kg, X);
+    btRigidBody* body = world.AddBody(shape, model.mass_kg, X * Eigen::Translation3d(model.centre_of_mass_m));
     body->setCcdMotionThreshold(static_cast<btScalar>(0.1 * d * kScale));
     body->setCcdSweptSphereRadius(static_cast<btScalar>(0.2 * d * kScale));
     bodies.push_back(body);
   }
-  Settle(world, bodies, options.time_step_s, options.max_sim_time_s, options.rest_linear_mps, options.rest_angular_rps, result);
+  Settle(world, bodies, options.time_step_s, options.max_sim_time_s, options.rest_linear_mps, options.rest_angular_rps,
+         model.centre_of_mass_m, result);
   return result;
 }
 
@@ -468,9 +471,9 @@ PileResult MakePallet(const TriangleMesh& part, const PartCollisionModel& model,
     World world;
     world.AddBody(world.Box({1.0, 1.0, 0.02}), 0.0, Eigen::Isometry3d(Eigen::Translation3d(0, 0, -0.01)));
     btRigidBody* body = world.AddBody(world.Part(model), model.mass_kg,
-                                      RandomPose(rng, {0, 0, part.Diameter()}));
+                                      RandomPose(rng, {0, 0, part.Diameter()}) * Eigen::Translation3d(model.centre_of_mass_m));
     PileResult one;
-    Settle(world, {body}, 1.0 / 240.0, 4.0, 0.002, 0.05, one);
+    Settle(world, {body}, 1.0 / 240.0, 4.0, 0.002, 0.05, model.centre_of_mass_m, one);
     if (one.X_WO[0].translation().z() < lowest) {
       lowest = one.X_WO[0].translation().z();
       rest = one.X_WO[0];

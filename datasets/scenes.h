@@ -49,6 +49,9 @@ struct PartCollisionModel {
   /// margin cover the true surface the clustering pulled inward.
   double margin_m = 0.0;
   double mass_kg = 0.0;
+  /// Where the part's mass is centred, in its own frame: the body turns about it. Zero (the
+  /// mesh frame's origin) unless set; geometry::CentreOfMass gives the solid's.
+  Eigen::Vector3d centre_of_mass_m = Eigen::Vector3d::Zero();
 };
 PartCollisionModel MakeCollisionModel(const geometry::TriangleMesh& part, double cluster_m = 0.0);
 

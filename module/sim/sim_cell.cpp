@@ -1,5 +1,7 @@
 #include "binpick/module/sim/sim_cell.h"
 
+#include "binpick/geometry/resting_faces.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -249,6 +251,8 @@ SimCell::Impl::Impl(planning::PlanningCell c, geometry::TriangleMesh m, SimOptio
       model(planning::RobotModel::FromUrdfFile(cell.urdf)), chain(model.Chain(cell.base_link, cell.tip_link)),
       collision_model(datasets::MakeCollisionModel(*part)), part_tree(std::make_shared<MeshTree>(*part)),
       audit(model, chain, cell.X_WB, cell.gripper) {
+  // The truth turns about the solid's centre of mass.
+  collision_model.centre_of_mass_m = geometry::CentreOfMass(*part);
   for (const planning::CellBox& b : cell.AllBoxes()) {
     const Eigen::Isometry3d X(Eigen::Translation3d(b.center));
     statics.push_back({X, b.size});
