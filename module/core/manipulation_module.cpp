@@ -51,6 +51,10 @@ void ModuleOptions::Validate() const {
       throw spec::SpecError("gripper_close_s/gripper_open_s/place_drop_m/ws_exclude_margin_m/work_zone_margin_m/lift_wall_clearance_m", "must be finite and >= 0");
     }
   }
+  if (!(std::isfinite(place_max_tilt_deg) && place_max_tilt_deg >= 0 && place_max_tilt_deg <= 90)) {
+    throw spec::SpecError("place_max_tilt_deg", "must be in [0, 90]");
+  }
+  if (!(std::isfinite(resting_margin_m) && resting_margin_m >= 0)) throw spec::SpecError("resting_margin_m", "must be finite and >= 0");
   planner.Validate();
 }
 
@@ -64,7 +68,11 @@ struct Module::Impl {
   Impl(ModuleCell c, spec::WorkDetector& d, spec::DischargeDetector& dd, spec::SurroundingsRecognizer* s,
        spec::WsRecognizer* w, RobotDriver& r, GripperDriver& g, Clock& k, ModuleOptions o)
       : cell(std::move(c)), detector(d), discharge(dd), surroundings(s), ws(w), robot(r), gripper(g), clock(k),
-        options(std::move(o)), world(planning::MakeCellWorld(cell.cell)), ik(planning::MakeInverseKinematics(world.chain)) {}
+        options(std::move(o)), world(planning::MakeCellWorld(cell.cell)), ik(planning::MakeInverseKinematics(world.chain)) {
+    for (const auto& [id, type] : cell.work_types) {
+      resting[id] = type.mesh.vertices.empty() ? std::vector<geometry::RestingFace>{} : geometry::RestingFaces(type.mesh, options.resting_margin_m);
+    }
+  }
 
   ModuleCell cell;
   spec::WorkDetector& detector;
@@ -78,6 +86,7 @@ struct Module::Impl {
   ConcurrentStateMachine sm;
   planning::CellWorld world;
   std::unique_ptr<planning::InverseKinematics> ik;
+  std::map<spec::WorkTypeId, std::vector<geometry::RestingFace>> resting;  // Per work type.
 
   std::mutex listeners_mutex;
   std::map<std::uint64_t, spec::ModuleListener*> listeners;
@@ -541,7 +550,9 @@ bool Module::Impl::Attempt(const spec::WorkCommand& command, spec::Natural picku
     ++report.tried;
     const auto& [X_WO, X_OG] = candidates[c];
     opening = OpeningFor(type, X_OG, pc.gripper);
-    const PlacedPart placed = SmallestFootprint(type.mesh, X_WO, X_OG, pc.gripper, opening);
+    const double max_tilt = options.place_max_tilt_deg * M_PI / 180;
+    const std::vector<geometry::RestingFace>& faces = resting.at(command.work_type_id);
+    const PlacedPart placed = SmallestFootprint(type.mesh, X_WO, X_OG, pc.gripper, opening, faces, max_tilt);
     const auto fits = [&](const Eigen::AlignedBox3d& box) {
       const Eigen::Vector3d e = placed.extent, b = box.sizes();
       return e.z() <= b.z() + 1e-6 && ((e.x() <= b.x() + 1e-6 && e.y() <= b.y() + 1e-6) || (e.y() <= b.x() + 1e-6 && e.x() <= b.y() + 1e-6));
@@ -576,7 +587,7 @@ bool Module::Impl::Attempt(const spec::WorkCommand& command, spec::Natural picku
       // The transfer ends 1 cm above what lies within 10 cm of the place.
       const double above = HighestAround(obstacle_voxels, box, 0.10) + 0.01;
       request_for = PickRequestFor(pc, type.mesh, X_WO, X_OG, opening, box, placed.yaw, options.place_drop_m,
-                                   above, robot.JointPositions(), *ik, world.world);
+                                   above, robot.JointPositions(), *ik, world.world, faces, max_tilt);
       if (request_for.request) break;
     }
     if (request_for.request) {

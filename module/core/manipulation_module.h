@@ -91,6 +91,12 @@ struct ModuleOptions {
   double implausible_depth_m = 0.01;
   double gripper_close_s = 0.4, gripper_open_s = 0.3;  ///< Actuation, s.
   double place_drop_m = 0.005;       ///< The part's lowest point above the place's floor, m.
+  /// The part is set down on the resting face (geometry/resting_faces.h: a facet of its hull
+  /// over which its centre of mass lies, by at least `resting_margin_m`) nearest to lying under
+  /// the tool, the tool tilted by up to this to set that face level, deg (0: always straight
+  /// down, the part settling as it falls).
+  double place_max_tilt_deg = 30.0;
+  double resting_margin_m = 0.0005;
   /// Obstacle points on the bin's and the tray's walls and floors, within this of their outer
   /// boxes, are left out (the cell model has them), m.
   double ws_exclude_margin_m = 0.02;

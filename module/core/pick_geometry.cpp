@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <set>
 #include <tuple>
 
@@ -182,6 +183,16 @@ namespace {
 // `opening_m`, in the flange frame T at the grasp.
 struct HeldShape {
   std::vector<Eigen::Vector3d> part_T, fingers_T;
+  // The resting face set level at the place (its outward normal in the flange frame), if any.
+  std::optional<Eigen::Vector3d> down_T;
+  double tilt = 0;
+  // The flange's orientation at the place for `yaw`: straight down, tilted so that the resting
+  // face points straight down when there is one.
+  [[nodiscard]] Eigen::Matrix3d PlaceRotation(double yaw) const {
+    const Eigen::Matrix3d R = ToolDown(yaw);
+    if (!down_T) return R;
+    return Eigen::Quaterniond::FromTwoVectors(R * *down_T, -Eigen::Vector3d::UnitZ()).toRotationMatrix() * R;
+  }
   // At the flange orientation R (world): the part's box, and the box of everything.
   std::pair<Eigen::AlignedBox3d, Eigen::AlignedBox3d> Boxes(const Eigen::Matrix3d& R) const {
     Eigen::AlignedBox3d part;
@@ -193,10 +204,19 @@ struct HeldShape {
 };
 
 HeldShape HeldShapeOf(const geometry::TriangleMesh& mesh, const Eigen::Isometry3d& X_TO, const grasp::Gripper& gripper,
-                      double opening_m) {
+                      double opening_m, const std::vector<geometry::RestingFace>& resting, double max_tilt_rad) {
   HeldShape h;
   h.part_T.reserve(mesh.vertices.size());
   for (const auto& v : mesh.vertices) h.part_T.push_back(X_TO * v);
+  // The flange's z points straight down at the place: the face whose normal is nearest to it.
+  for (const geometry::RestingFace& f : resting) {
+    const Eigen::Vector3d n_T = X_TO.linear() * f.normal;
+    const double tilt = std::acos(std::clamp(n_T.z(), -1.0, 1.0));
+    if (tilt <= max_tilt_rad + 1e-12 && (!h.down_T || tilt < h.tilt)) {
+      h.down_T = n_T;
+      h.tilt = tilt;
+    }
+  }
   if (gripper.kind == grasp::GripperKind::kParallel) {
     const std::vector<grasp::GripperBox> boxes = grasp::OpenGripperBoxes(gripper.parallel, TcpOffset(gripper), opening_m);
     for (int f = 0; f < 2; ++f) {
@@ -212,15 +232,17 @@ HeldShape HeldShapeOf(const geometry::TriangleMesh& mesh, const Eigen::Isometry3
 }  // namespace
 
 PlacedPart SmallestFootprint(const geometry::TriangleMesh& mesh, const Eigen::Isometry3d& X_WO,
-                             const Eigen::Isometry3d& X_OG, const grasp::Gripper& gripper, double opening_m) {
+                             const Eigen::Isometry3d& X_OG, const grasp::Gripper& gripper, double opening_m,
+                             const std::vector<geometry::RestingFace>& resting, double max_tilt_rad) {
   const Eigen::Isometry3d X_WT = X_WO * X_OG * TcpOffset(gripper).inverse();
-  const HeldShape held = HeldShapeOf(mesh, X_WT.inverse() * X_WO, gripper, opening_m);
+  const HeldShape held = HeldShapeOf(mesh, X_WT.inverse() * X_WO, gripper, opening_m, resting, max_tilt_rad);
   PlacedPart best;
+  best.tilt_rad = held.tilt;
   double best_area = std::numeric_limits<double>::infinity();
   constexpr int kSteps = 45;  // 2 degree steps over a quarter turn.
   for (int k = 0; k < kSteps; ++k) {
     const double yaw = 0.5 * M_PI * k / kSteps;
-    const auto [part, all] = held.Boxes(ToolDown(yaw));
+    const auto [part, all] = held.Boxes(held.PlaceRotation(yaw));
     const double area = all.sizes().x() * all.sizes().y();
     if (area < best_area - 1e-12) {
       best_area = area;
@@ -235,7 +257,8 @@ PickRequestOutcome PickRequestFor(const planning::PlanningCell& cell, const geom
                                   const Eigen::Isometry3d& X_WO, const Eigen::Isometry3d& X_OG, double opening_m,
                                   const Eigen::AlignedBox3d& place_box, double place_yaw, double drop_m,
                                   double pre_place_above_z, const Eigen::VectorXd& q_current,
-                                  const planning::InverseKinematics& ik, planning::CollisionWorld& world) {
+                                  const planning::InverseKinematics& ik, planning::CollisionWorld& world,
+                                  const std::vector<geometry::RestingFace>& resting, double max_tilt_rad) {
   PickRequestOutcome out;
   const Eigen::Isometry3d X_FG = TcpOffset(cell.gripper);
   const Eigen::Isometry3d X_BW = world.X_WB().inverse();
@@ -276,12 +299,12 @@ PickRequestOutcome PickRequestFor(const planning::PlanningCell& cell, const geom
   for (const auto& v : mesh.vertices) lowest = std::min(lowest, (X_WO * v).z());
   r.lift_m = std::max(0.05, rim + 0.08 - lowest);
 
-  // The place: tool straight down at `place_yaw` or a quarter turn from it, of those whose
+  // The place: the tool as SmallestFootprint sets it at `place_yaw` or a quarter turn from it, of those whose
   // footprint fits the box and whose place and pre-place have collision-free IK the one the arm
   // reaches from the grasp with the least travel of its farthest-moving joint.
   std::array<double, 4> yaws{};
   for (int turn = 0; turn < 4; ++turn) yaws[turn] = place_yaw + turn * M_PI / 2;
-  const HeldShape held = HeldShapeOf(mesh, X_TO, cell.gripper, opening_m);
+  const HeldShape held = HeldShapeOf(mesh, X_TO, cell.gripper, opening_m, resting, max_tilt_rad);
   // The IK states are checked with the gripper open as it will be when it lets go.
   const std::vector<planning::ToolBox> tool = world.tool();
   if (r.tool) world.SetTool(*r.tool);
@@ -293,7 +316,7 @@ PickRequestOutcome PickRequestFor(const planning::PlanningCell& cell, const geom
   std::string why = "no quarter turn of the part fits the free place";
   double best_place = std::numeric_limits<double>::infinity();
   for (const double yaw : yaws) {
-    const Eigen::Matrix3d R = ToolDown(yaw);
+    const Eigen::Matrix3d R = held.PlaceRotation(yaw);
     const auto [part, all] = held.Boxes(R);
     if (all.sizes().x() > place_box.sizes().x() + 1e-6 || all.sizes().y() > place_box.sizes().y() + 1e-6) continue;
     Eigen::Isometry3d X_WP = Eigen::Isometry3d::Identity();

@@ -12,6 +12,7 @@
 
 #include <Eigen/Geometry>
 
+#include "binpick/geometry/resting_faces.h"
 #include "binpick/module/core/manipulation_module.h"
 #include "binpick/planning/pick_place.h"
 
@@ -63,23 +64,29 @@ struct PickRequestOutcome {
   std::string why;  ///< When there is none.
 };
 
-/// How the held part is set down: the tool straight down, turned about the vertical to `yaw`
-/// (world, rad, of the flange's x axis), the one in [0, 90) deg whose footprint is smallest.
-/// The footprint is what the place must leave free: the part and, for a parallel gripper, the
+/// How the held part is set down: on the resting face (geometry/resting_faces.h) nearest to
+/// lying under the tool's axis, when one is within `max_tilt_rad` of it: the tool tilted by that
+/// angle so that the face is level and the part stays as it is set down; else the tool
+/// straight down (the part settles as it falls). Turned about the vertical to `yaw` (world,
+/// rad, of the flange's x axis), the one in [0, 90) deg whose footprint is smallest. The
+/// footprint is what the place must leave free: the part and, for a parallel gripper, the
 /// fingers opened to `opening_m` to let it go. `extent` is its world-axis extent then, x and y
 /// (a quarter turn swaps them), and the part's height, z.
 struct PlacedPart {
   double yaw = 0;
   Eigen::Vector3d extent = Eigen::Vector3d::Zero();
+  double tilt_rad = 0;  ///< Of the tool from straight down.
 };
 /// For the part at X_WO grasped at X_OG (TCP in the work frame).
 PlacedPart SmallestFootprint(const geometry::TriangleMesh& mesh, const Eigen::Isometry3d& X_WO,
-                             const Eigen::Isometry3d& X_OG, const grasp::Gripper& gripper, double opening_m);
+                             const Eigen::Isometry3d& X_OG, const grasp::Gripper& gripper, double opening_m,
+                             const std::vector<geometry::RestingFace>& resting = {}, double max_tilt_rad = 0);
 
 /// The pick-and-place request for the part at X_WO grasped at X_OG (the TCP in the work frame),
 /// set down in `place_box` (a world box whose lower face is the floor): the grasp turned about
 /// the tool's axis where the gripper looks the same (half turns for two fingers, quarter turns
-/// for a cup), and the tool pointing straight down at the place, turned about the vertical by
+/// for a cup), and the tool at the place as SmallestFootprint sets it (with the same `resting`
+/// faces and `max_tilt_rad`: straight down, or tilted to set the part on a face), turned about the vertical by
 /// one of four quarter turns of `place_yaw` with collision-free IK at the place and above it;
 /// of each, the one the arm reaches with the least travel of its farthest-moving joint (from
 /// q_current to the grasp, from the grasp to the place); the part's lowest point
@@ -93,7 +100,8 @@ PickRequestOutcome PickRequestFor(const planning::PlanningCell& cell, const geom
                                   const Eigen::Isometry3d& X_WO, const Eigen::Isometry3d& X_OG, double opening_m,
                                   const Eigen::AlignedBox3d& place_box, double place_yaw, double drop_m,
                                   double pre_place_above_z, const Eigen::VectorXd& q_current,
-                                  const planning::InverseKinematics& ik, planning::CollisionWorld& world);
+                                  const planning::InverseKinematics& ik, planning::CollisionWorld& world,
+                                  const std::vector<geometry::RestingFace>& resting = {}, double max_tilt_rad = 0);
 
 /// The highest top of the obstacle voxels (centre, edge) that lie over `box` grown by `reach_m`
 /// on the floor (x, y), world z; -infinity when none.

@@ -66,14 +66,20 @@ bool Covered(const std::vector<std::pair<Eigen::Vector3d, double>>& voxels, cons
   return false;
 }
 
-TEST(PickRequestFor, TheGraspOrItsHalfTurnWhicheverTheArmReachesWithLessTravel) {
-  // A two-finger gripper looks the same turned half a turn about its axis: a grasp and its
-  // half turn are one grasp, and the request takes the one whose farthest-moving joint
-  // travels less from where the arm stands; the place is the quarter turn nearest the grasp.
+// The same with the UR5e 0.5 m behind the bin, at its home pose.
+ModuleCell TwoContainerCellWithArm() {
   ModuleCell cell = TwoContainerCell();
   cell.cell.urdf = std::string(BINPICK_SOURCE_DIR) + "/data/robots/ur5e/ur5e.urdf";
   cell.cell.X_WB = Eigen::Isometry3d(Eigen::Translation3d(-0.5, 0, 0));
   cell.cell.home = (Eigen::VectorXd(6) << 0, -1.5708, 1.5708, -1.5708, -1.5708, 0).finished();
+  return cell;
+}
+
+TEST(PickRequestFor, TheGraspOrItsHalfTurnWhicheverTheArmReachesWithLessTravel) {
+  // A two-finger gripper looks the same turned half a turn about its axis: a grasp and its
+  // half turn are one grasp, and the request takes the one whose farthest-moving joint
+  // travels less from where the arm stands; the place is the quarter turn nearest the grasp.
+  const ModuleCell cell = TwoContainerCellWithArm();
   planning::CellWorld world = planning::MakeCellWorld(cell.cell);
   const auto ik = planning::MakeInverseKinematics(world.chain);
   const geometry::TriangleMesh block = grasp::test::Box({0.06, 0.03, 0.03});
@@ -154,6 +160,45 @@ TEST(ObstacleVoxels, ContainersContentsAreObstaclesTheirWallsAndFloorsAndTheWork
   // A neighbour 12 cm from the grasped part is outside the zone: still an obstacle.
   ws.obstacles.emplace_back(spec::PointInfo{spec::FromVector3As<spec::SensorPosition>(pile + Eigen::Vector3d(-0.12, 0, 0))});
   EXPECT_TRUE(Covered(ObstacleVoxels(ws, cell, 0.02, 0.01, {grasp_zone, place_zone}), pile + Eigen::Vector3d(-0.12, 0, 0)));
+}
+
+// A block grasped from 20 degrees off its top face (it leaned in the bin) is set down on its
+// bottom face: the tool tilts by those 20 degrees so that the face is level, and the part's
+// height is then the block's own. Beyond the allowed tilt the tool stays straight down.
+TEST(SmallestFootprint, APartGraspedAslantIsSetDownOnItsRestingFace) {
+  const geometry::TriangleMesh block = grasp::test::Box({0.08, 0.04, 0.03});
+  const std::vector<geometry::RestingFace> faces = geometry::RestingFaces(block);
+  ASSERT_EQ(faces.size(), 6u);
+  grasp::Gripper gripper;
+  gripper.kind = grasp::GripperKind::kParallel;
+  Eigen::Isometry3d X_OG = Eigen::Isometry3d::Identity();
+  // From above, tilted 20 degrees about the closing axis (the part's y).
+  X_OG.linear() = Eigen::AngleAxisd(20 * M_PI / 180, Eigen::Vector3d::UnitY()).toRotationMatrix() *
+                  Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  X_OG.translation() = Eigen::Vector3d(0, 0, 0.005);
+  const Eigen::Isometry3d X_WO(Eigen::Translation3d(0.1, 0.2, 0.015));
+  const double tilt = 30 * M_PI / 180;
+  const PlacedPart placed = SmallestFootprint(block, X_WO, X_OG, gripper, 0.05, faces, tilt);
+  EXPECT_NEAR(placed.tilt_rad, 20 * M_PI / 180, 1e-6);
+  EXPECT_NEAR(placed.extent.z(), 0.03, 1e-6);  // Lying flat: the block's height.
+  const PlacedPart upright = SmallestFootprint(block, X_WO, X_OG, gripper, 0.05, faces, 10 * M_PI / 180);
+  EXPECT_EQ(upright.tilt_rad, 0.0);
+  EXPECT_GT(upright.extent.z(), 0.03 + 0.01);  // Held aslant and let go as it is.
+
+  // The request sets the place so: the block's bottom face level, the tool 20 degrees off vertical.
+  const ModuleCell cell = TwoContainerCellWithArm();
+  planning::CellWorld world = planning::MakeCellWorld(cell.cell);
+  const auto ik = planning::MakeInverseKinematics(world.chain);
+  const Eigen::Vector3d c = cell.cell.tray.center;
+  const Eigen::AlignedBox3d place(Eigen::Vector3d(c.x() - 0.08, c.y() - 0.08, 0.005), Eigen::Vector3d(c.x() + 0.08, c.y() + 0.08, 0.1));
+  Eigen::Isometry3d X_WO_bin = X_WO;
+  X_WO_bin.translation() = Eigen::Vector3d(0, 0, 0.02);
+  const PickRequestOutcome r = PickRequestFor(cell.cell, block, X_WO_bin, X_OG, 0.05, place, placed.yaw, 0.005, 0.0,
+                                              cell.cell.home, *ik, world.world, faces, tilt);
+  ASSERT_TRUE(r.request) << r.why;
+  const Eigen::Isometry3d X_WO_place = r.request->X_WP * r.request->part->second;  // Flange at the place, part in it.
+  EXPECT_NEAR(std::abs(X_WO_place.linear().col(2).z()), 1.0, 1e-6) << "the block's faces are level";
+  EXPECT_NEAR(std::acos(-r.request->X_WP.linear().col(2).z()) * 180 / M_PI, 20.0, 1e-4);
 }
 
 }  // namespace
