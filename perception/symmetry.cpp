@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
+#include <utility>
 
 #include <Eigen/Eigenvalues>
 
@@ -78,6 +80,9 @@ SymmetryReport DetectSymmetries(const geometry::TriangleMesh& mesh, double toler
 
   SymmetryReport report;
   std::vector<Eigen::Isometry3d> generators;
+  std::vector<std::string> described;  // One per generator.
+  // Axes of higher order (n >= 3, or continuous) and their order (0: continuous).
+  std::vector<std::pair<Eigen::Vector3d, int>> higher;
   for (int a = 0; a < 3; ++a) {
     const Eigen::Vector3d axis = eigen.eigenvectors().col(a).normalized();
     // Continuous: every tested angle maps the surface onto itself.
@@ -88,17 +93,49 @@ SymmetryReport DetectSymmetries(const geometry::TriangleMesh& mesh, double toler
     if (continuous) {
       report.continuous.push_back({axis, centroid});
       report.description.push_back("continuous about " + Vec(axis) + " through " + Vec(centroid, 1000) + " mm");
+      higher.emplace_back(axis, 0);
       continue;
     }
     for (int n : {8, 6, 5, 4, 3, 2}) {
       if (Mismatch(probe, grid, RotationAbout(axis, centroid, 2 * M_PI / n), cap) < tolerance_m) {
         generators.push_back(RotationAbout(axis, centroid, 2 * M_PI / n));
-        report.description.push_back(std::to_string(n) + "-fold about " + Vec(axis) + " through " +
-                                     Vec(centroid, 1000) + " mm");
+        described.push_back(std::to_string(n) + "-fold about " + Vec(axis) + " through " + Vec(centroid, 1000) + " mm");
+        if (n >= 3) higher.emplace_back(axis, n);
         break;
       }
     }
   }
+  // Half turns about axes square to an axis of higher order (a nut's, a prism's, a pin's end
+  // to end). The surface's spread is the same in every direction of that plane, so the
+  // principal axes there point anywhere: the plane is searched, over the pi / n that repeat
+  // (0.25 degree steps; one direction for a continuous axis), for the direction whose half turn
+  // fits best. Taken exactly in the plane, it generates with the n-fold turn the dihedral group;
+  // a half turn about a principal axis in that plane is left out for it (one a fraction of a
+  // degree apart from it would generate turns by that fraction).
+  for (const auto& [axis, n] : higher) {
+    for (std::size_t g = generators.size(); g-- > 0;) {
+      const Eigen::AngleAxisd aa(generators[g].linear());
+      if (std::abs(aa.angle() - M_PI) < 1e-6 && std::abs(aa.axis().dot(axis)) < 1e-6) {
+        generators.erase(generators.begin() + static_cast<std::ptrdiff_t>(g));
+        described.erase(described.begin() + static_cast<std::ptrdiff_t>(g));
+      }
+    }
+    const Eigen::Vector3d u = axis.unitOrthogonal(), v = axis.cross(u);
+    const int steps = n == 0 ? 1 : static_cast<int>(std::ceil(180.0 / n / 0.25));
+    double best = std::numeric_limits<double>::infinity();
+    Eigen::Vector3d best_dir = u;
+    for (int k = 0; k < steps; ++k) {
+      const double theta = (n == 0 ? 0.0 : M_PI / n) * k / steps;
+      const Eigen::Vector3d dir = std::cos(theta) * u + std::sin(theta) * v;
+      const double m = Mismatch(probe, grid, RotationAbout(dir, centroid, M_PI), cap);
+      if (m < best) best = m, best_dir = dir;
+    }
+    if (best < tolerance_m) {
+      generators.push_back(RotationAbout(best_dir, centroid, M_PI));
+      described.push_back("2-fold about " + Vec(best_dir) + " through " + Vec(centroid, 1000) + " mm (square to " + Vec(axis) + ")");
+    }
+  }
+  report.description.insert(report.description.end(), described.begin(), described.end());
   // Close the discrete set under composition (a part symmetric about two axes is also about the
   // third); the groups of rigid parts are small.
   std::vector<Eigen::Isometry3d> group{Eigen::Isometry3d::Identity()};

@@ -6,8 +6,11 @@
 /// a rotation by 2 pi / n (n = 2, 3, 4, 5, 6, 8) is a discrete symmetry, and every rotation a
 /// continuous one, when the rotated surface lies on the original: the 99th percentile of the
 /// distance from rotated surface samples to the nearest original sample is below the
-/// tolerance (the 1% tail forgives sampling, not shape). The discrete set is closed under
-/// composition, identity excluded.
+/// tolerance (the 1% tail forgives sampling, not shape). Square to an axis of higher order
+/// (n >= 3, or continuous) the surface spreads alike in every direction, so the principal axes
+/// there point anywhere: that plane is searched for the half turn that fits best (a nut's or a
+/// prism's flips, a pin's end to end), which replaces a principal axis's there. The discrete
+/// set is closed under composition, identity excluded.
 
 #include <string>
 #include <vector>

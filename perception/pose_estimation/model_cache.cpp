@@ -20,7 +20,7 @@ using geometry::GeometryError;
 namespace {
 
 constexpr char kMagic[8] = {'B', 'P', 'P', 'P', 'F', 'v', '0', '3'};
-constexpr std::uint64_t kFormatVersion = 6;  // 5: the boundary table; 6: the box turns.
+constexpr std::uint64_t kFormatVersion = 7;  // 5: the boundary table; 6: the box turns; 7: flips square to an axis.
 
 std::uint64_t Fnv(std::uint64_t h, const void* data, std::size_t bytes) {
   const auto* p = static_cast<const unsigned char*>(data);

@@ -61,6 +61,47 @@ TEST(Symmetry, HexagonalPrismIsSixFold) {
   EXPECT_EQ(r.discrete.size(), 11u);
 }
 
+// A nut's half turns about the axes square to its own are found however it lies in its frame:
+// the principal axes in that plane (two equal eigenvalues) point anywhere, so the flips are
+// searched for in the plane. A hex prism, turned 17 degrees about its axis and
+// then tilted: the dihedral group of 12; a cylinder symmetric end to end: continuous and one
+// flip; a stepped cylinder: continuous only.
+geometry::TriangleMesh Moved(geometry::TriangleMesh m, const Eigen::Isometry3d& X) {
+  for (auto& v : m.vertices) v = X * v;
+  return m;
+}
+
+TEST(Symmetry, FlipsSquareToAnAxisOfHigherOrderAreFoundInThatPlane) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = (Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 0.5).normalized()) * Eigen::AngleAxisd(17 * M_PI / 180, Eigen::Vector3d::UnitZ()))
+                   .toRotationMatrix();
+  X.translation() = Eigen::Vector3d(0.01, 0.02, -0.005);
+  const SymmetryReport nut = DetectSymmetries(Moved(Prism(6, 0.03, 0.02, Eigen::Vector3d::Zero()), X));
+  EXPECT_TRUE(nut.continuous.empty());
+  ASSERT_EQ(nut.discrete.size(), 11u);
+  int flips = 0;
+  for (const auto& S : nut.discrete) {
+    const Eigen::AngleAxisd aa(S.linear());
+    if (std::abs(aa.angle() - M_PI) < 1e-6 && std::abs(aa.axis().dot(X.linear().col(2))) < 0.01) ++flips;
+  }
+  EXPECT_EQ(flips, 6);
+
+  const SymmetryReport pin = DetectSymmetries(Moved(Prism(96, 0.02, 0.08, Eigen::Vector3d::Zero()), X));
+  ASSERT_EQ(pin.continuous.size(), 1u);
+  ASSERT_EQ(pin.discrete.size(), 1u);
+  EXPECT_NEAR(Eigen::AngleAxisd(pin.discrete[0].linear()).angle(), M_PI, 1e-6);
+  EXPECT_LT(std::abs(Eigen::AngleAxisd(pin.discrete[0].linear()).axis().dot(pin.continuous[0].axis)), 1e-6);
+
+  geometry::TriangleMesh stepped = Prism(96, 0.02, 0.08, Eigen::Vector3d::Zero());
+  const geometry::TriangleMesh head = Prism(96, 0.03, 0.01, Eigen::Vector3d(0, 0, 0.045));
+  const int base = static_cast<int>(stepped.vertices.size());
+  stepped.vertices.insert(stepped.vertices.end(), head.vertices.begin(), head.vertices.end());
+  for (const auto& t : head.triangles) stepped.triangles.emplace_back(t + Eigen::Vector3i::Constant(base));
+  const SymmetryReport bolt = DetectSymmetries(Moved(stepped, X));
+  EXPECT_EQ(bolt.continuous.size(), 1u);
+  EXPECT_TRUE(bolt.discrete.empty());
+}
+
 TEST(Symmetry, AnAsymmetricPartHasNone) {
   geometry::TriangleMesh box = datasets::BoxMesh({0.1, 0.06, 0.03});
   geometry::TriangleMesh bump = datasets::BoxMesh({0.02, 0.02, 0.02});
