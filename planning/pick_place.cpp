@@ -47,6 +47,13 @@ Eigen::Isometry3d AlongToolZ(const Eigen::Isometry3d& X, double distance) {
   return X * Eigen::Translation3d(0, 0, distance);
 }
 
+Eigen::Isometry3d PrePlace(const PickPlaceRequest& request) {
+  if (!request.place_direction_W) return AlongToolZ(request.X_WP, -request.place_approach_m);
+  Eigen::Isometry3d X = request.X_WP;
+  X.translation() -= request.place_approach_m * *request.place_direction_W;
+  return X;
+}
+
 PickPlacePlan PickPlacePlanner::Plan(const PickPlaceRequest& request, const spec::StopCondition& stop) {
   const auto t0 = std::chrono::steady_clock::now();
   const KinematicChain& chain = ik_.chain();
@@ -60,6 +67,9 @@ PickPlacePlan PickPlacePlanner::Plan(const PickPlaceRequest& request, const spec
     if (!(std::isfinite(d) && d >= 0)) throw spec::SpecError("approach/lift/retreat", "distances must be finite and >= 0");
   }
   if (request.min_approach_m > request.approach_m) throw spec::SpecError("min_approach_m", "must not exceed approach_m");
+  if (request.place_direction_W && !(request.place_direction_W->allFinite() && std::abs(request.place_direction_W->norm() - 1) < 1e-6)) {
+    throw spec::SpecError("place_direction_W", "must be a finite unit vector");
+  }
   const Eigen::Isometry3d X_BW = world_.X_WB().inverse();
   PickPlacePlan plan;
   const JointPlanner planner(world_, planner_options_);
@@ -376,7 +386,7 @@ PickPlacePlan PickPlacePlanner::Plan(const PickPlaceRequest& request, const spec
       return fail(PickPlaceStage::kLift, "at the end of the lift the part is too close: " + c.a + " touches " + c.b);
     }
   }
-  const Eigen::Isometry3d X_WPrePlace = AlongToolZ(request.X_WP, -request.place_approach_m);
+  const Eigen::Isometry3d X_WPrePlace = PrePlace(request);
   const auto q_preplace = solve(X_WPrePlace, q, why);
   if (!q_preplace) return fail(PickPlaceStage::kPrePlace, why);
   if (!joint_move(PickPlaceStage::kTransfer, q, *q_preplace)) return plan;

@@ -3,7 +3,7 @@
 /// A pick-and-place plan from the arm's current state: transit to the pre-grasp pose, approach
 /// along the tool axis (planned backwards from a collision-free grasp configuration, so that the
 /// pre-grasp lies as far out of the clutter as the line is free), grasp, lift, transfer (holding the part) to the pre-place pose, place
-/// along the tool axis, release, retreat. Straight segments use StraightLine, free motions the
+/// (along the tool axis, or the request's place direction), release, retreat. Straight segments use StraightLine, free motions the
 /// JointPlanner; each stage is timed. A failure names the stage and the cause.
 ///
 /// Allowed contacts, each only for its stage: the tool and the target on the approach; the held
@@ -39,6 +39,9 @@ struct PickPlaceRequest {
   /// the same height, or up and 30 degrees aside (+x, +y, -x, -y).
   double lift_m = 0.10;
   double place_approach_m = 0.08;
+  /// The way the place moves (world, unit), the tool keeping its orientation; unset: along the
+  /// tool's axis. A tool tilted to set a part down on a face still brings it straight down.
+  std::optional<Eigen::Vector3d> place_direction_W;
   double retreat_m = 0.08;
   /// The part as held: its mesh and its pose in the tool frame (nullopt: nothing is attached).
   std::optional<std::pair<geometry::TriangleMesh, Eigen::Isometry3d>> part;
@@ -68,6 +71,10 @@ struct PickPlaceRequest {
 
 /// X moved `distance` along its own z (the tool's axis): the pre-grasp is AlongToolZ(X_WG, -d).
 Eigen::Isometry3d AlongToolZ(const Eigen::Isometry3d& X, double distance);
+
+/// The tool's pose where the place begins: place_approach_m back from X_WP along the place's
+/// direction (place_direction_W, else the tool's axis).
+Eigen::Isometry3d PrePlace(const PickPlaceRequest& request);
 
 enum class PickPlaceStage { kPreGrasp, kApproach, kLift, kPrePlace, kTransfer, kPlace, kRetreat };
 std::string StageName(PickPlaceStage stage);

@@ -294,6 +294,7 @@ PickRequestOutcome PickRequestFor(const planning::PlanningCell& cell, const geom
   r.approach_m = std::clamp((rim + 0.03 - X_WG.translation().z()) / down, 0.05, 0.30);
   r.min_approach_m = 0.02;
   r.place_approach_m = std::max(0.05, pre_place_above_z - (place_box.min().z() + drop_m));
+  r.place_direction_W = -Eigen::Vector3d::UnitZ();  // Straight down, however the tool is tilted.
   r.retreat_m = 0.08;
   double lowest = std::numeric_limits<double>::infinity();
   for (const auto& v : mesh.vertices) lowest = std::min(lowest, (X_WO * v).z());
@@ -325,7 +326,9 @@ PickRequestOutcome PickRequestFor(const planning::PlanningCell& cell, const geom
                                          place_box.min().z() + drop_m - part.min().z());
     bool ok = true;
     double place_travel = 0;
-    for (const Eigen::Isometry3d& X : {X_WP, planning::AlongToolZ(X_WP, -r.place_approach_m)}) {
+    planning::PickPlaceRequest at = r;
+    at.X_WP = X_WP;
+    for (const Eigen::Isometry3d& X : {X_WP, planning::PrePlace(at)}) {
       const planning::IkResult s = ik.Solve(X_BW * X, &q_grasp);
       const auto free = std::find_if(s.solutions.begin(), s.solutions.end(), [&](const Eigen::VectorXd& q) { return !world.InCollision(q); });
       ok = ok && free != s.solutions.end();

@@ -117,6 +117,37 @@ TEST(PickPlacePlanner, RoundedCornersLeaveTheStraightToolLinesStraight) {
   }
 }
 
+// A tool tilted at the place (a part set down on a face) still comes straight down when the
+// request gives the place's direction: the place line's TCP keeps its x and y, and the tool
+// its orientation.
+TEST(PickPlacePlanner, APlaceDirectionBringsATiltedToolStraightDown) {
+  Cell cell;
+  PickPlacePlanner planner(cell.world, cell.ik);
+  PickPlaceRequest request;
+  request.q_current = testing::Ur5eHome();
+  request.X_WG = Cell::ToolDown(cell.bin + Eigen::Vector3d(0.02, -0.01, 0.17));
+  Eigen::Isometry3d X_WP = Cell::ToolDown(cell.tray + Eigen::Vector3d(0, 0.02, 0.20));
+  X_WP.linear() = Eigen::AngleAxisd(20 * M_PI / 180, Eigen::Vector3d::UnitX()).toRotationMatrix() * X_WP.linear();
+  request.X_WP = X_WP;
+  request.place_approach_m = 0.10;
+  request.place_direction_W = -Eigen::Vector3d::UnitZ();
+  const PickPlacePlan plan = planner.Plan(request);
+  ASSERT_TRUE(plan.ok) << StageName(plan.failed_stage) << ": " << plan.cause;
+  const auto place = std::find_if(plan.segments.begin(), plan.segments.end(), [](const auto& s) { return s.stage == PickPlaceStage::kPlace; });
+  ASSERT_NE(place, plan.segments.end());
+  const Eigen::Isometry3d X_BW = cell.world.X_WB();
+  const Eigen::Isometry3d top = X_BW * cell.chain.Forward(place->path.front());
+  EXPECT_NEAR(top.translation().z() - X_WP.translation().z(), 0.10, 1e-4);
+  for (const auto& q : place->path) {
+    const Eigen::Isometry3d X = X_BW * cell.chain.Forward(q);
+    EXPECT_NEAR(X.translation().x(), X_WP.translation().x(), 1e-4);
+    EXPECT_NEAR(X.translation().y(), X_WP.translation().y(), 1e-4);
+    EXPECT_LT((X.linear() - X_WP.linear()).norm(), 1e-4);
+  }
+  request.place_direction_W = Eigen::Vector3d(0, 0, -2);
+  EXPECT_THROW((void)planner.Plan(request), spec::SpecError);
+}
+
 // A motion validator far coarser than the held part's clearance steps over a thin plate between
 // the bin and the tray; the planner's own dense check of each segment catches it and plans that
 // segment again at the fine resolution, so what it returns passes CheckPlan.
