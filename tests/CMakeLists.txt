@@ -50,7 +50,7 @@ binpick_test(NAME geometry_test LABEL unit
   LIBS binpick::geometry assimp::assimp binpick_pcl::io binpick_pcl::common)
 
 binpick_test(NAME datasets_test LABEL unit
-  SOURCES datasets/depth_sensor_test.cpp datasets/bop_test.cpp
+  SOURCES datasets/depth_sensor_test.cpp datasets/bop_test.cpp datasets/settle_test.cpp
   LIBS binpick::datasets)
 binpick_test(NAME evaluation_test LABEL unit
   SOURCES evaluation/metrics_test.cpp evaluation/evaluation_test.cpp evaluation/grasp_evaluation_test.cpp
