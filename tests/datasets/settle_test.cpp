@@ -12,7 +12,7 @@ namespace binpick::datasets {
 namespace {
 
 // Two boxes: a 100 mm bar along x and an 80 mm post on its end; the frame's origin at the
-// bar's end, 29 mm from the centre of mass.
+// bar's end, 39 mm from the centre of mass.
 geometry::TriangleMesh LShape() {
   geometry::TriangleMesh l = BoxMesh({0.1, 0.02, 0.02});
   for (auto& v : l.vertices) v += Eigen::Vector3d(0.05, 0, 0);
