@@ -1,9 +1,11 @@
 #include "binpick/geometry/resting_faces.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <set>
 #include <unordered_set>
 
 #include "binpick/geometry/errors.h"
@@ -88,12 +90,10 @@ std::vector<Eigen::Vector3i> ConvexHull(const std::vector<Eigen::Vector3d>& poin
   std::vector<Eigen::Vector3d> p;
   std::vector<int> original;
   {
-    std::unordered_set<std::uint64_t> seen;
+    std::set<std::array<long long, 3>> seen;
     for (std::size_t i = 0; i < points.size(); ++i) {
       const Eigen::Vector3d& q = points[i];
-      const auto cell = [](double x) { return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::llround(x * 1e6)) & 0x1FFFFF); };
-      const std::uint64_t key = cell(q.x()) | (cell(q.y()) << 21) | (cell(q.z()) << 42);
-      if (!seen.insert(key).second) continue;
+      if (!seen.insert({std::llround(q.x() * 1e6), std::llround(q.y() * 1e6), std::llround(q.z() * 1e6)}).second) continue;
       p.push_back(q);
       original.push_back(static_cast<int>(i));
     }

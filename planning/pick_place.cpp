@@ -47,9 +47,11 @@ Eigen::Isometry3d AlongToolZ(const Eigen::Isometry3d& X, double distance) {
   return X * Eigen::Translation3d(0, 0, distance);
 }
 
-Eigen::Isometry3d PrePlace(const PickPlaceRequest& request) {
-  if (!request.place_direction_W) return AlongToolZ(request.X_WP, -request.place_approach_m);
-  Eigen::Isometry3d X = request.X_WP;
+Eigen::Isometry3d PrePlace(const PickPlaceRequest& request) { return PrePlace(request, request.X_WP); }
+
+Eigen::Isometry3d PrePlace(const PickPlaceRequest& request, const Eigen::Isometry3d& X_WP) {
+  if (!request.place_direction_W) return AlongToolZ(X_WP, -request.place_approach_m);
+  Eigen::Isometry3d X = X_WP;
   X.translation() -= request.place_approach_m * *request.place_direction_W;
   return X;
 }

@@ -73,8 +73,10 @@ struct PickPlaceRequest {
 Eigen::Isometry3d AlongToolZ(const Eigen::Isometry3d& X, double distance);
 
 /// The tool's pose where the place begins: place_approach_m back from X_WP along the place's
-/// direction (place_direction_W, else the tool's axis).
+/// direction (place_direction_W, else the tool's axis); with `X_WP`, for that place pose instead
+/// of the request's.
 Eigen::Isometry3d PrePlace(const PickPlaceRequest& request);
+Eigen::Isometry3d PrePlace(const PickPlaceRequest& request, const Eigen::Isometry3d& X_WP);
 
 enum class PickPlaceStage { kPreGrasp, kApproach, kLift, kPrePlace, kTransfer, kPlace, kRetreat };
 std::string StageName(PickPlaceStage stage);

@@ -326,9 +326,7 @@ PickRequestOutcome PickRequestFor(const planning::PlanningCell& cell, const geom
                                          place_box.min().z() + drop_m - part.min().z());
     bool ok = true;
     double place_travel = 0;
-    planning::PickPlaceRequest at = r;
-    at.X_WP = X_WP;
-    for (const Eigen::Isometry3d& X : {X_WP, planning::PrePlace(at)}) {
+    for (const Eigen::Isometry3d& X : {X_WP, planning::PrePlace(r, X_WP)}) {
       const planning::IkResult s = ik.Solve(X_BW * X, &q_grasp);
       const auto free = std::find_if(s.solutions.begin(), s.solutions.end(), [&](const Eigen::VectorXd& q) { return !world.InCollision(q); });
       ok = ok && free != s.solutions.end();

@@ -1,7 +1,5 @@
 #include "binpick/module/sim/sim_cell.h"
 
-#include "binpick/geometry/resting_faces.h"
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -13,6 +11,7 @@
 
 #include "binpick/evaluation/grasp_evaluation.h"
 #include "binpick/datasets/scenes.h"
+#include "binpick/geometry/resting_faces.h"
 #include "binpick/grasp/grasp_generation.h"
 #include "binpick/module/sim/collision_audit.h"
 #include "binpick/module/spec/crs.h"
