@@ -327,6 +327,23 @@ PartSurface::PartSurface(const geometry::TriangleMesh& part, double own_surface)
   }
 }
 
+std::optional<RegisteredGrasp> TurnedAboutAxis(const RegisteredGrasp& grasp, const SymmetryAxis& axis,
+                                               const Eigen::Vector3d& toward_O, double min_turn_rad) {
+  const Eigen::Vector3d k = axis.direction_O.normalized();
+  const Eigen::Vector3d a = grasp.X_OG.linear().col(2);
+  const Eigen::Vector3d a_perp = a - a.dot(k) * k;
+  if (a_perp.norm() < 1e-6) return std::nullopt;
+  // (R(t) a) . toward = const + cos t (a_perp . toward) + sin t ((k x a_perp) . toward).
+  const double angle = std::atan2(k.cross(a_perp).dot(toward_O), a_perp.dot(toward_O));
+  if (!std::isfinite(angle) || std::abs(angle) < min_turn_rad) return std::nullopt;
+  Eigen::Isometry3d turn = Eigen::Isometry3d::Identity();
+  turn.linear() = Eigen::AngleAxisd(angle, k).toRotationMatrix();
+  turn.translation() = axis.point_O - turn.linear() * axis.point_O;
+  RegisteredGrasp out = grasp;
+  out.X_OG = turn * grasp.X_OG;
+  return out;
+}
+
 std::vector<RegisteredGrasp> WithSymmetries(const std::vector<RegisteredGrasp>& grasps,
                                             const std::vector<Eigen::Isometry3d>& symmetries) {
   std::vector<RegisteredGrasp> out = grasps;
@@ -530,20 +547,33 @@ std::vector<CheckedGrasp> GraspChecker::Run(const geometry::TriangleMesh& part, 
     return found;
   };
   const double cos_cone = std::cos(p.approach_cone_deg * M_PI / 180.0);
-  // The grasps to test: each registered one, and for a parallel gripper the same closing line
-  // turned so that the approach comes straight through the opening (once per closing line;
-  // not when the registered approach is within kMinTurn of it already).
+  // The grasps to test: each registered one; for a parallel gripper on a part with a
+  // continuous symmetry, also each turned about the axis toward the opening; and for a parallel
+  // gripper each of those with its closing line turned so that the approach comes straight
+  // through the opening (once per closing line; not when the approach is within kMinTurn of it
+  // already). Turned grasps are verified on the mesh.
   struct Entry {
     RegisteredGrasp r;
     bool turned = false;
   };
-  std::vector<Entry> entries;
-  entries.reserve(2 * grasps.size());
   const bool turn = shape.holds_turned && samples.collision != nullptr;
   constexpr double kMinTurn = 5 * M_PI / 180;
-  std::vector<std::size_t> turned_at;
+  std::vector<Entry> base;
+  base.reserve(grasps.size() * (1 + (turn ? samples.axes.size() : 0)));
+  const Eigen::Vector3d toward_O = X_SO.linear().transpose() * impl_->opening_S;
   for (const RegisteredGrasp& g : grasps) {
-    entries.push_back({g, false});
+    base.push_back({g, false});
+    if (!turn) continue;
+    for (const SymmetryAxis& axis : samples.axes) {
+      if (auto t = TurnedAboutAxis(g, axis, toward_O, kMinTurn)) base.push_back({*t, true});
+    }
+  }
+  std::vector<Entry> entries;
+  entries.reserve(2 * base.size());
+  std::vector<std::size_t> turned_at;
+  for (const Entry& b : base) {
+    const RegisteredGrasp& g = b.r;
+    entries.push_back(b);
     if (!turn) continue;
     const Eigen::Matrix3d R_SG = X_SO.linear() * g.X_OG.linear();
     const Eigen::Vector3d x = R_SG.col(0), o = impl_->opening_S;

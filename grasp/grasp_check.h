@@ -20,6 +20,7 @@
 /// clouds, an OcTree, would need one per target to leave its own points out).
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -78,6 +79,21 @@ struct CheckedGrasp {
 std::vector<RegisteredGrasp> WithSymmetries(const std::vector<RegisteredGrasp>& grasps,
                                             const std::vector<Eigen::Isometry3d>& symmetries);
 
+/// A part's continuous symmetry: it looks the same turned about this line by any angle.
+struct SymmetryAxis {
+  Eigen::Vector3d direction_O = Eigen::Vector3d::UnitZ();  ///< Unit, part frame.
+  Eigen::Vector3d point_O = Eigen::Vector3d::Zero();       ///< A point on the axis, part frame.
+};
+
+/// `grasp` turned about `axis` by the angle that brings its approach (G's z) nearest to
+/// `toward_O` (a direction in the part frame, e.g. the bin's opening seen from the part). A part
+/// lying on a rotationally symmetric side shows the camera any turn of itself, and its detected
+/// turn about the axis is arbitrary: the registered grasps, fixed to the mesh, then meet it at
+/// arbitrary approaches, most of them sideways. Empty when the approach runs along the axis
+/// (no turn changes it) or the turn is under `min_turn_rad`.
+std::optional<RegisteredGrasp> TurnedAboutAxis(const RegisteredGrasp& grasp, const SymmetryAxis& axis,
+                                               const Eigen::Vector3d& toward_O, double min_turn_rad = 0);
+
 struct PartCollision;  // The part's mesh as collision geometry (grasp_check.cpp).
 
 /// A part's surface samples (its frame), dense enough to tell its own measured points from
@@ -92,6 +108,10 @@ struct PartSurface {
   /// for each: the pads' first contacts on the part at X_SO * T inside the friction cones too,
   /// so that the wrong one of a pair of twins is still held.
   std::vector<Eigen::Isometry3d> twins;
+  /// The part's continuous symmetries (perception's DetectSymmetries or the work type's): each
+  /// parallel grasp is also tried turned about each axis toward the bin's opening
+  /// (TurnedAboutAxis), verified on the mesh like a grasp turned about its closing line.
+  std::vector<SymmetryAxis> axes;
   /// The part's mesh, for parallel grasps turned about their closing line (shared by copies).
   std::shared_ptr<const PartCollision> collision;
 };

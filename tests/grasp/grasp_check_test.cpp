@@ -323,5 +323,76 @@ TEST(GraspCheck, SymmetriesAddTheirGraspsAndBadInputIsRefused) {
   EXPECT_TRUE(GraspChecker(geometry::PointCloud{}, kDown).Check(s.part, s.X_SO, 0.9, {}, ParallelGripper{}).empty());
 }
 
+TEST(GraspCheck, TurningAboutASymmetryAxisBringsTheApproachNearestTheOpening) {
+  // A grasp approaching along -x of a part symmetric about the z axis through (0.01, 0, 0).
+  RegisteredGrasp g;
+  g.X_OG.linear() << 0, 0, -1, 0, 1, 0, 1, 0, 0;  // Columns: x_G = (0, 0, 1), z_G = (-1, 0, 0).
+  g.X_OG.translation() = Eigen::Vector3d(0.03, 0, 0.005);
+  const SymmetryAxis axis{Eigen::Vector3d::UnitZ(), Eigen::Vector3d(0.01, 0, 0)};
+  const Eigen::Vector3d toward(0, 1, 0);
+  const auto t = TurnedAboutAxis(g, axis, toward);
+  ASSERT_TRUE(t.has_value());
+  EXPECT_TRUE(t->X_OG.linear().col(2).isApprox(toward, 1e-9));
+  // A turn about the axis: the distance to it and the height along it are kept.
+  const auto off_axis = [&](const Eigen::Vector3d& p) { return Eigen::Vector2d(p.x() - 0.01, p.y()).norm(); };
+  EXPECT_NEAR(off_axis(t->X_OG.translation()), off_axis(g.X_OG.translation()), 1e-12);
+  EXPECT_NEAR(t->X_OG.translation().z(), 0.005, 1e-12);
+  // Toward a direction with a component along the axis: the nearest turn is still the one that
+  // points the approach's part square to the axis along the direction's.
+  const auto tilted = TurnedAboutAxis(g, axis, Eigen::Vector3d(0, 1, 1).normalized());
+  ASSERT_TRUE(tilted.has_value());
+  EXPECT_TRUE(tilted->X_OG.linear().col(2).isApprox(toward, 1e-9));
+  // Already there (under the least turn), or approaching along the axis: no copy.
+  EXPECT_FALSE(TurnedAboutAxis(*t, axis, toward, 0.01).has_value());
+  RegisteredGrasp along = g;
+  along.X_OG.linear() << 1, 0, 0, 0, -1, 0, 0, 0, -1;
+  EXPECT_FALSE(TurnedAboutAxis(along, axis, toward).has_value());
+}
+
+TEST(GraspCheck, ACylinderLyingOnItsSideIsGraspedWhateverItsTurnAboutItsAxis) {
+  // A 40 mm cylinder (a 48-gon prism) lying on the floor 0.8 m below the camera, its axis along
+  // x_S. Its one registered grasp closes across it and approaches square to the axis, but the
+  // detected turn about the axis puts that approach sideways (along y_S): outside the cone.
+  const geometry::TriangleMesh part = test::Prism(48, 0.02, 0.08);
+  RegisteredGrasp g;
+  g.X_OG.linear() << 0, 0, -1, 1, 0, 0, 0, -1, 0;  // x_G = (0, 1, 0) (closing), z_G = (-1, 0, 0).
+  g.opening_m = 0.05;
+  g.quality = 1;
+  Eigen::Isometry3d X_SO = Eigen::Isometry3d::Identity();
+  // z_O along x_S; x_O (the grasp's approach, reversed) along y_S.
+  X_SO.linear() << 0, 0, 1, 1, 0, 0, 0, 1, 0;
+  X_SO.translation() = Eigen::Vector3d(0, 0, 0.78);
+  ASSERT_NEAR((X_SO * g.X_OG).linear().col(2).dot(kDown), 0, 1e-12);
+  geometry::PointCloud cloud;
+  for (double x = -0.15; x <= 0.15; x += 0.002) {
+    for (double y = -0.15; y <= 0.15; y += 0.002) {
+      if (std::abs(x) <= 0.04 && std::abs(y) <= 0.02) continue;  // Under the cylinder.
+      cloud.points.emplace_back(x, y, 0.8);
+    }
+  }
+  const geometry::PointCloud surface = geometry::SampleSurface(part, 6000, 3);
+  for (std::size_t i = 0; i < surface.size(); ++i) {
+    if ((X_SO.linear().cast<float>() * surface.normals[i]).z() > -0.05f) continue;  // Facing the camera only.
+    cloud.points.push_back(X_SO.cast<float>() * surface.points[i]);
+  }
+  const GraspChecker checker(cloud, kDown);
+  PartSurface plain(part, GraspCheckParams{}.own_surface_m);
+  EXPECT_TRUE(checker.Check(part, X_SO, 0.9, {g}, ParallelGripper{}, &plain).empty());
+  PartSurface symmetric = plain;
+  symmetric.axes.push_back({Eigen::Vector3d::UnitZ(), Eigen::Vector3d::Zero()});
+  const auto checked = checker.Check(part, X_SO, 0.9, {g}, ParallelGripper{}, &symmetric);
+  ASSERT_FALSE(checked.empty());
+  EXPECT_GT(checked.front().X_SG.linear().col(2).dot(kDown), std::cos(5 * M_PI / 180));
+  // The turned grasp still closes across the cylinder, at the registered grasp's place along it.
+  EXPECT_NEAR(std::abs(checked.front().X_SG.linear().col(0).y()), 1, 1e-6);
+  EXPECT_NEAR(checked.front().X_SG.translation().x(), (X_SO * g.X_OG).translation().x(), 1e-9);
+  // Under a cover the turned grasp is refused as any other is.
+  geometry::PointCloud covered = cloud;
+  for (double x = -0.06; x <= 0.06; x += 0.002) {
+    for (double y = -0.05; y <= 0.05; y += 0.002) covered.points.emplace_back(x, y, 0.74);
+  }
+  EXPECT_TRUE(GraspChecker(covered, kDown).Check(part, X_SO, 0.9, {g}, ParallelGripper{}, &symmetric).empty());
+}
+
 }  // namespace
 }  // namespace binpick::grasp
