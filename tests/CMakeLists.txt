@@ -29,7 +29,7 @@ binpick_test(NAME module_core_test LABEL unit
   LIBS binpick::module)
 
 binpick_test(NAME sim_gripper_test LABEL integration
-  SOURCES module/sim/sim_gripper_test.cpp
+  SOURCES module/sim/sim_gripper_test.cpp module/sim/left_parts_test.cpp
   LIBS binpick::sim)
 
 # Each a real simulated run of the module with a scripted event (minutes in all).

@@ -143,6 +143,9 @@ BinReport WriteRunFolder(const std::string& dir_text, sim::SimulatedRun& run, co
     }
     j["picks"] = per_pick;
     j["left_why"] = summary.left_why;
+    j["left_judged_on_truth"] = {{"beyond_gripper", summary.left.beyond_gripper},
+                                 {"graspable_reported", summary.left.graspable_reported},
+                                 {"graspable_unreported", summary.left.graspable_unreported}};
     j["sim_time_s"] = summary.sim_time_s;
     nlohmann::ordered_json contacts = nlohmann::ordered_json::array();
     for (const auto& c : run.cell().collisions()) contacts.push_back({{"t", c.t}, {"a", c.a}, {"b", c.b}, {"graze", c.graze}});

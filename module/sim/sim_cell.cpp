@@ -652,6 +652,7 @@ const Eigen::Isometry3d& SimCell::X_W_tray_camera() const { return impl_->tray_c
 const Eigen::Isometry3d& SimCell::X_W_ws_camera() const { return impl_->ws_cam.X_WS; }
 const planning::PlanningCell& SimCell::cell() const { return impl_->cell; }
 const geometry::TriangleMesh& SimCell::part() const { return *impl_->part; }
+std::shared_ptr<const geometry::TriangleMesh> SimCell::part_ptr() const { return impl_->part; }
 
 spec::AreaSettingList SimCell::MonitoringAreas() const {
   const double table_front = impl_->cell.table.center.x() + impl_->cell.table.size.x() / 2;

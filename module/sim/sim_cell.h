@@ -120,6 +120,7 @@ class SimCell final : public module::Clock {
   [[nodiscard]] spec::Area3D TrayArea() const;
   [[nodiscard]] const planning::PlanningCell& cell() const;
   [[nodiscard]] const geometry::TriangleMesh& part() const;
+  [[nodiscard]] std::shared_ptr<const geometry::TriangleMesh> part_ptr() const;
 
   /// Called on the stepping thread before each step of simulated time (nullptr: none). The run
   /// delivers the module's pending state changes there, so that listeners see each change at

@@ -15,6 +15,7 @@
 #include "binpick/grasp/grasp_check.h"
 #include "binpick/grasp/grasp_generation.h"
 #include "binpick/cell/cell_file.h"
+#include "binpick/module/sim/left_parts.h"
 #include "binpick/module/spec/crs.h"
 #include "binpick/module/spec/error.h"
 #include "binpick/module/spec/json.h"
@@ -60,8 +61,8 @@ class MessageLog {
 class LoggingDetector final : public spec::WorkDetector {
  public:
   LoggingDetector(spec::WorkDetector& inner, MessageLog& log, SimCell& cell, std::vector<sensor::StampedDepthFrame>& frames,
-                  std::mutex& mutex, double& capture_ms)
-      : inner_(inner), log_(log), cell_(cell), frames_(frames), mutex_(mutex), capture_ms_(capture_ms) {}
+                  std::vector<Eigen::Isometry3d>& reported_X_WO, std::mutex& mutex, double& capture_ms)
+      : inner_(inner), log_(log), cell_(cell), frames_(frames), reported_(reported_X_WO), mutex_(mutex), capture_ms_(capture_ms) {}
   spec::WorkRecognitionResultList Recognize(const spec::WorkRecognitionRequest& request, const spec::StopCondition& stop) override {
     log_.Add("work_recognition_request", spec::ToJson(request));
     spec::WorkRecognitionResultList r = inner_.Recognize(request, stop);
@@ -69,6 +70,8 @@ class LoggingDetector final : public spec::WorkDetector {
     std::lock_guard<std::mutex> lock(mutex_);
     frames_.push_back(cell_.last_bin_frame());
     capture_ms_ = cell_.last_bin_capture_ms();
+    reported_.clear();
+    for (const auto& w : r.works) reported_.push_back(frames_.back().X_WS * spec::ToIsometry(w.pose));
     return r;
   }
 
@@ -77,6 +80,7 @@ class LoggingDetector final : public spec::WorkDetector {
   MessageLog& log_;
   SimCell& cell_;
   std::vector<sensor::StampedDepthFrame>& frames_;
+  std::vector<Eigen::Isometry3d>& reported_;  // The last list's poses, world; guarded by mutex_.
   std::mutex& mutex_;
   double& capture_ms_;  // Guarded by mutex_.
 };
@@ -177,6 +181,14 @@ struct SimulatedRun::Impl : spec::ModuleListener {
   std::condition_variable gate_cv;
   bool gate_closed = false;
   std::vector<sensor::StampedDepthFrame> frames;
+  std::vector<Eigen::Isometry3d> reported_X_WO;  // By the last recognition, world.
+  // What the parts left in the bin are judged by: the gripper, its registered grasps, the
+  // part's symmetries and the bin.
+  grasp::Gripper gripper;
+  std::vector<grasp::RegisteredGrasp> grasps;
+  std::vector<Eigen::Isometry3d> discrete;
+  std::vector<grasp::SymmetryAxis> axes;
+  std::vector<datasets::SceneObject> bin_scenery;
   std::function<void(const module::PickReport&, double)> on_result;
   std::vector<double> compute;         // Per pick, in order.
   double pending_bin_ms = 0, pending_tray_ms = 0;  // The captures of the attempt under way.
@@ -274,15 +286,20 @@ SimulatedRun::SimulatedRun(SimRunConfig config) : impl_(std::make_unique<Impl>()
   for (const auto& b : pc.AllBoxes()) {
     if (b.name.rfind("bin", 0) == 0) {
       wo.obstacles.push_back({datasets::BoxMesh(b.size), Eigen::Isometry3d(Eigen::Translation3d(b.center))});
+      s.bin_scenery.push_back({std::make_shared<geometry::TriangleMesh>(wo.obstacles.back().mesh), wo.obstacles.back().X_WM, -2});
     }
   }
+  s.gripper = pc.gripper;
+  s.grasps = grasps;
+  s.discrete = type.symmetries.discrete;
+  for (const auto& a : type.symmetries.continuous) s.axes.push_back({a.axis, a.offset_m});
   s.detector = std::make_unique<subsystems::ModelBasedWorkDetector>(s.db, s.cell->bin_camera(), wo);
   spec::WorkDetector* detector = s.detector.get();
   if (c.wrap_detector) {
     s.wrapped = c.wrap_detector(*s.detector);
     detector = s.wrapped.get();
   }
-  s.logged_detector = std::make_unique<LoggingDetector>(*detector, *s.log, *s.cell, s.frames, s.mutex, s.pending_bin_ms);
+  s.logged_detector = std::make_unique<LoggingDetector>(*detector, *s.log, *s.cell, s.frames, s.reported_X_WO, s.mutex, s.pending_bin_ms);
   // Discharge detection on the tray camera. The module says how big the held part is as it will
   // set it down; a request without that gets the part's footprint in any orientation (a square
   // of its diameter).
@@ -513,7 +530,18 @@ RunSummary SimulatedRun::Summary() const {
   }
   // Every true result put one part on the tray and no false one did.
   s.result_mismatches = std::abs((s.on_tray + s.outside) - s.successes);
-  if (s.in_bin > 0) s.left_why.push_back(std::to_string(s.in_bin) + " left in the bin: " + (last_failure.empty() ? "the list ended" : last_failure));
+  if (s.in_bin > 0) {
+    s.left_why.push_back(std::to_string(s.in_bin) + " left in the bin: " + (last_failure.empty() ? "the list ended" : last_failure));
+    std::vector<Eigen::Isometry3d> reported;
+    {
+      std::lock_guard<std::mutex> lock(impl_->mutex);
+      reported = impl_->reported_X_WO;
+    }
+    const LeftParts left = ExplainLeftParts(parts, impl_->cell->part_ptr(), impl_->bin_scenery, impl_->gripper, impl_->grasps,
+                                            impl_->discrete, impl_->axes, reported);
+    s.left = left;
+    for (std::string& line : left.Lines()) s.left_why.push_back("  of them " + line);
+  }
   for (const auto& c : impl_->cell->collisions()) (c.graze ? s.grazes : s.collisions) += 1;
   s.sim_time_s = impl_->cell->Now();
   s.wall_s = impl_->cell->sim_wall_s();

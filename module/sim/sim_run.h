@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include "binpick/module/core/manipulation_module.h"
+#include "binpick/module/sim/left_parts.h"
 #include "binpick/module/sim/sim_cell.h"
 #include "binpick/geometry/errors.h"
 
@@ -64,6 +65,7 @@ struct RunSummary {
   /// Results true whose part did not reach the tray, and false ones whose part did.
   int result_mismatches = 0;
   std::vector<std::string> left_why;  ///< Why the parts left in the bin are there.
+  LeftParts left;                     ///< The same judged on the truth (left_parts.h).
   /// Per successful pick: recognition + discharge + planning, wall, less the simulated
   /// sensors' own work (the pile settling, rendering).
   std::vector<double> compute_ms;
