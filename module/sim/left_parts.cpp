@@ -16,7 +16,7 @@ std::vector<std::string> LeftParts::Lines() const {
   }
   if (graspable_reported > 0) {
     out.push_back(std::to_string(graspable_reported) +
-                  " graspable at their true pose and reported by recognition, but no grasp was found for them in the measurement");
+                  " graspable at their true pose and among the parts recognition reported");
   }
   if (graspable_unreported > 0) {
     out.push_back(std::to_string(graspable_unreported) + " graspable at their true pose but not among the parts recognition reported");

@@ -43,12 +43,14 @@ TEST(LeftParts, AFreePartIsGraspableAndReportedOrNot) {
   EXPECT_EQ(unreported.left, 1);
   EXPECT_EQ(unreported.graspable_unreported, 1);
   EXPECT_EQ(unreported.beyond_gripper, 0);
+  ASSERT_EQ(unreported.Lines().size(), 1u);
+  EXPECT_NE(unreported.Lines()[0].find("not among the parts recognition reported"), std::string::npos);
   // Reported a few millimetres off: the same part.
   const LeftParts reported = b.Explain({Eigen::Isometry3d(Eigen::Translation3d(0.004, -0.003, 0.011))});
   EXPECT_EQ(reported.graspable_reported, 1);
   EXPECT_EQ(reported.graspable_unreported, 0);
   ASSERT_EQ(reported.Lines().size(), 1u);
-  EXPECT_NE(reported.Lines()[0].find("reported by recognition"), std::string::npos);
+  EXPECT_EQ(reported.Lines()[0].find("not among"), std::string::npos);
   // A report of a part elsewhere is not this one.
   EXPECT_EQ(b.Explain({Eigen::Isometry3d(Eigen::Translation3d(0.1, 0, 0.01))}).graspable_unreported, 1);
 }
