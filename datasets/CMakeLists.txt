@@ -7,7 +7,7 @@ foreach(lib BulletDynamics BulletCollision LinearMath HACD)
   find_library(BINPICK_${lib}_LIBRARY ${lib} REQUIRED)
 endforeach()
 binpick_library(NAME datasets
-  SOURCES depth_sensor.cpp scenes.cpp bop.cpp generate.cpp visualize.cpp person.cpp
+  SOURCES depth_sensor.cpp scenes.cpp bop.cpp generate.cpp visualize.cpp person.cpp part_zoo.cpp
   PUBLIC_DEPS binpick::spec binpick::geometry
   PRIVATE_DEPS embree ${OpenCV_LIBS} ${BINPICK_BulletDynamics_LIBRARY}
                ${BINPICK_BulletCollision_LIBRARY} ${BINPICK_HACD_LIBRARY}

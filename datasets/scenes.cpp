@@ -12,6 +12,7 @@
 
 #include "binpick/datasets/internal/embree.h"
 #include "binpick/geometry/errors.h"
+#include "binpick/geometry/iso_surface.h"
 
 namespace binpick::datasets {
 
@@ -45,15 +46,6 @@ btTransform ToBt(const Eigen::Isometry3d& X) {
                              static_cast<btScalar>(q.z()), static_cast<btScalar>(q.w())));
   t.setOrigin(ToBt(Eigen::Vector3d(X.translation())));
   return t;
-}
-
-// Signed volume of a closed mesh (divergence theorem); its absolute value for a closed one.
-double MeshVolume(const TriangleMesh& mesh) {
-  double v = 0.0;
-  for (const auto& t : mesh.triangles) {
-    v += mesh.vertices[t[0]].dot(mesh.vertices[t[1]].cross(mesh.vertices[t[2]])) / 6.0;
-  }
-  return std::abs(v);
 }
 
 // Vertex clustering: vertices in the same cell of a `cell`-sized grid merge into their mean.
@@ -328,7 +320,7 @@ PartCollisionModel MakeCollisionModel(const TriangleMesh& part, double cluster_m
   const TriangleMesh coarse = Cluster(part, cluster_m);
   PartCollisionModel model;
   model.margin_m = cluster_m / 2;
-  model.mass_kg = std::max(1e-3, MeshVolume(part) * kDensity_kgpm3);
+  model.mass_kg = std::max(1e-3, std::abs(geometry::SignedVolume(part)) * kDensity_kgpm3);
   std::vector<HACD::Vec3<HACD::Real>> points;
   std::vector<HACD::Vec3<long>> triangles;
   for (const auto& v : coarse.vertices) points.emplace_back(v.x(), v.y(), v.z());

@@ -174,6 +174,28 @@ void WritePlyMesh(const std::string& path, const TriangleMesh& mesh, double scal
   if (!out) throw GeometryError(path, "write failed");
 }
 
+void WriteStlMesh(const std::string& path, const TriangleMesh& mesh, double scale) {
+  std::ofstream out(path, std::ios::binary);
+  if (!out) throw GeometryError(path, "cannot open file for writing");
+  char header[80] = "binary STL written by binpick";
+  out.write(header, sizeof(header));
+  const auto count = static_cast<std::uint32_t>(mesh.triangles.size());
+  out.write(reinterpret_cast<const char*>(&count), sizeof(count));
+  for (std::size_t i = 0; i < mesh.triangles.size(); ++i) {
+    float record[12];
+    const Eigen::Vector3d n = mesh.TriangleNormal(i);
+    for (int a = 0; a < 3; ++a) record[a] = static_cast<float>(n[a]);
+    for (int v = 0; v < 3; ++v) {
+      const Eigen::Vector3d p = mesh.vertices[static_cast<std::size_t>(mesh.triangles[i][v])] * scale;
+      for (int a = 0; a < 3; ++a) record[3 + 3 * v + a] = static_cast<float>(p[a]);
+    }
+    out.write(reinterpret_cast<const char*>(record), sizeof(record));
+    const std::uint16_t attributes = 0;
+    out.write(reinterpret_cast<const char*>(&attributes), sizeof(attributes));
+  }
+  if (!out) throw GeometryError(path, "write failed");
+}
+
 PointCloud SampleSurface(const TriangleMesh& mesh, std::size_t count, std::uint64_t seed) {
   std::vector<double> cumulative;
   cumulative.reserve(mesh.triangles.size());

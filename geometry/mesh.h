@@ -41,6 +41,10 @@ TriangleMesh LoadMesh(const std::string& path, LengthUnit unit);
 /// millimetres, as BOP models are). Throws GeometryError when the file cannot be written.
 void WritePlyMesh(const std::string& path, const TriangleMesh& mesh, double scale);
 
+/// Writes a binary STL (per-triangle normals), coordinates multiplied by `scale`. Throws
+/// GeometryError when the file cannot be written.
+void WriteStlMesh(const std::string& path, const TriangleMesh& mesh, double scale);
+
 /// `count` points drawn uniformly over the surface (area-weighted triangle choice, uniform
 /// inside each triangle), with the triangle's normal. Deterministic for a seed. Throws
 /// GeometryError for a mesh without area.

@@ -50,11 +50,11 @@ add_dependencies(cli_test binpick)
 
 find_package(assimp REQUIRED)
 binpick_test(NAME geometry_test LABEL unit
-  SOURCES geometry/geometry_test.cpp geometry/parallel_test.cpp geometry/resting_faces_test.cpp
+  SOURCES geometry/geometry_test.cpp geometry/parallel_test.cpp geometry/resting_faces_test.cpp geometry/iso_surface_test.cpp
   LIBS binpick::geometry assimp::assimp binpick_pcl::io binpick_pcl::common)
 
 binpick_test(NAME datasets_test LABEL unit
-  SOURCES datasets/depth_sensor_test.cpp datasets/bop_test.cpp datasets/settle_test.cpp
+  SOURCES datasets/depth_sensor_test.cpp datasets/bop_test.cpp datasets/settle_test.cpp datasets/part_zoo_test.cpp
   LIBS binpick::datasets)
 binpick_test(NAME evaluation_test LABEL unit
   SOURCES evaluation/metrics_test.cpp evaluation/evaluation_test.cpp evaluation/grasp_evaluation_test.cpp

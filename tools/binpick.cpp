@@ -34,6 +34,7 @@ int main(int argc, char** argv) {
   binpick::tools::AddGraspsCommand(app);
   binpick::tools::AddSimulateCommand(app);
   binpick::tools::AddWsCommand(app);
+  binpick::tools::AddPartsCommand(app);
   binpick::tools::AddDocsCommand(app);
   try {
     app.parse(argc, argv);

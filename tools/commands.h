@@ -28,6 +28,8 @@ void AddGraspsCommand(CLI::App& app);
 void AddSimulateCommand(CLI::App& app);
 /// `binpick ws save-map`: WS recognition on recorded frames, the map written as `.bt`.
 void AddWsCommand(CLI::App& app);
+/// `binpick parts list|make|zoo`: the part zoo's procedural meshes.
+void AddPartsCommand(CLI::App& app);
 /// `binpick docs spec-mapping|state-machine`.
 void AddDocsCommand(CLI::App& app);
 

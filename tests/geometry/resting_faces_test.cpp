@@ -4,6 +4,7 @@
 #include <random>
 #include <set>
 
+#include "binpick/geometry/iso_surface.h"
 #include "binpick/geometry/errors.h"
 #include "binpick/geometry/mesh.h"
 #include "binpick/geometry/resting_faces.h"
@@ -36,12 +37,6 @@ TriangleMesh Box(const Eigen::Vector3d& size, const Eigen::Vector3d& centre) {
                          size.y());
   for (auto& v : m.vertices) v += centre - Eigen::Vector3d(0, 0.5 * size.y(), 0);
   return m;
-}
-
-double SignedVolume(const TriangleMesh& m) {
-  double v = 0;
-  for (const auto& t : m.triangles) v += m.vertices[t[0]].dot(m.vertices[t[1]].cross(m.vertices[t[2]])) / 6;
-  return v;
 }
 
 TEST(CentreOfMass, OfABoxIsItsCentreAndOfAFlatMeshTheVerticesMean) {

@@ -2,7 +2,10 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <cstdint>
 #include <cstdio>
+#include <cstring>
+#include <iterator>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -241,6 +244,43 @@ TEST(Cli, DetectWithAGripperDrawsTheGraspsAndTheMap) {
                                  " --scene 1 --image 0 --gripper nope --cache " + scratch.str());
   EXPECT_EQ(unknown.exit_code, 1);
   EXPECT_NE(unknown.output.find("no gripper \"nope\" (known: parallel, suction)"), std::string::npos) << unknown.output;
+}
+
+TEST(Cli, PartsAreMadeListedAndWrittenAsAZoo) {
+  const binpick::testing::ScratchDir scratch("cli_parts");
+  const std::string stl = scratch.str() + "/z.stl";
+  const CliRun make = Binpick("parts make --family bracket --variant Z --set a=50 --set thickness=2.5 --out " + stl);
+  EXPECT_EQ(make.exit_code, 0) << make.output;
+  EXPECT_NE(make.output.find("wrote " + stl + ": bracket Z"), std::string::npos) << make.output;
+  // A binary STL: an 80-byte header, the count, 50 bytes per triangle.
+  std::ifstream in(stl, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_GT(bytes.size(), 84u);
+  std::uint32_t count = 0;
+  std::memcpy(&count, bytes.data() + 80, sizeof(count));
+  EXPECT_GT(count, 1000u);
+  EXPECT_EQ(bytes.size(), 84u + 50u * count);
+  const CliRun list = Binpick("parts list");
+  EXPECT_EQ(list.exit_code, 0);
+  EXPECT_NE(list.output.find("bracket  --variant L|U|Z"), std::string::npos) << list.output;
+  EXPECT_NE(list.output.find("test  plate_slots_250"), std::string::npos) << list.output;
+  const CliRun zoo = Binpick("-q parts zoo --set dev --out " + scratch.str() + "/zoo");
+  EXPECT_EQ(zoo.exit_code, 0) << zoo.output;
+  EXPECT_NE(zoo.output.find("wrote 12 parts (dev)"), std::string::npos) << zoo.output;
+  EXPECT_NE(FirstLine(scratch.str() + "/zoo/zoo.json"), "");
+  // Bad input names the field and exits 1.
+  const CliRun bad = Binpick("parts make --family washer --set inner_d=40 --out " + stl);
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.output.find("washer.inner_d: must be less than outer_d"), std::string::npos) << bad.output;
+  const CliRun family = Binpick("parts make --family sprocket --out " + stl);
+  EXPECT_EQ(family.exit_code, 1);
+  EXPECT_NE(family.output.find("unknown family \"sprocket\""), std::string::npos) << family.output;
+  const CliRun format = Binpick("parts make --family washer --out " + scratch.str() + "/w.obj");
+  EXPECT_EQ(format.exit_code, 1);
+  EXPECT_NE(format.output.find("must end in .stl or .ply"), std::string::npos) << format.output;
+  const CliRun value = Binpick("parts make --family washer --set thickness=thin --out " + stl);
+  EXPECT_EQ(value.exit_code, 1);
+  EXPECT_NE(value.output.find("not a number"), std::string::npos) << value.output;
 }
 
 TEST(Cli, GraspsAreGeneratedIntoTheCellFile) {
