@@ -547,33 +547,20 @@ std::vector<CheckedGrasp> GraspChecker::Run(const geometry::TriangleMesh& part, 
     return found;
   };
   const double cos_cone = std::cos(p.approach_cone_deg * M_PI / 180.0);
-  // The grasps to test: each registered one; for a parallel gripper on a part with a
-  // continuous symmetry, also each turned about the axis toward the opening; and for a parallel
-  // gripper each of those with its closing line turned so that the approach comes straight
-  // through the opening (once per closing line; not when the approach is within kMinTurn of it
-  // already). Turned grasps are verified on the mesh.
+  // The grasps to test: each registered one, and for a parallel gripper the same closing line
+  // turned so that the approach comes straight through the opening (once per closing line;
+  // not when the registered approach is within kMinTurn of it already).
   struct Entry {
     RegisteredGrasp r;
     bool turned = false;
   };
+  std::vector<Entry> entries;
+  entries.reserve(2 * grasps.size());
   const bool turn = shape.holds_turned && samples.collision != nullptr;
   constexpr double kMinTurn = 5 * M_PI / 180;
-  std::vector<Entry> base;
-  base.reserve(grasps.size() * (1 + (turn ? samples.axes.size() : 0)));
-  const Eigen::Vector3d toward_O = X_SO.linear().transpose() * impl_->opening_S;
-  for (const RegisteredGrasp& g : grasps) {
-    base.push_back({g, false});
-    if (!turn) continue;
-    for (const SymmetryAxis& axis : samples.axes) {
-      if (auto t = TurnedAboutAxis(g, axis, toward_O, kMinTurn)) base.push_back({*t, true});
-    }
-  }
-  std::vector<Entry> entries;
-  entries.reserve(2 * base.size());
   std::vector<std::size_t> turned_at;
-  for (const Entry& b : base) {
-    const RegisteredGrasp& g = b.r;
-    entries.push_back(b);
+  for (const RegisteredGrasp& g : grasps) {
+    entries.push_back({g, false});
     if (!turn) continue;
     const Eigen::Matrix3d R_SG = X_SO.linear() * g.X_OG.linear();
     const Eigen::Vector3d x = R_SG.col(0), o = impl_->opening_S;

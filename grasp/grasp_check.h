@@ -108,10 +108,6 @@ struct PartSurface {
   /// for each: the pads' first contacts on the part at X_SO * T inside the friction cones too,
   /// so that the wrong one of a pair of twins is still held.
   std::vector<Eigen::Isometry3d> twins;
-  /// The part's continuous symmetries (perception's DetectSymmetries or the work type's): each
-  /// parallel grasp is also tried turned about each axis toward the bin's opening
-  /// (TurnedAboutAxis), verified on the mesh like a grasp turned about its closing line.
-  std::vector<SymmetryAxis> axes;
   /// The part's mesh, for parallel grasps turned about their closing line (shared by copies).
   std::shared_ptr<const PartCollision> collision;
 };

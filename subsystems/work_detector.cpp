@@ -103,7 +103,6 @@ const ModelBasedWorkDetector::TypeGrasps& ModelBasedWorkDetector::GraspsOf(const
   // Parallel grasps must also hold on the part's near-symmetric twins (a detection may be the
   // wrong one of a pair).
   if (parallel) made.surface.twins = types_.Estimator(type.id).twins();
-  for (const perception::ContinuousSymmetry& c : type.symmetries.continuous) made.surface.axes.push_back({c.axis, c.offset_m});
   return grasps_.emplace(type.id, std::move(made)).first->second;
 }
 

@@ -6,7 +6,8 @@
 ///
 /// A part is graspable at its true pose when one of the work type's registered grasps (with the
 /// part's discrete symmetries applied, and turned about each continuous symmetry axis toward the
-/// bin's opening) comes from within the approach cone of straight into the bin and holds it by
+/// bin's opening, turns the module's grasp check does not try) comes from within the approach
+/// cone of straight into the bin and holds it by
 /// evaluation::GraspEvaluator: the fingers (cup) on the true mesh, the open gripper at the grasp
 /// and at the pre-grasp clear of every true mesh and of the bin. A part that is not is beyond the
 /// gripper where it lies (covered, against a wall, or among neighbours too close for the

@@ -349,50 +349,5 @@ TEST(GraspCheck, TurningAboutASymmetryAxisBringsTheApproachNearestTheOpening) {
   EXPECT_FALSE(TurnedAboutAxis(along, axis, toward).has_value());
 }
 
-TEST(GraspCheck, ACylinderLyingOnItsSideIsGraspedWhateverItsTurnAboutItsAxis) {
-  // A 40 mm cylinder (a 48-gon prism) lying on the floor 0.8 m below the camera, its axis along
-  // x_S. Its one registered grasp closes across it and approaches square to the axis, but the
-  // detected turn about the axis puts that approach sideways (along y_S): outside the cone.
-  const geometry::TriangleMesh part = test::Prism(48, 0.02, 0.08);
-  RegisteredGrasp g;
-  g.X_OG.linear() << 0, 0, -1, 1, 0, 0, 0, -1, 0;  // x_G = (0, 1, 0) (closing), z_G = (-1, 0, 0).
-  g.opening_m = 0.05;
-  g.quality = 1;
-  Eigen::Isometry3d X_SO = Eigen::Isometry3d::Identity();
-  // z_O along x_S; x_O (the grasp's approach, reversed) along y_S.
-  X_SO.linear() << 0, 0, 1, 1, 0, 0, 0, 1, 0;
-  X_SO.translation() = Eigen::Vector3d(0, 0, 0.78);
-  ASSERT_NEAR((X_SO * g.X_OG).linear().col(2).dot(kDown), 0, 1e-12);
-  geometry::PointCloud cloud;
-  for (double x = -0.15; x <= 0.15; x += 0.002) {
-    for (double y = -0.15; y <= 0.15; y += 0.002) {
-      if (std::abs(x) <= 0.04 && std::abs(y) <= 0.02) continue;  // Under the cylinder.
-      cloud.points.emplace_back(x, y, 0.8);
-    }
-  }
-  const geometry::PointCloud surface = geometry::SampleSurface(part, 6000, 3);
-  for (std::size_t i = 0; i < surface.size(); ++i) {
-    if ((X_SO.linear().cast<float>() * surface.normals[i]).z() > -0.05f) continue;  // Facing the camera only.
-    cloud.points.push_back(X_SO.cast<float>() * surface.points[i]);
-  }
-  const GraspChecker checker(cloud, kDown);
-  PartSurface plain(part, GraspCheckParams{}.own_surface_m);
-  EXPECT_TRUE(checker.Check(part, X_SO, 0.9, {g}, ParallelGripper{}, &plain).empty());
-  PartSurface symmetric = plain;
-  symmetric.axes.push_back({Eigen::Vector3d::UnitZ(), Eigen::Vector3d::Zero()});
-  const auto checked = checker.Check(part, X_SO, 0.9, {g}, ParallelGripper{}, &symmetric);
-  ASSERT_FALSE(checked.empty());
-  EXPECT_GT(checked.front().X_SG.linear().col(2).dot(kDown), std::cos(5 * M_PI / 180));
-  // The turned grasp still closes across the cylinder, at the registered grasp's place along it.
-  EXPECT_NEAR(std::abs(checked.front().X_SG.linear().col(0).y()), 1, 1e-6);
-  EXPECT_NEAR(checked.front().X_SG.translation().x(), (X_SO * g.X_OG).translation().x(), 1e-9);
-  // Under a cover the turned grasp is refused as any other is.
-  geometry::PointCloud covered = cloud;
-  for (double x = -0.06; x <= 0.06; x += 0.002) {
-    for (double y = -0.05; y <= 0.05; y += 0.002) covered.points.emplace_back(x, y, 0.74);
-  }
-  EXPECT_TRUE(GraspChecker(covered, kDown).Check(part, X_SO, 0.9, {g}, ParallelGripper{}, &symmetric).empty());
-}
-
 }  // namespace
 }  // namespace binpick::grasp
