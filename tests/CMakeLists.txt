@@ -69,6 +69,16 @@ add_test(NAME BopToolkitCompat.GeneratedDatasetLoads
           $<TARGET_FILE:binpick> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(BopToolkitCompat.GeneratedDatasetLoads PROPERTIES LABELS integration)
 
+# The zoo benchmark script end to end on the development set, one small bin per part: every
+# part's mesh, bin and evaluation read back into the table (a line it cannot read fails it).
+add_test(NAME ZooEval.TheScriptScoresEveryDevelopmentPart
+  COMMAND ${PROJECT_SOURCE_DIR}/scripts/zoo_eval.sh --set dev --scenes 1 --parts-per-scene 4 --seed 1
+          --out ${CMAKE_CURRENT_BINARY_DIR}/zoo_eval_smoke)
+set_tests_properties(ZooEval.TheScriptScoresEveryDevelopmentPart PROPERTIES LABELS integration
+  ENVIRONMENT "BINPICK_BUILD_DIR=${CMAKE_BINARY_DIR}"
+  PASS_REGULAR_EXPRESSION "\\| block_bosses_70 \\|.*ten best: median over parts [0-9]+ ms"
+  FAIL_REGULAR_EXPRESSION "could not read|unknown argument|No such file")
+
 binpick_test(NAME perception_test LABEL unit
   SOURCES perception/pose_estimation_test.cpp perception/symmetry_test.cpp perception/normals_test.cpp
           perception/spatial_hash_test.cpp perception/pose_estimation_stages_test.cpp
