@@ -136,7 +136,6 @@ double Cylinder(const V3& p, const V3& c, const V3& u, double r, double s0, doub
 struct Params {
   const PartSpec& spec;
   std::map<std::string, double> values;
-  double Get(const std::string& key) const { return values.at(key); }
   // A size that must be positive (or at least `least`).
   double Positive(const std::string& key, double least = 0) const {
     const double v = values.at(key);
@@ -323,7 +322,7 @@ Solid Bracket(const Params& p) {
   const double hr = 0.5 * hd;
   return {[section, W, holes, hr, T](const V3& q) {
             double d = Extruded(section(V2(q.x(), q.z())), q.y(), -0.5 * W, 0.5 * W);
-            for (const auto& [c, u] : holes) d = std::max(d, -Cylinder(q, c, u, hr, -T, T));
+            for (const auto& [centre, axis] : holes) d = std::max(d, -Cylinder(q, centre, axis, hr, -T, T));
             return d;
           },
           Eigen::AlignedBox3d(V3(box2.min().x(), -0.5 * W, box2.min().y()), V3(box2.max().x(), 0.5 * W, box2.max().y())), T};
@@ -579,9 +578,8 @@ double PartCell(const PartSpec& spec) { return CellMm(SolidOf(spec)) / kMm; }
 geometry::TriangleMesh MakePart(const PartSpec& spec) {
   const Solid s = SolidOf(spec);
   const double cell = CellMm(s);
-  const Sdf f = s.f;
   geometry::TriangleMesh mesh = geometry::MeshFromDistance(
-      f, Eigen::AlignedBox3d(s.bounds.min() - V3::Constant(cell), s.bounds.max() + V3::Constant(cell)), cell);
+      s.f, Eigen::AlignedBox3d(s.bounds.min() - V3::Constant(cell), s.bounds.max() + V3::Constant(cell)), cell);
   if (mesh.triangles.empty()) throw SpecError(spec.family, "the parameters leave no solid");
   const V3 centre = mesh.BoundingBox().center();
   for (V3& v : mesh.vertices) v = (v - centre) / kMm;

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <map>
 #include <unordered_map>
+#include <unordered_set>
 #include <utility>
 #include <vector>
 
@@ -21,10 +22,18 @@ constexpr int kBlock = 8;  // Cells per block edge.
 // (c & 1, (c >> 1) & 1, (c >> 2) & 1).
 constexpr std::array<std::array<int, 4>, 6> kTets{{{0, 1, 3, 7}, {0, 1, 5, 7}, {0, 2, 3, 7}, {0, 2, 6, 7}, {0, 4, 5, 7}, {0, 4, 6, 7}}};
 
+// A grid edge: its two grid points' ids (each under 2^31), the lower in the high half.
+using EdgeKey = std::uint64_t;
+
 struct BlockMesh {
-  // Per triangle, its three vertices as grid edges (the two grid points' ids, lower first).
-  std::vector<std::array<std::pair<std::uint64_t, std::uint64_t>, 3>> triangles;
-  std::vector<std::pair<std::pair<std::uint64_t, std::uint64_t>, Eigen::Vector3d>> vertices;  // Edge, position.
+  std::vector<std::array<EdgeKey, 3>> triangles;                 // Per triangle, the edges its vertices lie on.
+  std::vector<std::pair<EdgeKey, Eigen::Vector3d>> vertices;     // Each edge crossed, first seen here, and where.
+};
+
+// A vertex of a triangle under construction: its edge and position.
+struct Crossing {
+  EdgeKey key = 0;
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
 };
 
 }  // namespace
@@ -75,7 +84,7 @@ TriangleMesh MeshFromDistance(const std::function<double(const Eigen::Vector3d&)
       }
     }
     BlockMesh& out = meshed[b];
-    std::map<std::pair<std::uint64_t, std::uint64_t>, bool> seen;
+    std::unordered_set<EdgeKey> seen;
     for (int k = 0; k < kBlock; ++k) {
       for (int j = 0; j < kBlock; ++j) {
         for (int i = 0; i < kBlock; ++i) {
@@ -92,26 +101,17 @@ TriangleMesh MeshFromDistance(const std::function<double(const Eigen::Vector3d&)
           }
           if (!in || !outside) continue;
           const auto vertex = [&](int a, int c) {
-            // The crossing on edge a-c (a inside, c outside, or the other way round).
-            const std::pair<std::uint64_t, std::uint64_t> key = std::minmax(gid[a], gid[c]);
-            if (seen.emplace(key, true).second) {
-              // From the lower id's end, so that both blocks sharing the edge compute it alike.
-              const int lo = gid[a] < gid[c] ? a : c, hi = lo == a ? c : a;
-              const double t = std::clamp(fv[lo] / (fv[lo] - fv[hi]), 1e-3, 1 - 1e-3);
-              out.vertices.emplace_back(key, gp[lo] + t * (gp[hi] - gp[lo]));
-            }
-            return key;
-          };
-          const auto emit = [&](std::pair<std::uint64_t, std::uint64_t> a, std::pair<std::uint64_t, std::uint64_t> b2,
-                                std::pair<std::uint64_t, std::uint64_t> c, const Eigen::Vector3d& pa, const Eigen::Vector3d& pb,
-                                const Eigen::Vector3d& pc, const Eigen::Vector3d& towards_outside) {
-            if ((pb - pa).cross(pc - pa).dot(towards_outside) < 0) std::swap(b2, c);
-            out.triangles.push_back({a, b2, c});
-          };
-          const auto crossing = [&](int a, int c) {
+            // The crossing on edge a-c (a inside, c outside, or the other way round), from the
+            // lower id's end, so that both blocks sharing the edge compute it alike.
             const int lo = gid[a] < gid[c] ? a : c, hi = lo == a ? c : a;
             const double t = std::clamp(fv[lo] / (fv[lo] - fv[hi]), 1e-3, 1 - 1e-3);
-            return Eigen::Vector3d(gp[lo] + t * (gp[hi] - gp[lo]));
+            const Crossing x{(gid[lo] << 32) | gid[hi], gp[lo] + t * (gp[hi] - gp[lo])};
+            if (seen.insert(x.key).second) out.vertices.emplace_back(x.key, x.p);
+            return x;
+          };
+          const auto emit = [&](const Crossing& a, const Crossing& b2, const Crossing& c, const Eigen::Vector3d& towards_outside) {
+            if ((b2.p - a.p).cross(c.p - a.p).dot(towards_outside) < 0) out.triangles.push_back({a.key, c.key, b2.key});
+            else out.triangles.push_back({a.key, b2.key, c.key});
           };
           for (const auto& tet : kTets) {
             std::array<int, 4> inside{}, outs{};
@@ -124,16 +124,15 @@ TriangleMesh MeshFromDistance(const std::function<double(const Eigen::Vector3d&)
               const std::array<int, 3> others = lone_inside ? std::array<int, 3>{outs[0], outs[1], outs[2]}
                                                             : std::array<int, 3>{inside[0], inside[1], inside[2]};
               const Eigen::Vector3d dir = lone_inside ? Eigen::Vector3d(gp[others[0]] - gp[lone]) : Eigen::Vector3d(gp[lone] - gp[others[0]]);
-              emit(vertex(lone, others[0]), vertex(lone, others[1]), vertex(lone, others[2]), crossing(lone, others[0]),
-                   crossing(lone, others[1]), crossing(lone, others[2]), dir);
+              const Crossing x0 = vertex(lone, others[0]), x1 = vertex(lone, others[1]), x2 = vertex(lone, others[2]);
+              emit(x0, x1, x2, dir);
             } else {
               // Two in (a, b), two out (c, d): the quad a-c, a-d, b-d, b-c.
               const int a = inside[0], b2 = inside[1], c = outs[0], d = outs[1];
               const Eigen::Vector3d dir = gp[c] - gp[a];
-              const Eigen::Vector3d p_ac = crossing(a, c), p_ad = crossing(a, d), p_bd = crossing(b2, d), p_bc = crossing(b2, c);
-              const auto ac = vertex(a, c), ad = vertex(a, d), bd = vertex(b2, d), bc = vertex(b2, c);
-              emit(ac, ad, bd, p_ac, p_ad, p_bd, dir);
-              emit(ac, bd, bc, p_ac, p_bd, p_bc, dir);
+              const Crossing ac = vertex(a, c), ad = vertex(a, d), bd = vertex(b2, d), bc = vertex(b2, c);
+              emit(ac, ad, bd, dir);
+              emit(ac, bd, bc, dir);
             }
           }
         }
@@ -141,17 +140,14 @@ TriangleMesh MeshFromDistance(const std::function<double(const Eigen::Vector3d&)
     }
   });
   TriangleMesh mesh;
-  std::unordered_map<std::uint64_t, std::unordered_map<std::uint64_t, int>> index;
+  std::unordered_map<EdgeKey, int> index;
   for (const BlockMesh& b : meshed) {
     for (const auto& [key, p] : b.vertices) {
-      auto& row = index[key.first];
-      if (row.emplace(key.second, static_cast<int>(mesh.vertices.size())).second) mesh.vertices.push_back(p);
+      if (index.emplace(key, static_cast<int>(mesh.vertices.size())).second) mesh.vertices.push_back(p);
     }
   }
   for (const BlockMesh& b : meshed) {
-    for (const auto& t : b.triangles) {
-      mesh.triangles.emplace_back(index[t[0].first][t[0].second], index[t[1].first][t[1].second], index[t[2].first][t[2].second]);
-    }
+    for (const auto& t : b.triangles) mesh.triangles.emplace_back(index.at(t[0]), index.at(t[1]), index.at(t[2]));
   }
   return mesh;
 }

@@ -182,9 +182,8 @@ struct SimulatedRun::Impl : spec::ModuleListener {
   bool gate_closed = false;
   std::vector<sensor::StampedDepthFrame> frames;
   std::vector<Eigen::Isometry3d> reported_X_WO;  // By the last recognition, world.
-  // What the parts left in the bin are judged by: the gripper, its registered grasps, the
-  // part's symmetries and the bin.
-  grasp::Gripper gripper;
+  // What the parts left in the bin are judged by (with the cell's gripper): its registered
+  // grasps, the part's symmetries and the bin.
   std::vector<grasp::RegisteredGrasp> grasps;
   std::vector<Eigen::Isometry3d> discrete;
   std::vector<grasp::SymmetryAxis> axes;
@@ -289,7 +288,6 @@ SimulatedRun::SimulatedRun(SimRunConfig config) : impl_(std::make_unique<Impl>()
       s.bin_scenery.push_back({std::make_shared<geometry::TriangleMesh>(wo.obstacles.back().mesh), wo.obstacles.back().X_WM, -2});
     }
   }
-  s.gripper = pc.gripper;
   s.grasps = grasps;
   s.discrete = type.symmetries.discrete;
   for (const auto& a : type.symmetries.continuous) s.axes.push_back({a.axis, a.offset_m});
@@ -537,7 +535,7 @@ RunSummary SimulatedRun::Summary() const {
       std::lock_guard<std::mutex> lock(impl_->mutex);
       reported = impl_->reported_X_WO;
     }
-    const LeftParts left = ExplainLeftParts(parts, impl_->cell->part_ptr(), impl_->bin_scenery, impl_->gripper, impl_->grasps,
+    const LeftParts left = ExplainLeftParts(parts, impl_->cell->part_ptr(), impl_->bin_scenery, impl_->cell->cell().gripper, impl_->grasps,
                                             impl_->discrete, impl_->axes, reported);
     s.left = left;
     for (std::string& line : left.Lines()) s.left_why.push_back("  of them " + line);
